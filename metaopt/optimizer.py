@@ -1,0 +1,124 @@
+"""The :class:`Optimizer` contract: ask/tell on whole populations.
+
+Rules every optimiser follows (checked by :mod:`metaopt.testing`):
+
+* hyperparameters are typed keyword arguments of ``__init__``, stored unchanged under
+  the same names, no work done there (scikit-learn's rule), so ``get_params`` and the
+  Hydra configs mirror the signature one to one;
+* all randomness comes from the ``numpy.random.Generator`` passed to :meth:`setup`;
+* :meth:`ask` returns ``(k, d)`` points inside ``[lower, upper]``;
+* :meth:`tell` receives the values of exactly the points of the last ask; non-finite
+  values arrive as ``+inf`` so they can never become a best.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any, ClassVar, Self
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from metaopt.errors import MetaoptError
+from metaopt.space import FloatArray, validate_bounds
+
+
+class Optimizer:
+    """Base class. Subclasses implement ``_setup``, ``_ask`` and ``_tell``.
+
+    After :meth:`setup` the attributes ``lower``, ``upper``, ``dim``, ``rng`` and
+    ``budget`` (the number of evaluations the run will allow, or None) are set.
+    """
+
+    name: ClassVar[str] = ""  # set by ``register_optimizer``
+
+    lower: FloatArray
+    upper: FloatArray
+    rng: np.random.Generator
+    budget: int | None
+
+    # -- hyperparameters ---------------------------------------------------------------
+    @classmethod
+    def param_names(cls) -> list[str]:
+        sig = inspect.signature(cls.__init__)
+        return [
+            p.name
+            for p in list(sig.parameters.values())[1:]
+            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+        ]
+
+    @classmethod
+    def default_params(cls) -> dict[str, Any]:
+        sig = inspect.signature(cls.__init__)
+        return {n: sig.parameters[n].default for n in cls.param_names()}
+
+    def get_params(self) -> dict[str, Any]:
+        """The constructor's keyword arguments, as stored."""
+        return {n: getattr(self, n) for n in self.param_names()}
+
+    def clone(self) -> Self:
+        """A fresh, un-set-up copy with the same hyperparameters."""
+        return type(self)(**self.get_params())
+
+    # -- run protocol --------------------------------------------------------------------
+    def setup(
+        self, lower: ArrayLike, upper: ArrayLike, rng: np.random.Generator, budget: int | None = None
+    ) -> Self:
+        """Prepare a run in the box ``[lower, upper]``; resets all run state."""
+        self.lower, self.upper = validate_bounds(lower, upper)
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError("rng must be a numpy.random.Generator")
+        self.rng = rng
+        self.budget = None if budget is None else int(budget)
+        self._setup()
+        return self
+
+    @property
+    def dim(self) -> int:
+        return int(self.lower.size)
+
+    def ask(self) -> FloatArray:
+        """The next population to evaluate, shape ``(k, d)``."""
+        if not hasattr(self, "rng"):
+            raise MetaoptError(f"call setup() before ask() on optimizer {self.name or type(self).__name__!r}")
+        X = np.asarray(self._ask(), dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.dim or X.shape[0] == 0:
+            raise TypeError(f"{type(self).__name__}._ask returned shape {X.shape}, expected (k, {self.dim})")
+        self._last_asked = X
+        return X
+
+    def tell(self, X: ArrayLike, f: ArrayLike) -> None:
+        """Report the values ``f`` ``(k,)`` of the points ``X`` ``(k, d)`` of the last ask."""
+        X = np.asarray(X, dtype=float)
+        f = np.asarray(f, dtype=float).reshape(-1)
+        if X.ndim != 2 or f.shape != (X.shape[0],):
+            raise MetaoptError(f"tell() needs X of shape (k, d) and f of shape (k,), got {X.shape} and {f.shape}")
+        self._tell(X, np.where(np.isfinite(f), f, np.inf))
+
+    def stop(self) -> str | None:
+        """A reason string when the optimiser cannot or need not continue, else None."""
+        return None
+
+    # -- hooks ---------------------------------------------------------------------------
+    def _setup(self) -> None:
+        raise NotImplementedError
+
+    def _ask(self) -> FloatArray:
+        raise NotImplementedError
+
+    def _tell(self, X: FloatArray, f: FloatArray) -> None:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"{type(self).__name__}({args})"
+
+
+def iterations_for_budget(budget: int | None, popsize: int, default: int = 1000) -> int:
+    """Number of whole generations a budget allows (at least 1); ``default`` without budget.
+
+    Used by optimisers whose schedule depends on the run length (PSO's inertia ramp).
+    """
+    if budget is None:
+        return default
+    return max(1, -(-int(budget) // int(popsize)))

@@ -1,0 +1,132 @@
+"""The :class:`Problem` contract: a box, a vectorised objective, optional known optimum.
+
+Shape contract: ``evaluate(X)`` takes ``X`` of shape ``(n, d)`` (or one point ``(d,)``)
+and returns ``(n,)`` float values. Input is checked once here, at the public boundary;
+subclasses implement :meth:`Problem._evaluate` on already-validated arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from metaopt.errors import MetaoptError
+from metaopt.space import FloatArray, validate_bounds
+
+
+class Problem:
+    """A box-constrained minimisation problem.
+
+    Subclasses call ``super().__init__(lower, upper, ...)`` and implement
+    ``_evaluate(X: (n, d)) -> (n,)``. Problems that are sums of squares may also
+    implement ``_residuals(X: (n, d)) -> (n, m)`` so least-squares solvers can use them.
+
+    Attributes
+    ----------
+    lower, upper : (d,) arrays
+        The search box. Invalid bounds raise :class:`~metaopt.errors.MetaoptError`.
+    x_opt : (d,) array or None
+        A known minimiser, if any.
+    f_opt : float or None
+        The known minimum value, if any.
+    param_names : tuple of str or None
+        Names of the ``d`` coordinates (the IMU problems name their parameters).
+    """
+
+    name: ClassVar[str] = ""  # set by ``register_problem``
+    description: ClassVar[str] = ""
+
+    def __init__(
+        self,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        *,
+        x_opt: ArrayLike | None = None,
+        f_opt: float | None = None,
+        param_names: Sequence[str] | None = None,
+    ) -> None:
+        self.lower, self.upper = validate_bounds(lower, upper)
+        self.x_opt = None if x_opt is None else np.asarray(x_opt, dtype=float)
+        if self.x_opt is not None and self.x_opt.shape != (self.dim,):
+            raise MetaoptError(f"x_opt has shape {self.x_opt.shape}, expected ({self.dim},)")
+        self.f_opt = None if f_opt is None else float(f_opt)
+        self.param_names = None if param_names is None else tuple(str(p) for p in param_names)
+        if self.param_names is not None and len(self.param_names) != self.dim:
+            raise MetaoptError(f"{len(self.param_names)} parameter names given for dimension {self.dim}")
+
+    @property
+    def dim(self) -> int:
+        return int(self.lower.size)
+
+    # -- public, validated entry points ------------------------------------------------
+    def evaluate(self, X: ArrayLike) -> FloatArray:
+        """Objective values of the points in ``X`` ((n, d) or (d,)), shape ``(n,)``."""
+        X2 = self._check_points(X)
+        f = np.asarray(self._evaluate(X2), dtype=float)
+        if f.shape != (X2.shape[0],):
+            raise TypeError(f"{type(self).__name__}._evaluate returned shape {f.shape}, expected ({X2.shape[0]},)")
+        return f
+
+    def __call__(self, X: ArrayLike) -> FloatArray:
+        return self.evaluate(X)
+
+    @property
+    def has_residuals(self) -> bool:
+        """True when the objective is a sum of squares exposed by :meth:`residuals`."""
+        return type(self)._residuals is not Problem._residuals
+
+    def residuals(self, X: ArrayLike) -> FloatArray:
+        """Residual vectors ``(n, m)``; the objective is ``sum(r**2)`` up to a constant factor."""
+        if not self.has_residuals:
+            raise MetaoptError(f"problem {self.name or type(self).__name__!r} has no residual form")
+        X2 = self._check_points(X)
+        return np.asarray(self._residuals(X2), dtype=float)
+
+    def info(self) -> dict[str, Any]:
+        """A JSON-friendly summary: name, dimension, bounds, known optimum, names."""
+        return {
+            "name": self.name or type(self).__name__,
+            "description": self.description or (type(self).__doc__ or "").strip().split("\n")[0],
+            "dim": self.dim,
+            "lower": self.lower.tolist(),
+            "upper": self.upper.tolist(),
+            "f_opt": self.f_opt,
+            "x_opt": None if self.x_opt is None else self.x_opt.tolist(),
+            "param_names": None if self.param_names is None else list(self.param_names),
+        }
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(dim={self.dim})"
+
+    # -- hooks for subclasses ----------------------------------------------------------
+    def _evaluate(self, X: FloatArray) -> FloatArray:
+        raise NotImplementedError
+
+    def _residuals(self, X: FloatArray) -> FloatArray:
+        raise NotImplementedError
+
+    # -- helpers -----------------------------------------------------------------------
+    def _check_points(self, X: ArrayLike) -> FloatArray:
+        arr = np.asarray(X, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != self.dim:
+            raise MetaoptError(
+                f"points for {self.name or type(self).__name__!r} must have shape (n, {self.dim}), "
+                f"got {np.shape(X)}"
+            )
+        return arr
+
+
+class FunctionProblem(Problem):
+    """Wrap a plain vectorised function ``f(X: (n, d)) -> (n,)`` as a problem."""
+
+    def __init__(self, func: Any, lower: ArrayLike, upper: ArrayLike, **kwargs: Any) -> None:
+        super().__init__(lower, upper, **kwargs)
+        self._func = func
+
+    def _evaluate(self, X: FloatArray) -> FloatArray:
+        return np.asarray(self._func(X), dtype=float)
