@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.optimizer import Optimizer
@@ -61,6 +62,7 @@ def minimize(
     stagnation_tol: float = 0.0,
     time_limit: float | None = None,
     callbacks: Iterable[Callback] = (),
+    x0: ArrayLike | None = None,
 ) -> Result:
     """Minimise ``problem`` with ``optimizer`` for exactly at most ``budget`` evaluations.
 
@@ -85,6 +87,8 @@ def minimize(
         Stop once this many seconds have passed (checked between rounds).
     callbacks
         Functions of a :class:`RunState`, called after every round.
+    x0
+        Optional start point in the problem's coordinates (local solvers start there).
     """
     prob = get_problem(problem) if isinstance(problem, str) else problem
     opt = (get_optimizer(optimizer) if isinstance(optimizer, str) else optimizer).clone()
@@ -95,14 +99,52 @@ def minimize(
         raise MetaoptError(f"space must be 'unit' or 'native', got {space!r}")
     rng = make_rng(seed)
     cube = UnitCubeMap(prob.lower, prob.upper)
+    if opt.wants_residuals and not prob.has_residuals:
+        raise MetaoptError(
+            f"optimizer {opt.name!r} needs a least-squares problem, but {prob.name!r} has no residual form; "
+            "choose a problem option with a squared cost or another optimizer"
+        )
+    if x0 is not None and np.shape(x0) != (prob.dim,):
+        raise MetaoptError(f"x0 must have {prob.dim} entries, got shape {np.shape(x0)}")
     if space == "unit":
-        opt.setup(np.zeros(prob.dim), np.ones(prob.dim), rng, budget)
+        x0_opt = None if x0 is None else cube.to_unit(np.asarray(x0, dtype=float))
+        opt.setup(np.zeros(prob.dim), np.ones(prob.dim), rng, budget, x0=x0_opt)
         to_native: Callable[[FloatArray], FloatArray] = cube.to_native
     else:
-        opt.setup(prob.lower, prob.upper, rng, budget)
+        opt.setup(prob.lower, prob.upper, rng, budget, x0=x0)
         to_native = _identity
-    callbacks = list(callbacks)
+    try:
+        return _run(
+            prob,
+            opt,
+            to_native,
+            budget,
+            seed,
+            target,
+            max_iterations,
+            stagnation,
+            stagnation_tol,
+            time_limit,
+            list(callbacks),
+        )
+    finally:
+        opt.close()
 
+
+def _run(
+    prob: Problem,
+    opt: Optimizer,
+    to_native: Callable[[FloatArray], FloatArray],
+    budget: int,
+    seed: int | np.random.SeedSequence,
+    target: float | None,
+    max_iterations: int | None,
+    stagnation: int | None,
+    stagnation_tol: float,
+    time_limit: float | None,
+    callbacks: list[Callback],
+) -> Result:
+    R = None
     history = np.empty(budget)
     n_evals = iteration = since_improvement = 0
     best_f, best_x = np.inf, None
@@ -117,7 +159,10 @@ def minimize(
         k = min(U.shape[0], budget - n_evals)
         X = to_native(U[:k])
         te = time.perf_counter()
-        f = prob.evaluate(X)
+        if opt.wants_residuals:
+            f, R = prob.evaluate_residuals(X)
+        else:
+            f = prob.evaluate(X)
         eval_time += time.perf_counter() - te
         finite = np.where(np.isfinite(f), f, np.inf)
         i_min = int(np.argmin(finite))
@@ -125,12 +170,14 @@ def minimize(
         if finite[i_min] < best_f:
             best_f, best_x = float(finite[i_min]), X[i_min].copy()
         # best-so-far per evaluation; the running minimum of this batch, floored by the old best
-        history[n_evals : n_evals + k] = np.minimum.accumulate(np.minimum(finite, history[n_evals - 1] if n_evals else np.inf))
+        history[n_evals : n_evals + k] = np.minimum.accumulate(
+            np.minimum(finite, history[n_evals - 1] if n_evals else np.inf)
+        )
         n_evals += k
         if k < U.shape[0]:
             reason = "budget"
             break
-        opt.tell(U, f)
+        opt.tell(U, f, R)
         iteration += 1
         since_improvement = 0 if improved else since_improvement + 1
         elapsed = time.perf_counter() - t0

@@ -8,7 +8,12 @@ Rules every optimiser follows (checked by :mod:`metaopt.testing`):
 * all randomness comes from the ``numpy.random.Generator`` passed to :meth:`setup`;
 * :meth:`ask` returns ``(k, d)`` points inside ``[lower, upper]``;
 * :meth:`tell` receives the values of exactly the points of the last ask; non-finite
-  values arrive as ``+inf`` so they can never become a best.
+  values arrive as ``+inf`` so they can never become a best;
+* :meth:`close` releases whatever a run holds (threads of library-driven adapters);
+  :func:`metaopt.minimize` always calls it.
+
+Least-squares optimisers set ``wants_residuals = True``; the run loop then also passes
+the residual vectors of every point to :meth:`tell` (the problem must have them).
 """
 
 from __future__ import annotations
@@ -31,20 +36,20 @@ class Optimizer:
     """
 
     name: ClassVar[str] = ""  # set by ``register_optimizer``
+    wants_residuals: ClassVar[bool] = False
 
     lower: FloatArray
     upper: FloatArray
     rng: np.random.Generator
     budget: int | None
+    x0: FloatArray | None
 
     # -- hyperparameters ---------------------------------------------------------------
     @classmethod
     def param_names(cls) -> list[str]:
         sig = inspect.signature(cls.__init__)
         return [
-            p.name
-            for p in list(sig.parameters.values())[1:]
-            if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+            p.name for p in list(sig.parameters.values())[1:] if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
         ]
 
     @classmethod
@@ -62,14 +67,26 @@ class Optimizer:
 
     # -- run protocol --------------------------------------------------------------------
     def setup(
-        self, lower: ArrayLike, upper: ArrayLike, rng: np.random.Generator, budget: int | None = None
+        self,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        rng: np.random.Generator,
+        budget: int | None = None,
+        x0: ArrayLike | None = None,
     ) -> Self:
-        """Prepare a run in the box ``[lower, upper]``; resets all run state."""
+        """Prepare a run in the box ``[lower, upper]``; resets all run state.
+
+        ``x0`` is an optional start point (inside the box) that optimisers may use:
+        local solvers start there, population methods may seed one member with it.
+        """
         self.lower, self.upper = validate_bounds(lower, upper)
         if not isinstance(rng, np.random.Generator):
             raise TypeError("rng must be a numpy.random.Generator")
         self.rng = rng
         self.budget = None if budget is None else int(budget)
+        self.x0 = None if x0 is None else np.clip(np.asarray(x0, dtype=float), self.lower, self.upper)
+        if self.x0 is not None and self.x0.shape != self.lower.shape:
+            raise MetaoptError(f"x0 has shape {self.x0.shape}, expected ({self.dim},)")
         self._setup()
         return self
 
@@ -87,17 +104,30 @@ class Optimizer:
         self._last_asked = X
         return X
 
-    def tell(self, X: ArrayLike, f: ArrayLike) -> None:
-        """Report the values ``f`` ``(k,)`` of the points ``X`` ``(k, d)`` of the last ask."""
+    def tell(self, X: ArrayLike, f: ArrayLike, residuals: ArrayLike | None = None) -> None:
+        """Report the values ``f`` ``(k,)`` of the points ``X`` ``(k, d)`` of the last ask.
+
+        ``residuals`` ``(k, m)`` is required by (and only passed to) optimisers with
+        ``wants_residuals``.
+        """
         X = np.asarray(X, dtype=float)
         f = np.asarray(f, dtype=float).reshape(-1)
         if X.ndim != 2 or f.shape != (X.shape[0],):
             raise MetaoptError(f"tell() needs X of shape (k, d) and f of shape (k,), got {X.shape} and {f.shape}")
-        self._tell(X, np.where(np.isfinite(f), f, np.inf))
+        f = np.where(np.isfinite(f), f, np.inf)
+        if self.wants_residuals:
+            if residuals is None:
+                raise MetaoptError(f"optimizer {self.name or type(self).__name__!r} needs residuals in tell()")
+            self._tell_residuals(X, f, np.asarray(residuals, dtype=float))
+        else:
+            self._tell(X, f)
 
     def stop(self) -> str | None:
         """A reason string when the optimiser cannot or need not continue, else None."""
         return None
+
+    def close(self) -> None:
+        """Release run resources; safe to call more than once."""
 
     # -- hooks ---------------------------------------------------------------------------
     def _setup(self) -> None:
@@ -107,6 +137,9 @@ class Optimizer:
         raise NotImplementedError
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
+        raise NotImplementedError
+
+    def _tell_residuals(self, X: FloatArray, f: FloatArray, R: FloatArray) -> None:
         raise NotImplementedError
 
     def __repr__(self) -> str:

@@ -85,6 +85,11 @@ class Problem:
         X2 = self._check_points(X)
         return np.asarray(self._residuals(X2), dtype=float)
 
+    def evaluate_residuals(self, X: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Objective values ``(n,)`` and residuals ``(n, m)`` of the same points."""
+        X2 = self._check_points(X)
+        return self.evaluate(X2), self.residuals(X2)
+
     def info(self) -> dict[str, Any]:
         """A JSON-friendly summary: name, dimension, bounds, known optimum, names."""
         return {
@@ -115,8 +120,7 @@ class Problem:
             arr = arr[None, :]
         if arr.ndim != 2 or arr.shape[1] != self.dim:
             raise MetaoptError(
-                f"points for {self.name or type(self).__name__!r} must have shape (n, {self.dim}), "
-                f"got {np.shape(X)}"
+                f"points for {self.name or type(self).__name__!r} must have shape (n, {self.dim}), got {np.shape(X)}"
             )
         return arr
 

@@ -79,8 +79,9 @@ class Registry(Generic[T]):
     def create(self, name: str, **kwargs: Any) -> Any:
         """Instantiate ``name`` with keyword arguments; an unknown keyword is a clear error."""
         cls = self.get(name)
-        valid = list(inspect.signature(cls.__init__).parameters)[1:]
-        has_var_kw = any(p.kind is p.VAR_KEYWORD for p in inspect.signature(cls.__init__).parameters.values())
+        sig = inspect.signature(cls)
+        valid = list(sig.parameters)
+        has_var_kw = any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
         unknown = [k for k in kwargs if k not in valid]
         if unknown and not has_var_kw:
             raise MetaoptError(

@@ -38,7 +38,9 @@ def validate_bounds(lower: ArrayLike, upper: ArrayLike, dim: int | None = None) 
     bad = np.flatnonzero(~(lo < hi))
     if bad.size:
         i = int(bad[0])
-        raise MetaoptError(f"lower bound must be below upper bound in every dimension; dimension {i}: {lo[i]} >= {hi[i]}")
+        raise MetaoptError(
+            f"lower bound must be below upper bound in every dimension; dimension {i}: {lo[i]} >= {hi[i]}"
+        )
     return lo, hi
 
 

@@ -1,0 +1,195 @@
+"""Global-best particle swarm optimisation, as in the seed paper.
+
+Sinha and Maurya, "Calibration of inertial sensor by using Particle Swarm Optimization
+and Human Opinion Dynamics algorithm", Eq. 16-20; after Kennedy and Eberhart (1995),
+with the linearly decreasing inertia weight of Shi and Eberhart (1998)::
+
+    v_i(t+1) = w v_i(t) + c1 r1 (lbest_i - x_i) + c2 r2 (gbest - x_i)    (Eq. 16-17)
+    x_i(t+1) = x_i(t) + v_i(t+1) dt,   dt = 1                             (Eq. 18)
+    w        = w_max - (w_max - w_min) iteration / max_iterations        (Eq. 19)
+    lbest_i  <- x_i  when f(x_i) <= f(lbest_i);  gbest = argmin lbest    (Eq. 20)
+
+``r1, r2 ~ U[0, 1)`` are drawn per particle and per dimension. The paper's values are
+the defaults: ``w_max = 0.9``, ``w_min = 0.4``, ``c1 = c2 = 2``.
+
+Choices the paper does not make (each a hyperparameter or stated here):
+
+* **Velocity clamp** ``vmax`` (fraction of the box width per dimension; default 0.2).
+  The paper gives none (``vmax=None`` reproduces it); with ``c1 = c2 = 2`` an
+  unclamped swarm explodes (Eberhart and Shi 2000, "Comparing inertia weights and
+  constriction factors in PSO", CEC; measured here: pyswarms with the paper's settings
+  reaches a median of 50 on shifted 10-D Rastrigin at 6000 evaluations, 8 with a
+  0.2-width clamp). The clamp is applied componentwise after Eq. 17, before Eq. 18.
+* **Bound rule** ``bound`` (the paper gives none). ``"clip"`` (default): a coordinate
+  that leaves the box is set to the bound and that velocity component to zero, the
+  "absorbing wall" of Robinson and Rahmat-Samii (2004, IEEE Trans. Antennas Propag.
+  52(2)). ``"reflect"``: the coordinate is mirrored back into the box (folded as
+  often as needed) and that velocity component changes sign once per reflection, the
+  "reflecting wall" of the same paper. Helwig, Branke and Mostaghim (2013, IEEE TEC
+  17(2)) compare such rules.
+* **Initial state**: positions uniform in the box; velocities zero, as recommended by
+  Engelbrecht (2012, "Particle swarm optimization: velocity initialization", CEC) so
+  that the first move is driven by the attractors and does not throw particles out.
+* **Inertia schedule**: ``max_iterations`` is the number of generations the budget
+  allows (:func:`metaopt.optimizer.iterations_for_budget`, 1000 without a budget);
+  ``w`` equals ``w_max`` at the first velocity update and reaches ``w_min`` at the last
+  one the budget allows, and stays at ``w_min`` afterwards.
+* A non-finite value (told as ``+inf``) never replaces a personal best. Until a particle
+  has seen a finite value its personal best is its starting point, valued ``+inf``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from metaopt.errors import MetaoptError
+from metaopt.optimizer import Optimizer, iterations_for_budget
+from metaopt.registry import register_optimizer
+from metaopt.space import FloatArray
+
+BoundRule = Literal["clip", "reflect"]
+
+
+# -- pure kernels -------------------------------------------------------------------------
+def inertia_weight(iteration: int, max_iterations: int, w_max: float, w_min: float) -> float:
+    """Eq. 19: ``w_max - (w_max - w_min) * iteration / max_iterations``, held at ``w_min`` after the end."""
+    frac = min(max(iteration, 0), max_iterations) / max(max_iterations, 1)
+    return w_max - (w_max - w_min) * frac
+
+
+def velocity_update(
+    v: FloatArray,
+    x: FloatArray,
+    lbest: FloatArray,
+    gbest: FloatArray,
+    w: float,
+    c1: float,
+    c2: float,
+    r1: FloatArray,
+    r2: FloatArray,
+) -> FloatArray:
+    """Eq. 16-17 for the whole swarm.
+
+    ``v, x, lbest, r1, r2`` are ``(n, d)``; ``gbest`` is ``(d,)``; returns the new ``(n, d)``
+    velocity (coordinates per unit step, ``dt = 1``).
+    """
+    return w * v + c1 * r1 * (lbest - x) + c2 * r2 * (gbest - x)
+
+
+def clamp_velocity(v: FloatArray, vmax: FloatArray | None) -> FloatArray:
+    """Limit each component to ``[-vmax_d, vmax_d]`` (``vmax`` ``(d,)`` absolute); ``None`` leaves ``v``."""
+    if vmax is None:
+        return v
+    return np.clip(v, -vmax, vmax)
+
+
+def apply_bounds(
+    x: FloatArray, v: FloatArray, lower: FloatArray, upper: FloatArray, rule: BoundRule
+) -> tuple[FloatArray, FloatArray]:
+    """Bring positions ``x`` ``(n, d)`` back into ``[lower, upper]`` and adjust ``v`` to match.
+
+    ``"clip"``: outside coordinates go to the nearest bound, their velocity to 0.
+    ``"reflect"``: outside coordinates are mirrored at the bounds (repeatedly, so any
+    overshoot lands inside); their velocity changes sign once per reflection.
+    Coordinates already inside are untouched. Returns new arrays ``(x, v)``.
+    """
+    outside = (x < lower) | (x > upper)
+    if not outside.any():
+        return x, v
+    if rule == "clip":
+        return np.clip(x, lower, upper), np.where(outside, 0.0, v)
+    width = upper - lower
+    rel = x - lower
+    k = np.floor(rel / width)  # number of box widths crossed (signed)
+    y = np.mod(rel, 2.0 * width)
+    y = np.where(y > width, 2.0 * width - y, y)
+    # x < lower gives k = -1 (one reflection), x > upper gives k = 1, x beyond a further width |k| = 2, ...
+    flip = outside & (np.mod(np.abs(k), 2.0) == 1.0)
+    x_new = np.where(outside, np.clip(lower + y, lower, upper), x)
+    return x_new, np.where(flip, -v, v)
+
+
+def update_personal_best(
+    lbest: FloatArray, lbest_f: FloatArray, x: FloatArray, f: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Eq. 20: replace ``lbest_i`` by ``x_i`` where ``f_i <= f(lbest_i)`` and ``f_i`` is finite.
+
+    ``lbest, x`` ``(n, d)``; ``lbest_f, f`` ``(n,)``. Returns new arrays.
+    """
+    better = (f <= lbest_f) & np.isfinite(f)
+    return np.where(better[:, None], x, lbest), np.where(better, f, lbest_f)
+
+
+# -- the optimiser ------------------------------------------------------------------------
+@register_optimizer("pso")
+class PSO(Optimizer):
+    """Global-best PSO with linearly decreasing inertia (seed paper Eq. 16-20).
+
+    Parameters
+    ----------
+    popsize
+        Number of particles ``n``.
+    w_max, w_min
+        Inertia weight at the first and at the last velocity update (Eq. 19).
+    c1, c2
+        Cognitive and social acceleration coefficients (Eq. 17).
+    vmax
+        Velocity clamp as a fraction of the box width per dimension; ``None`` means no
+        clamp (the paper's setting).
+    bound
+        ``"clip"`` (absorbing wall) or ``"reflect"`` (reflecting wall); see the module notes.
+    """
+
+    def __init__(
+        self,
+        popsize: int = 50,
+        w_max: float = 0.9,
+        w_min: float = 0.4,
+        c1: float = 2.0,
+        c2: float = 2.0,
+        vmax: float | None = 0.2,
+        bound: BoundRule = "clip",
+    ) -> None:
+        self.popsize = popsize
+        self.w_max = w_max
+        self.w_min = w_min
+        self.c1 = c1
+        self.c2 = c2
+        self.vmax = vmax
+        self.bound = bound
+
+    def _setup(self) -> None:
+        if isinstance(self.popsize, bool) or not isinstance(self.popsize, int | np.integer) or self.popsize < 1:
+            raise MetaoptError(f"pso: popsize must be a positive integer, got {self.popsize!r}")
+        if self.bound not in ("clip", "reflect"):
+            raise MetaoptError(f"pso: bound must be 'clip' or 'reflect', got {self.bound!r}")
+        if self.vmax is not None and not self.vmax > 0:
+            raise MetaoptError(f"pso: vmax must be a positive fraction of the box width or null, got {self.vmax!r}")
+        n = int(self.popsize)
+        self.max_iterations = iterations_for_budget(self.budget, n)
+        self._vmax_abs = None if self.vmax is None else float(self.vmax) * (self.upper - self.lower)
+        self.x = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # x_i(0)
+        self.v = np.zeros((n, self.dim))  # v_i(0) = 0
+        self.lbest = self.x.copy()  # lbest_i, valued +inf until a finite value is seen
+        self.lbest_f = np.full(n, np.inf)
+        self.gbest = self.x[0].copy()
+        self.gbest_f = np.inf
+        self.n_updates = 0  # velocity updates done so far; the "iteration" of Eq. 19
+
+    def _ask(self) -> FloatArray:
+        return self.x
+
+    def _tell(self, X: FloatArray, f: FloatArray) -> None:
+        self.lbest, self.lbest_f = update_personal_best(self.lbest, self.lbest_f, X, f)
+        g = int(np.argmin(self.lbest_f))
+        self.gbest, self.gbest_f = self.lbest[g], float(self.lbest_f[g])
+        # max_iterations generations allow max_iterations - 1 updates: w_max at the first, w_min at the last
+        w = inertia_weight(self.n_updates, self.max_iterations - 2, self.w_max, self.w_min)
+        r1 = self.rng.random(X.shape)
+        r2 = self.rng.random(X.shape)
+        v = velocity_update(self.v, X, self.lbest, self.gbest, w, self.c1, self.c2, r1, r2)
+        v = clamp_velocity(v, self._vmax_abs)
+        self.x, self.v = apply_bounds(X + v, v, self.lower, self.upper, self.bound)
+        self.n_updates += 1
