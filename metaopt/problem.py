@@ -90,6 +90,14 @@ class Problem:
         X2 = self._check_points(X)
         return self.evaluate(X2), self.residuals(X2)
 
+    def solution_report(self, x: FloatArray) -> dict[str, Any]:
+        """Problem-specific facts about a solution ``x`` (d,), for printing and result.json.
+
+        Keys are short labels, values JSON-friendly. The default says nothing; the IMU
+        problems report invariants, truth and warnings here.
+        """
+        return {}
+
     def info(self) -> dict[str, Any]:
         """A JSON-friendly summary: name, dimension, bounds, known optimum, names."""
         return {
