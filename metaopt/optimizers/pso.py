@@ -54,8 +54,11 @@ BoundRule = Literal["clip", "reflect"]
 
 # -- pure kernels -------------------------------------------------------------------------
 def inertia_weight(iteration: int, max_iterations: int, w_max: float, w_min: float) -> float:
-    """Eq. 19: ``w_max - (w_max - w_min) * iteration / max_iterations``, held at ``w_min`` after the end."""
-    frac = min(max(iteration, 0), max_iterations) / max(max_iterations, 1)
+    """Eq. 19: ``w_max - (w_max - w_min) * iteration / max_iterations``, held at ``w_min`` after the end.
+
+    ``iteration`` counts from 0; ``max_iterations >= 1``.
+    """
+    frac = min(max(iteration, 0), max_iterations) / max_iterations
     return w_max - (w_max - w_min) * frac
 
 
@@ -186,7 +189,7 @@ class PSO(Optimizer):
         g = int(np.argmin(self.lbest_f))
         self.gbest, self.gbest_f = self.lbest[g], float(self.lbest_f[g])
         # max_iterations generations allow max_iterations - 1 updates: w_max at the first, w_min at the last
-        w = inertia_weight(self.n_updates, self.max_iterations - 2, self.w_max, self.w_min)
+        w = inertia_weight(self.n_updates, max(self.max_iterations - 2, 1), self.w_max, self.w_min)
         r1 = self.rng.random(X.shape)
         r2 = self.rng.random(X.shape)
         v = velocity_update(self.v, X, self.lbest, self.gbest, w, self.c1, self.c2, r1, r2)
