@@ -1,0 +1,5 @@
+"""Built-in problems; importing this package registers them."""
+
+from problems import functions
+
+__all__ = ["functions"]
