@@ -125,13 +125,11 @@ def check_other_seed_other_result(opt: Optimizer) -> None:
 
 def check_global_rng_untouched(opt: Optimizer) -> None:
     """Neither the run nor the library inside touches the global ``np.random`` state."""
-    np.random.seed(12345)
-    before = np.random.get_state()
+    np.random.seed(12345)  # noqa: NPY002 - the point is to watch the global state
+    before = np.random.get_state(legacy=False)  # noqa: NPY002
     _run(opt, seed=3)
-    after = np.random.get_state()
-    assert before[0] == after[0] and np.array_equal(before[1], after[1]) and before[2:] == after[2:], (
-        "the global np.random state changed during the run"
-    )
+    after = np.random.get_state(legacy=False)  # noqa: NPY002
+    assert repr(before) == repr(after), "the global np.random state changed during the run"
 
 
 def check_nonfinite_never_best(opt: Optimizer) -> None:

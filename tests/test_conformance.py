@@ -26,7 +26,7 @@ def test_suite_catches_an_optimizer_that_breaks_the_rules():
         def _ask(self):
             # global RNG, and points up to 50 % outside the box
             width = self.upper - self.lower
-            return self.lower - 0.5 * width + 2 * width * np.random.random((self.popsize, self.dim))
+            return self.lower - 0.5 * width + 2 * width * np.random.random((self.popsize, self.dim))  # noqa: NPY002
 
         def _tell(self, X, f) -> None:
             pass
