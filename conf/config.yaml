@@ -1,0 +1,35 @@
+# metaopt: one job = one problem, one optimizer, one seed, one evaluation budget.
+#   python -m metaopt problem=imu_accel optimizer=hod seed=1 budget=20000
+#   python -m metaopt -m optimizer=pso,hod problem=rastrigin,sphere seed='range(10)'
+defaults:
+  - problem: rastrigin
+  - optimizer: pso
+  - _self_
+
+seed: 0               # non-negative integer; the only source of randomness of the run
+budget: 10000         # exact number of objective evaluations
+space: unit           # unit: the optimizer searches [0,1]^d mapped onto the box; native: the box itself
+target: null          # stop once f <= target
+max_iterations: null  # stop after this many ask/tell rounds
+stagnation: null      # stop after this many rounds without improvement
+time_limit: null      # seconds
+polish: null          # a local solver run after the optimizer from its best point, e.g. lm
+polish_budget: 2000   # evaluations for the polish, on top of budget
+progress: true        # a progress bar on stderr (only on a terminal, after about a second)
+job_timeout: null     # seconds: run the job in a child process cut after this long (sweeps set it)
+
+hydra:
+  run:
+    dir: outputs/${now:%Y-%m-%d_%H-%M-%S}_${problem.name}_${optimizer.name}_s${seed}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
+    # one directory per job, named by its overrides: re-running a sweep into the same
+    # hydra.sweep.dir finds finished jobs and runs only the missing ones
+    subdir: ${hydra.job.override_dirname}
+  job:
+    chdir: false
+    config:
+      override_dirname:
+        kv_sep: "="
+        item_sep: ","
+        exclude_keys: [progress, job_timeout, hydra.sweep.dir, hydra.run.dir, hydra/launcher, hydra.launcher.n_jobs]

@@ -1,0 +1,224 @@
+"""One job of the command line: build, run, summarise, write ``result.json`` and ``history.csv``.
+
+A job is described by a plain dict (the resolved Hydra config without ``hydra``):
+``problem: {name, **params}``, ``optimizer: {name, **params}``, ``seed``, ``budget`` and
+the run options of :func:`metaopt.minimize`. With ``job_timeout`` set, the job runs in a
+forked child process that is cut after that many seconds, so a crash or a hang (nevergrad's
+NGOpt hangs at exit under numpy >= 2.4) is recorded as a failed job, never a stalled sweep.
+A job whose directory already holds a successful ``result.json`` for the same config is
+skipped, so an interrupted sweep re-runs only what is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import sys
+import traceback
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from metaopt.errors import MetaoptError
+from metaopt.minimize import minimize
+from metaopt.progress import progress_bar
+from metaopt.registry import get_optimizer, get_problem
+from metaopt.result import Result, write_atomic
+
+RESULT_FILE = "result.json"
+HISTORY_FILE = "history.csv"
+_RUN_KEYS = ("space", "target", "max_iterations", "stagnation", "time_limit")
+_MAX_PARAMS_SHOWN = 12
+
+
+def job_identity(config: dict[str, Any]) -> dict[str, Any]:
+    """The part of a config that decides a job's outcome (output options excluded)."""
+    return {k: v for k, v in config.items() if k not in ("progress", "job_timeout")}
+
+
+def already_done(outdir: Path, config: dict[str, Any]) -> bool:
+    """True when ``outdir`` holds a successful result of the same job."""
+    try:
+        old = json.loads((outdir / RESULT_FILE).read_text())
+    except (OSError, ValueError):
+        return False
+    return old.get("status") == "ok" and job_identity(old.get("config", {})) == job_identity(config)
+
+
+def run_job(config: dict[str, Any], outdir: Path, *, brief: bool = False) -> dict[str, Any]:
+    """Run one job in this process; return what was written to ``result.json``.
+
+    Raises :class:`MetaoptError` for bad input, before anything is written.
+    """
+    prob_cfg = dict(config["problem"])
+    opt_cfg = dict(config["optimizer"])
+    problem = get_problem(prob_cfg.pop("name"), **prob_cfg)
+    optimizer = get_optimizer(opt_cfg.pop("name"), **opt_cfg)
+    budget, seed = config["budget"], config["seed"]
+    run_opts = {k: config[k] for k in _RUN_KEYS if config.get(k) is not None}
+    desc = f"{problem.name}/{optimizer.name}"
+    with progress_bar(int(budget) if isinstance(budget, int) else 0, desc, bool(config.get("progress", True))) as cb:
+        result = minimize(problem, optimizer, budget=budget, seed=seed, callbacks=[cb] if cb else (), **run_opts)
+    if config.get("polish"):
+        from metaopt.polish import polish
+
+        result = polish(problem, result, method=config["polish"], budget=config.get("polish_budget", 2000), seed=seed)
+    record = {
+        **result.to_dict(),
+        "status": "ok",
+        "message": None,
+        "problem_info": problem.info(),
+        "optimizer_params": _jsonable(optimizer.get_params()),
+        "solution": _jsonable(problem.solution_report(result.x)),
+        "config": config,
+    }
+    result.save_history_csv(outdir / HISTORY_FILE)
+    write_atomic(outdir / RESULT_FILE, json.dumps(record, indent=2, allow_nan=False))
+    print(brief_line(result) if brief else summary(result, record))
+    return record
+
+
+def run_job_guarded(
+    config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False
+) -> dict[str, Any]:
+    """Run a job, isolated in a child process when ``job_timeout`` is set; never lose a failure.
+
+    Failures (and, unless ``raise_user_errors``, bad input) are written as a failed
+    ``result.json`` with the message, and returned.
+    """
+    timeout = config.get("job_timeout")
+    try:
+        if timeout is None or "fork" not in multiprocessing.get_all_start_methods():
+            return run_job(config, outdir, brief=brief)
+        return _run_in_child(config, outdir, float(timeout), brief)
+    except MetaoptError as exc:
+        if raise_user_errors:
+            raise
+        return write_failure(config, outdir, str(exc))
+    except Exception as exc:  # a bug or a library crash: keep the sweep going, keep the traceback
+        return write_failure(config, outdir, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+
+
+def write_failure(config: dict[str, Any], outdir: Path, message: str, detail: str | None = None) -> dict[str, Any]:
+    record = {
+        "status": "failed",
+        "message": message,
+        "traceback": detail,
+        "problem": config["problem"]["name"],
+        "optimizer": config["optimizer"]["name"],
+        "seed": config.get("seed"),
+        "budget": config.get("budget"),
+        "config": config,
+    }
+    write_atomic(outdir / RESULT_FILE, json.dumps(record, indent=2, default=str))
+    print(f"failed: {record['problem']}/{record['optimizer']} seed={record['seed']}: {message}", file=sys.stderr)
+    return record
+
+
+def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: bool) -> dict[str, Any]:
+    ctx = multiprocessing.get_context("fork")
+    errors: multiprocessing.queues.SimpleQueue[tuple[str, str, str]] = ctx.SimpleQueue()
+    proc = ctx.Process(target=_child_main, args=(config, outdir, errors, brief), daemon=False)
+    proc.start()
+    proc.join(timeout)
+    if proc.is_alive():
+        proc.kill()
+        proc.join()
+        if already_done(outdir, config):  # finished, then hung at exit: the result stands
+            return json.loads((outdir / RESULT_FILE).read_text())
+        return write_failure(config, outdir, f"timed out after {timeout:g} s (job_timeout)")
+    if not errors.empty():
+        kind, message, detail = errors.get()
+        if kind == "user":
+            raise MetaoptError(message)
+        return write_failure(config, outdir, message, detail)
+    if proc.exitcode != 0 or not (outdir / RESULT_FILE).exists():
+        return write_failure(config, outdir, f"the job's process died with exit code {proc.exitcode}")
+    return json.loads((outdir / RESULT_FILE).read_text())
+
+
+def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool) -> None:
+    code = 0
+    try:
+        run_job(config, outdir, brief=brief)
+    except MetaoptError as exc:
+        errors.put(("user", str(exc), ""))
+        code = 2
+    except BaseException as exc:
+        errors.put(("crash", f"{type(exc).__name__}: {exc}", traceback.format_exc()))
+        code = 1
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # os._exit skips interpreter shutdown, which would wait for any non-daemon thread a
+    # library left running (the NGOpt hang).
+    os._exit(code)
+
+
+def brief_line(result: Result) -> str:
+    err = "" if result.error is None else f" error={result.error:.6g}"
+    return (
+        f"done: {result.problem}/{result.optimizer} seed={result.seed} f={result.f:.10g}{err} "
+        f"evals={result.n_evals} time={result.wall_time:.3g}s"
+    )
+
+
+def summary(result: Result, record: dict[str, Any]) -> str:
+    """A short human-readable account of a run."""
+    info = record["problem_info"]
+    lines = [
+        f"problem    {result.problem} (dim {info['dim']})",
+        f"optimizer  {result.optimizer}",
+        f"seed       {result.seed}    budget {result.budget}",
+        f"best f     {result.f:.10g}",
+    ]
+    if result.error is not None:
+        lines.append(f"error      {result.error:.6g}  (f - f_opt, f_opt = {result.f_opt:.10g})")
+    lines.append(
+        f"evals      {result.n_evals} in {result.n_iterations} iterations, {result.wall_time:.3g} s "
+        f"(stop: {result.stop_reason})"
+    )
+    names = list(result.params)
+    width = max((len(n) for n in names[:_MAX_PARAMS_SHOWN]), default=0)
+    lines.append("parameters")
+    lines += [f"  {n:<{width}} = {result.params[n]: .8g}" for n in names[:_MAX_PARAMS_SHOWN]]
+    if len(names) > _MAX_PARAMS_SHOWN:
+        lines.append(f"  ... {len(names) - _MAX_PARAMS_SHOWN} more in {RESULT_FILE}")
+    for key, value in record.get("solution", {}).items():
+        lines.append(f"{key}:")
+        lines += ["  " + line for line in _format_value(value).splitlines()]
+    return "\n".join(lines)
+
+
+def _format_value(value: Any) -> str:
+    if isinstance(value, dict):
+        w = max((len(str(k)) for k in value), default=0)
+        return "\n".join(f"{k!s:<{w}}  {_format_scalar(v)}" for k, v in value.items())
+    return _format_scalar(value)
+
+
+def _format_scalar(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.8g}"
+    if isinstance(v, list) and v and all(isinstance(x, int | float) for x in v):
+        return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
+    return str(v)
+
+
+def _jsonable(obj: Any) -> Any:
+    """Numpy scalars and arrays to plain Python, recursively."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
+__all__ = ["already_done", "run_job", "run_job_guarded", "summary", "write_failure"]
