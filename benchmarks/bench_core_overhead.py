@@ -145,9 +145,8 @@ def main(argv: list[str] | None = None) -> None:
         f"Machine: {info['cpu']}, {info['cores']} cores; Python {info['python']}, numpy {info['numpy']}, "
         f"pyswarms {pyswarms.__version__}; {info['date']}. Median of {args.repeats} repeats.\n"
     )
-    print(
-        "| optimizer | population | evaluations | median wall s | median objective s | overhead us/eval | ratio to pyswarms |"
-    )
+    cols = ["optimizer", "population", "evaluations", "median wall s", "median objective s", "overhead us/eval"]
+    print("| " + " | ".join([*cols, "ratio to pyswarms"]) + " |")
     print("|---|---:|---:|---:|---:|---:|---:|")
     for name, n, ev, wall, obj, overhead in rows:
         print(f"| {name} | {n} | {ev} | {wall:.3f} | {obj:.3f} | {overhead:.2f} | {overhead / ref:.2f} |")

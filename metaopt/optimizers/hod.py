@@ -40,6 +40,15 @@ Rules of this implementation where neither source gives one:
 * values told as ``+inf`` (NaN or inf objective) rank worst; two ``+inf`` values count as
   equal in Eq. 23 (``|inf - inf| := 0``), an inf against a finite value as infinitely far.
 * the whole population, elites included, is evaluated every generation (as ``CODO.m``).
+* initial opinions are uniform in the box (as ``CODO.m``); individual 0 starts at ``x0``
+  when a start point is given.
+
+Defaults: ``popsize = 50`` (``CODO.m`` uses 7 x 7 = 49, which the lattice needs);
+``strength = 0.1``, the value at which this project's reference transcription of
+``CODO.m`` was measured (docs/ALGORITHMS.md), and the best of 1e-4, 1e-3, 1e-2, 0.1 on
+shifted 10-D Rastrigin in the unit cube here (median error 31 at 6000 evaluations against
+44-48); on a smooth bowl a smaller S (1e-3) converges further, since near convergence
+``sigma_i -> S (n - 1)``.
 
 Topologies: ``"full"`` (the seed paper) lets every individual interact with all others.
 ``"lattice"`` is the authors' code: individuals sit on a ``sqrt(n) x sqrt(n)`` grid
@@ -233,6 +242,8 @@ class HOD(Optimizer):
         else:
             raise MetaoptError(f"hod: topology must be 'full' or 'lattice', got {self.topology!r}")
         self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
+        if self.x0 is not None:
+            self.O[0] = self.x0
 
     def _ask(self) -> FloatArray:
         return self.O

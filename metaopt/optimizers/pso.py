@@ -27,7 +27,8 @@ Choices the paper does not make (each a hyperparameter or stated here):
   often as needed) and that velocity component changes sign once per reflection, the
   "reflecting wall" of the same paper. Helwig, Branke and Mostaghim (2013, IEEE TEC
   17(2)) compare such rules.
-* **Initial state**: positions uniform in the box; velocities zero, as recommended by
+* **Initial state**: positions uniform in the box (particle 0 at ``x0`` when a start
+  point is given); velocities zero, as recommended by
   Engelbrecht (2012, "Particle swarm optimization: velocity initialization", CEC) so
   that the first move is driven by the attractors and does not throw particles out.
 * **Inertia schedule**: ``max_iterations`` is the number of generations the budget
@@ -143,6 +144,11 @@ class PSO(Optimizer):
         clamp (the paper's setting).
     bound
         ``"clip"`` (absorbing wall) or ``"reflect"`` (reflecting wall); see the module notes.
+
+    Run state after :meth:`setup`: ``x, v`` ``(n, d)`` positions and velocities, ``lbest``
+    ``(n, d)`` and ``lbest_f`` ``(n,)`` personal bests, ``gbest`` ``(d,)`` and ``gbest_f``,
+    ``max_iterations`` (generations the budget allows), ``n_updates`` and ``w`` (the
+    inertia weight of the last update).
     """
 
     def __init__(
@@ -174,6 +180,8 @@ class PSO(Optimizer):
         self.max_iterations = iterations_for_budget(self.budget, n)
         self._vmax_abs = None if self.vmax is None else float(self.vmax) * (self.upper - self.lower)
         self.x = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # x_i(0)
+        if self.x0 is not None:
+            self.x[0] = self.x0
         self.v = np.zeros((n, self.dim))  # v_i(0) = 0
         self.lbest = self.x.copy()  # lbest_i, valued +inf until a finite value is seen
         self.lbest_f = np.full(n, np.inf)
@@ -189,7 +197,7 @@ class PSO(Optimizer):
         g = int(np.argmin(self.lbest_f))
         self.gbest, self.gbest_f = self.lbest[g], float(self.lbest_f[g])
         # max_iterations generations allow max_iterations - 1 updates: w_max at the first, w_min at the last
-        w = inertia_weight(self.n_updates, max(self.max_iterations - 2, 1), self.w_max, self.w_min)
+        w = self.w = inertia_weight(self.n_updates, max(self.max_iterations - 2, 1), self.w_max, self.w_min)
         r1 = self.rng.random(X.shape)
         r2 = self.rng.random(X.shape)
         v = velocity_update(self.v, X, self.lbest, self.gbest, w, self.c1, self.c2, r1, r2)
