@@ -1,0 +1,59 @@
+"""Hydra callback: build the benchmark report when a multirun sweep ends.
+
+Enable it with ``conf/hydra/callbacks/report.yaml`` (add ``- hydra/callbacks: report`` to the
+defaults list of ``conf/config.yaml``, or ``hydra/callbacks=report`` on the command line).
+The report goes to ``<hydra.sweep.dir>/report``. A failure to build it is logged as a warning
+and never fails the sweep: the results are already on disk and ``python -m metaopt.report``
+rebuilds the report from them.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig
+
+from metaopt.analysis.metrics import DEFAULT_TARGETS
+
+log = logging.getLogger(__name__)
+
+
+class ReportCallback(Callback):
+    """Build the report in the sweep directory after all jobs of a multirun returned.
+
+    Parameters
+    ----------
+    out
+        Output directory; relative paths are taken inside the sweep directory. Default ``report``.
+    latex
+        Also write the main tables as LaTeX.
+    targets
+        Target errors dF of the fixed-target view (default 1e2 ... 1e-8).
+    """
+
+    def __init__(self, out: str = "report", latex: bool = False, targets: Sequence[float] | None = None) -> None:
+        self.out = out
+        self.latex = latex
+        self.targets = targets
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        try:
+            from metaopt.analysis.report import build_report
+
+            sweep = Path(str(config.hydra.sweep.dir))
+            targets = tuple(float(t) for t in self.targets) if self.targets else DEFAULT_TARGETS
+            rep = build_report(sweep, sweep / self.out, targets=targets, latex=bool(self.latex))
+            log.info("benchmark report written to %s", rep.markdown)
+        except Exception as exc:  # a report must never fail a finished sweep
+            log.warning(
+                "could not build the benchmark report (%s: %s); rebuild it with python -m metaopt.report",
+                type(exc).__name__,
+                exc,
+            )
+
+
+__all__ = ["ReportCallback"]

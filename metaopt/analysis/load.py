@@ -1,0 +1,252 @@
+"""Collect the ``result.json`` files of one or several sweeps into one tidy table.
+
+Every job of a sweep writes ``result.json`` (see :meth:`metaopt.result.Result.save_json`,
+plus ``status``, ``message``, ``problem_info`` and ``config``). This module turns them into a
+:class:`pandas.DataFrame` with one row per job and the best-so-far *error* history of each
+run kept beside it (``error = f - f_opt``; the raw ``f`` when ``f_opt`` is unknown, so the
+analysis still runs on problems such as the IMU calibrations).
+
+A benchmark *setting* is one problem instance: ``(problem, dim, instance)`` plus any other
+problem configuration key that varies between the loaded jobs (e.g. ``rotate``). An optimiser
+is labelled by its registry name, plus the hyperparameters that vary between loaded jobs of
+that name, so a hyperparameter sweep is not mistaken for duplicate jobs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from metaopt.errors import MetaoptError
+
+RESULT_FILE = "result.json"
+
+COLUMNS = (
+    "setting",
+    "problem",
+    "dim",
+    "instance",
+    "optimizer",
+    "seed",
+    "budget",
+    "status",
+    "message",
+    "f",
+    "f_opt",
+    "error",
+    "n_evals",
+    "n_iterations",
+    "wall_time",
+    "eval_time",
+    "evals_per_s",
+    "stop_reason",
+    "path",
+    "mtime",
+    "history",
+)
+"""Columns of :attr:`Results.runs`; ``history`` holds one ``(n_evals,)`` float array per job
+(best-so-far error after each evaluation, ``inf`` before the first finite value; empty for
+failed jobs)."""
+
+# keys of config.problem / config.optimizer that never distinguish settings or variants
+_PROBLEM_ID_KEYS = ("name", "dim", "instance")
+_IGNORED_CONFIG_KEYS = ("name", "_target_")
+
+
+@dataclass
+class Results:
+    """The loaded jobs and what loading noticed.
+
+    Attributes
+    ----------
+    runs : DataFrame
+        One row per job (columns :data:`COLUMNS`), duplicates removed.
+    notes : list of str
+        Human-readable remarks: duplicates dropped, unreadable files skipped.
+    """
+
+    runs: pd.DataFrame
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> pd.DataFrame:
+        """Only the successful jobs."""
+        return self.runs[self.runs["status"] == "ok"]
+
+
+def find_result_files(dirs: Iterable[str | os.PathLike[str]]) -> list[Path]:
+    """Every ``result.json`` under the given directories (recursively), sorted.
+
+    Raises :class:`MetaoptError` when a directory does not exist or holds no result file.
+    """
+    files: list[Path] = []
+    for d in dirs:
+        p = Path(d)
+        if not p.is_dir():
+            raise MetaoptError(f"{str(p)!r} is not a directory; give the sweep or run directory that holds result.json")
+        found = sorted(p.rglob(RESULT_FILE))
+        if not found:
+            raise MetaoptError(f"no {RESULT_FILE} found under {str(p)!r}; is this a metaopt run or sweep directory?")
+        files.extend(found)
+    return sorted(set(files))
+
+
+def load_results(dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> Results:
+    """Load every ``result.json`` under ``dirs`` into a :class:`Results`.
+
+    Failed jobs are kept (``status == "failed"``, their ``message`` says why). When the same
+    job (optimiser label, setting, seed) appears more than once, the newest file (by
+    modification time) is kept and a note says which were dropped.
+    """
+    dir_list = [dirs] if isinstance(dirs, str | os.PathLike) else list(dirs)
+    notes: list[str] = []
+    records: list[dict[str, Any]] = []
+    for path in find_result_files(dir_list):
+        try:
+            raw = json.loads(path.read_text(encoding="utf-8"))
+            if not isinstance(raw, dict):
+                raise ValueError("top level is not a JSON object")
+        except (OSError, ValueError) as exc:
+            notes.append(f"skipped unreadable {path}: {exc}")
+            continue
+        records.append(_record(raw, path))
+    if not records:
+        raise MetaoptError(f"none of the {RESULT_FILE} files under {', '.join(map(str, dir_list))} could be read")
+    _label(records)
+    runs = pd.DataFrame.from_records(records, columns=[*COLUMNS, "_problem_cfg", "_optimizer_cfg"])
+    runs = runs.drop(columns=["_problem_cfg", "_optimizer_cfg"])
+    runs, dup_notes = _drop_duplicates(runs)
+    notes.extend(dup_notes)
+    runs = runs.sort_values(["setting", "optimizer", "seed"], na_position="last", kind="stable").reset_index(drop=True)
+    return Results(runs=runs, notes=notes)
+
+
+def _record(raw: Mapping[str, Any], path: Path) -> dict[str, Any]:
+    """One job's row (before labelling), tolerant of missing fields in failed jobs."""
+    config = raw.get("config") or {}
+    pcfg = dict(config.get("problem") or {}) if isinstance(config.get("problem"), Mapping) else {}
+    ocfg = dict(config.get("optimizer") or {}) if isinstance(config.get("optimizer"), Mapping) else {}
+    info = raw.get("problem_info") or {}
+    status = str(raw.get("status") or ("ok" if raw.get("f") is not None or raw.get("history") else "failed"))
+    f_opt = _float(raw.get("f_opt", info.get("f_opt")))
+    f = _float(raw.get("f"))
+    history = _history(raw, path)
+    if status != "ok":
+        history = np.empty(0)
+    err_hist = history - f_opt if f_opt is not None else history
+    if status == "ok" and f is None:
+        f = math.inf  # an ok run that never saw a finite value
+    error = None if f is None else (f - f_opt if f_opt is not None else f)
+    n_evals = _int(raw.get("n_evals"))
+    wall = _float(raw.get("wall_time"))
+    return {
+        "problem": str(pcfg.get("name") or raw.get("problem") or info.get("name") or "?"),
+        "dim": _int(info.get("dim", pcfg.get("dim"))) if info.get("dim", pcfg.get("dim")) is not None else None,
+        "instance": _int(pcfg.get("instance")),
+        "optimizer": str(ocfg.get("name") or raw.get("optimizer") or "?"),
+        "seed": _int(raw.get("seed", config.get("seed"))),
+        "budget": _int(raw.get("budget", config.get("budget"))),
+        "status": status,
+        "message": raw.get("message"),
+        "f": f,
+        "f_opt": f_opt,
+        "error": error,
+        "n_evals": n_evals,
+        "n_iterations": _int(raw.get("n_iterations")),
+        "wall_time": wall,
+        "eval_time": _float(raw.get("eval_time")),
+        "evals_per_s": n_evals / wall if n_evals and wall else None,
+        "stop_reason": raw.get("stop_reason"),
+        "path": str(path),
+        "mtime": path.stat().st_mtime,
+        "history": err_hist,
+        "_problem_cfg": {k: v for k, v in pcfg.items() if k not in _PROBLEM_ID_KEYS and k not in _IGNORED_CONFIG_KEYS},
+        "_optimizer_cfg": dict(
+            raw.get("optimizer_params") or {k: v for k, v in ocfg.items() if k not in _IGNORED_CONFIG_KEYS}
+        ),
+    }
+
+
+def _history(raw: Mapping[str, Any], path: Path) -> np.ndarray:
+    """Best-so-far values ``(n_evals,)`` from the JSON, else from ``history.csv`` beside it."""
+    hist = raw.get("history")
+    if hist is None:
+        csv = path.with_name("history.csv")
+        if not csv.is_file():
+            return np.empty(0)
+        return pd.read_csv(csv)["best_f"].to_numpy(dtype=float, na_value=np.inf)
+    return np.array([np.inf if v is None else float(v) for v in hist], dtype=float)
+
+
+def _label(records: list[dict[str, Any]]) -> None:
+    """Fill ``setting`` and the optimiser label, naming only the configuration keys that vary."""
+    for kind, cfg_key, name_key in (
+        ("problem", "_problem_cfg", "problem"),
+        ("optimizer", "_optimizer_cfg", "optimizer"),
+    ):
+        by_name: dict[str, list[dict[str, Any]]] = {}
+        for r in records:
+            by_name.setdefault(r[name_key], []).append(r)
+        for group in by_name.values():
+            varying = _varying_keys([r[cfg_key] for r in group if r["status"] == "ok"] or [r[cfg_key] for r in group])
+            for r in group:
+                extra = ",".join(f"{k}={_short(r[cfg_key].get(k))}" for k in varying)
+                if kind == "optimizer":
+                    r["optimizer"] = f"{r['optimizer']}({extra})" if extra else r["optimizer"]
+                else:
+                    parts = [r["problem"]]
+                    if r["dim"] is not None:
+                        parts.append(f"d{r['dim']}")
+                    if r["instance"] is not None:
+                        parts.append(f"i{r['instance']}")
+                    r["setting"] = "-".join(parts) + (f"({extra})" if extra else "")
+
+
+def _varying_keys(cfgs: list[dict[str, Any]]) -> list[str]:
+    keys = sorted({k for c in cfgs for k in c})
+    return [k for k in keys if len({json.dumps(c.get(k), sort_keys=True, default=str) for c in cfgs}) > 1]
+
+
+def _short(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _drop_duplicates(runs: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    key = ["optimizer", "setting", "seed"]
+    newest_first = runs.sort_values("mtime", ascending=False, kind="stable")
+    dup = newest_first.duplicated(subset=key, keep="first")
+    notes = []
+    if dup.any():
+        kept = newest_first[~dup].set_index(key)["path"]
+        for _, row in newest_first[dup].iterrows():
+            k = (row["optimizer"], row["setting"], row["seed"])
+            notes.append(
+                f"duplicate job {row['optimizer']} on {row['setting']} seed {row['seed']}: "
+                f"kept the newest {kept.loc[k]}, dropped {row['path']}"
+            )
+    return newest_first[~dup], notes
+
+
+def _float(v: Any) -> float | None:
+    try:
+        return None if v is None else float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def _int(v: Any) -> int | None:
+    try:
+        return None if v is None else int(v)
+    except (TypeError, ValueError):
+        return None
+
+
+__all__ = ["COLUMNS", "RESULT_FILE", "Results", "find_result_files", "load_results"]

@@ -1,0 +1,71 @@
+"""Command line: rebuild the benchmark report from sweep directories without re-running.
+
+    python -m metaopt.report DIR [DIR ...] [--out OUTDIR] [--latex] [--targets 1e2 1 1e-2 ...]
+
+Bad input (missing directory, no result.json) is one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from metaopt.errors import MetaoptError
+
+
+def _parser() -> argparse.ArgumentParser:
+    from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS
+
+    p = argparse.ArgumentParser(
+        prog="python -m metaopt.report",
+        description="Build tables, rankings, statistics and figures from the result.json files of metaopt runs.",
+    )
+    p.add_argument(
+        "dirs", nargs="+", metavar="DIR", help="run or sweep directories, searched recursively for result.json"
+    )
+    p.add_argument("--out", default=None, help="output directory (default: <first DIR>/report)")
+    p.add_argument("--latex", action="store_true", help="also write the main tables as LaTeX (.tex)")
+    p.add_argument(
+        "--targets",
+        nargs="+",
+        type=float,
+        default=list(DEFAULT_TARGETS),
+        metavar="DF",
+        help="target errors dF for success rates, ERT and the ECDF (default: 1e2 ... 1e-8)",
+    )
+    p.add_argument(
+        "--fractions",
+        nargs="+",
+        type=float,
+        default=list(DEFAULT_FRACTIONS),
+        metavar="P",
+        help="budget fractions of the fixed-budget tables (default: 0.01 0.1 1)",
+    )
+    p.add_argument("--alpha", type=float, default=0.05, help="significance level of the rank tests (default 0.05)")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        from metaopt.analysis.report import build_report
+
+        if any(not 0 < p <= 1 for p in args.fractions):
+            raise MetaoptError(f"--fractions must lie in (0, 1], got {args.fractions}")
+        if any(t < 0 for t in args.targets):
+            raise MetaoptError(f"--targets are errors f - f_opt and must be >= 0, got {args.targets}")
+        rep = build_report(
+            args.dirs, args.out, targets=args.targets, fractions=args.fractions, latex=args.latex, alpha=args.alpha
+        )
+    except MetaoptError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for note in rep.notes:
+        print(f"note: {note}", file=sys.stderr)
+    print(f"report written to {rep.markdown} ({len(rep.files)} files)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
