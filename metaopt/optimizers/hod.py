@@ -45,10 +45,11 @@ Rules of this implementation where neither source gives one:
 
 Defaults: ``popsize = 50`` (``CODO.m`` uses 7 x 7 = 49, which the lattice needs);
 ``strength = 0.1``, the value at which this project's reference transcription of
-``CODO.m`` was measured (docs/ALGORITHMS.md), and the best of 1e-4, 1e-3, 1e-2, 0.1 on
-shifted 10-D Rastrigin in the unit cube here (median error 31 at 6000 evaluations against
-44-48); on a smooth bowl a smaller S (1e-3) converges further, since near convergence
-``sigma_i -> S (n - 1)``.
+``CODO.m`` was measured (docs/ALGORITHMS.md), and the best of 1e-3, 0.03, 0.1, 0.3, 1 on
+20 randomly shifted 10-D Rastrigin instances (shift ~ U[-4, 4]^10) at 6000 evaluations in
+the unit cube: median best 41.1, 33.0, 32.2, 43.2, 47.9 (``topology="lattice"``,
+``popsize=49``: 22.5, close to the 22.7 of docs/ALGORITHMS.md). On a smooth bowl a
+smaller S (1e-3) converges further, since near convergence ``sigma_i -> S (n - 1)``.
 
 Topologies: ``"full"`` (the seed paper) lets every individual interact with all others.
 ``"lattice"`` is the authors' code: individuals sit on a ``sqrt(n) x sqrt(n)`` grid
@@ -246,7 +247,7 @@ class HOD(Optimizer):
             self.O[0] = self.x0
 
     def _ask(self) -> FloatArray:
-        return self.O
+        return self.O.copy()  # a caller that edits the array cannot corrupt the society
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
         rank = social_rank(f)  # SR_j

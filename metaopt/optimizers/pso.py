@@ -15,12 +15,18 @@ the defaults: ``w_max = 0.9``, ``w_min = 0.4``, ``c1 = c2 = 2``.
 Choices the paper does not make (each a hyperparameter or stated here):
 
 * **Velocity clamp** ``vmax`` (fraction of the box width per dimension; default 0.2).
-  The paper gives none (``vmax=None`` reproduces it); with ``c1 = c2 = 2`` an
-  unclamped swarm explodes (Eberhart and Shi 2000, "Comparing inertia weights and
-  constriction factors in PSO", CEC; measured here: pyswarms with the paper's settings
-  reaches a median of 50 on shifted 10-D Rastrigin at 6000 evaluations, 8 with a
-  0.2-width clamp). The clamp is applied componentwise after Eq. 17, before Eq. 18.
-* **Bound rule** ``bound`` (the paper gives none). ``"clip"`` (default): a coordinate
+  The paper gives none (``vmax=None`` reproduces it). Shi and Eberhart (1998) defined
+  the inertia-weight PSO with a Vmax; without one, ``w = 0.9`` with ``c1 + c2 = 4`` lies
+  outside the second-order stable region ``c1 + c2 < 24 (1 - w^2) / (7 - 5 w)`` (Poli
+  2009, IEEE TEC 13(4)), so the early swarm spreads out instead of searching. Measured:
+  pyswarms with the paper's settings reaches a median of 50 on shifted 10-D Rastrigin at
+  6000 evaluations, 8 with a 0.2-width clamp (docs/ALGORITHMS.md). This class on 20
+  randomly shifted 10-D Rastrigin instances (shift ~ U[-4, 4]^10), 6000 evaluations:
+  median best 10.2 with ``vmax=0.2`` (clip or reflect), 13.1 with ``vmax=0.1``, 18.5
+  with ``vmax=None`` and clip, 24.7 with ``vmax=None`` and reflect. The clamp is
+  applied componentwise after Eq. 17, before Eq. 18.
+* **Bound rule** ``bound`` (the paper gives none; default ``"clip"``, as good as
+  ``"reflect"`` with the clamp in the measurements above). ``"clip"``: a coordinate
   that leaves the box is set to the bound and that velocity component to zero, the
   "absorbing wall" of Robinson and Rahmat-Samii (2004, IEEE Trans. Antennas Propag.
   52(2)). ``"reflect"``: the coordinate is mirrored back into the box (folded as
@@ -190,7 +196,7 @@ class PSO(Optimizer):
         self.n_updates = 0  # velocity updates done so far; the "iteration" of Eq. 19
 
     def _ask(self) -> FloatArray:
-        return self.x
+        return self.x.copy()  # a caller that edits the array cannot corrupt the swarm
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
         self.lbest, self.lbest_f = update_personal_best(self.lbest, self.lbest_f, X, f)
