@@ -26,7 +26,7 @@ _NAME = re.compile(r"^[a-z][a-z0-9_]*$")
 # Imported when metaopt runs from a source tree that was never installed, so its
 # entry points do not exist; an installed copy loads the same modules through them.
 _BUILTIN_MODULES = {
-    "metaopt.optimizers": ("metaopt.optimizers",),
+    "metaopt.optimizers": ("metaopt.optimizers", "metaopt.baselines"),
     "metaopt.problems": ("problems",),
 }
 
@@ -119,8 +119,8 @@ class Registry(Generic[T]):
                 continue
             if inspect.isclass(obj) and obj not in self._items.values():
                 self.add(ep.name, obj)
-        if not any(ep.value in _BUILTIN_MODULES[self.group] for ep in eps):
-            for module in _BUILTIN_MODULES[self.group]:
+        for module in _BUILTIN_MODULES[self.group]:
+            if module not in seen:
                 importlib.import_module(module)
 
 
