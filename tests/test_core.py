@@ -219,7 +219,7 @@ def test_unknown_name_lists_choices_and_closest_match():
 
 
 def test_unknown_parameter_names_the_valid_ones():
-    with pytest.raises(MetaoptError, match="has no parameter 'popsze'.*popsize"):
+    with pytest.raises(MetaoptError, match=r"has no parameter 'popsze'.*popsize"):
         metaopt.get_optimizer("random_search", popsze=3)
 
 
