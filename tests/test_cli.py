@@ -1,0 +1,185 @@
+"""The command line, run as a user runs it: ``python -m metaopt`` in a subprocess."""
+
+import json
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+
+from conftest import run_cli
+from metaopt import FunctionProblem, Problem, register_problem
+from metaopt.cli import config_dir, register_generated_configs
+from metaopt.job import run_job_guarded
+
+
+def test_single_run_prints_summary_and_writes_result_and_history(tmp_path):
+    out = tmp_path / "run"
+    p = run_cli(
+        "problem=sphere", "optimizer=hod", "budget=777", "seed=3", "problem.dim=4", f"hydra.run.dir={out}", cwd=tmp_path
+    )
+    assert p.returncode == 0, p.stderr
+    for fragment in (
+        "problem    sphere (dim 4)",
+        "optimizer  hod",
+        "seed       3",
+        "best f",
+        "error",
+        "evals      777",
+    ):
+        assert fragment in p.stdout
+    record = json.loads((out / "result.json").read_text())
+    assert record["status"] == "ok" and record["n_evals"] == 777 and record["seed"] == 3
+    assert record["config"]["problem"] == {
+        "name": "sphere",
+        "dim": 4,
+        "instance": 1,
+        "shift": True,
+        "rotate": False,
+        "lower": None,
+        "upper": None,
+    }
+    assert record["budget"] == 777 and record["problem_info"]["dim"] == 4
+    history = np.loadtxt(out / "history.csv", delimiter=",", skiprows=1)
+    assert history.shape == (777, 2) and history[-1, 1] == pytest.approx(record["f"])
+    assert "Traceback" not in p.stderr and "eval/s" not in p.stderr  # no progress bar off a terminal
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["problem=rastrign"], "unknown problem 'rastrign'. Did you mean rastrigin?"),
+        (["optimizer=hdo"], "unknown optimizer 'hdo'. Did you mean hod?"),
+        (["optimizer.popsze=3"], "optimizer 'pso' has no parameter 'popsze'. Did you mean popsize?"),
+        (["problem=sphere", "problem.dimm=3"], "Did you mean dim?"),
+        (["seeed=3"], "unknown setting 'seeed'. Did you mean seed?"),
+        (["budget=-5"], "budget must be a positive integer"),
+        (["problem.dim=0"], "dim must be an integer >= 1"),
+        (["seed=abc"], "seed must be a non-negative integer"),
+    ],
+)
+def test_bad_input_is_one_clear_line_and_writes_nothing(tmp_path, args, message):
+    out = tmp_path / "run"
+    p = run_cli(*args, f"hydra.run.dir={out}", cwd=tmp_path)
+    assert p.returncode == 2
+    assert message in p.stderr and "Traceback" not in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert not out.exists()
+
+
+def test_list_shows_problems_and_optimizers(tmp_path):
+    p = run_cli("list", cwd=tmp_path)
+    assert p.returncode == 0
+    assert "pso" in p.stdout and "hod" in p.stdout and "rastrigin" in p.stdout
+
+
+def test_multirun_sweep_writes_every_job_and_resumes(tmp_path):
+    sweep = tmp_path / "sweep"
+    args = [
+        "-m",
+        "optimizer=pso,random_search",
+        "problem=sphere",
+        "seed=0,1",
+        "budget=300",
+        "problem.dim=3",
+        f"hydra.sweep.dir={sweep}",
+    ]
+    p = run_cli(*args, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    results = sorted(sweep.glob("*/result.json"))
+    assert len(results) == 4
+    records = [json.loads(r.read_text()) for r in results]
+    assert {(r["optimizer"], r["seed"]) for r in records} == {
+        ("pso", 0),
+        ("pso", 1),
+        ("random_search", 0),
+        ("random_search", 1),
+    }
+    assert all(r["status"] == "ok" and r["n_evals"] == 300 for r in records)
+    # delete one job: a re-run does exactly that one and skips the rest
+    (results[0]).unlink()
+    p = run_cli(*args, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.count("skipped:") == 3 and p.stdout.count("done:") == 1
+    assert len(list(sweep.glob("*/result.json"))) == 4
+
+
+def test_failed_job_in_a_sweep_is_recorded_and_the_sweep_goes_on(tmp_path):
+    sweep = tmp_path / "sweep"
+    p = run_cli("-m", "problem=sphere", "problem.dim=0,2", "budget=100", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    records = {r.parent.name: json.loads(r.read_text()) for r in sweep.glob("*/result.json")}
+    statuses = sorted(r["status"] for r in records.values())
+    assert statuses == ["failed", "ok"]
+    failed = next(r for r in records.values() if r["status"] == "failed")
+    assert "dim must be an integer >= 1" in failed["message"]
+
+
+# -- job isolation, in-process (the forked child inherits this process's registry) --------------
+@register_problem("test_sleepy")
+class Sleepy(Problem):
+    def __init__(self, seconds: float = 30.0) -> None:
+        super().__init__([0.0], [1.0])
+        self.seconds = seconds
+
+    def _evaluate(self, X):
+        import time
+
+        time.sleep(self.seconds)
+        return X[:, 0]
+
+
+@register_problem("test_crashy")
+class Crashy(Problem):
+    def __init__(self) -> None:
+        super().__init__([0.0], [1.0])
+
+    def _evaluate(self, X):
+        raise ZeroDivisionError("boom")
+
+
+def _config(problem, **kw):
+    return {
+        "problem": {"name": problem},
+        "optimizer": {"name": "random_search", "popsize": 5},
+        "seed": 0,
+        "budget": 10,
+        "progress": False,
+        **kw,
+    }
+
+
+def test_a_hanging_job_is_cut_by_the_timeout(tmp_path):
+    record = run_job_guarded(_config("test_sleepy", job_timeout=1.0), tmp_path, raise_user_errors=False)
+    assert record["status"] == "failed" and "timed out after 1 s" in record["message"]
+    assert json.loads((tmp_path / "result.json").read_text())["status"] == "failed"
+
+
+@pytest.mark.parametrize("timeout", [None, 30.0])
+def test_a_crashing_job_is_recorded_with_its_error(tmp_path, timeout):
+    record = run_job_guarded(_config("test_crashy", job_timeout=timeout), tmp_path, raise_user_errors=False)
+    assert record["status"] == "failed" and "ZeroDivisionError: boom" in record["message"]
+    assert "Traceback" in (record["traceback"] or "")
+
+
+def test_isolated_job_gives_the_same_result_as_in_process(tmp_path):
+    a = run_job_guarded(_config("sphere", job_timeout=30.0), tmp_path / "a", raise_user_errors=True)
+    b = run_job_guarded(_config("sphere"), tmp_path / "b", raise_user_errors=True)
+    assert a["f"] == b["f"] and a["history"] == b["history"]
+
+
+# -- plugins without YAML get a generated config -------------------------------------------------
+@register_problem("test_noyaml")
+class NoYaml(FunctionProblem):
+    """A plugin problem with no YAML file."""
+
+    def __init__(self, dim: int = 2, offset: float = 0.5) -> None:
+        super().__init__(lambda X: np.sum((X - offset) ** 2, axis=1), np.zeros(dim), np.ones(dim))
+
+
+def test_plugin_without_yaml_is_composable_with_its_defaults():
+    register_generated_configs()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        cfg = compose("config", overrides=["problem=test_noyaml", "problem.offset=0.25"])
+    assert dict(cfg.problem) == {"name": "test_noyaml", "dim": 2, "offset": 0.25}
