@@ -123,6 +123,8 @@ def load_results(dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
     _label(records)
     runs = pd.DataFrame.from_records(records, columns=[*COLUMNS, "_problem_cfg", "_optimizer_cfg"])
     runs = runs.drop(columns=["_problem_cfg", "_optimizer_cfg"])
+    for c in ("dim", "instance", "seed", "budget", "n_evals", "n_iterations"):
+        runs[c] = runs[c].astype("Int64")
     runs, dup_notes = _drop_duplicates(runs)
     notes.extend(dup_notes)
     runs = runs.sort_values(["setting", "optimizer", "seed"], na_position="last", kind="stable").reset_index(drop=True)
@@ -186,8 +188,25 @@ def _history(raw: Mapping[str, Any], path: Path) -> np.ndarray:
     return np.array([np.inf if v is None else float(v) for v in hist], dtype=float)
 
 
+def _fill_dims(records: list[dict[str, Any]]) -> None:
+    """Failed jobs carry no ``problem_info``: take the dimension from ok jobs of the same configuration."""
+    known: dict[str, set[int]] = {}
+    for r in records:
+        if r["dim"] is not None:
+            known.setdefault(_problem_key(r), set()).add(r["dim"])
+    for r in records:
+        dims = known.get(_problem_key(r), set())
+        if r["dim"] is None and len(dims) == 1:
+            r["dim"] = next(iter(dims))
+
+
+def _problem_key(r: dict[str, Any]) -> str:
+    return json.dumps([r["problem"], r["instance"], r["_problem_cfg"]], sort_keys=True, default=str)
+
+
 def _label(records: list[dict[str, Any]]) -> None:
     """Fill ``setting`` and the optimiser label, naming only the configuration keys that vary."""
+    _fill_dims(records)
     for kind, cfg_key, name_key in (
         ("problem", "_problem_cfg", "problem"),
         ("optimizer", "_optimizer_cfg", "optimizer"),

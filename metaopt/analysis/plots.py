@@ -80,8 +80,8 @@ def runtime_ecdf(runs: pd.DataFrame, targets: Sequence[float]) -> Figure:
     """
     fig, ax = _figure(7.0, 4.5)
     tg = np.asarray(targets, dtype=float)
-    budget = int(pd.to_numeric(runs["budget"], errors="coerce").max()) if runs["budget"].notna().any() else 1
-    grid = log_grid(max(budget, int(pd.to_numeric(runs["n_evals"], errors="coerce").max(skipna=True) or 1)), 300)
+    longest = pd.concat([runs["budget"], runs["n_evals"]]).astype("Float64").max()
+    grid = log_grid(int(longest) if pd.notna(longest) else 1, 300)
     for opt, g in runs.groupby("optimizer", sort=True):
         rt = np.stack([metrics.runtimes(h, tg) for h in g["history"]])
         ax.step(grid, metrics.ecdf_of_runtimes(rt, grid), where="post", label=f"{opt} ({len(g)} runs)")

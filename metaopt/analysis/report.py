@@ -189,6 +189,19 @@ def _target_label(t: float) -> str:
     return e if float(e) == t else f"{t:g}"
 
 
+def _win_cells(rate: pd.DataFrame, decided: pd.DataFrame) -> pd.DataFrame:
+    """Cells ``67% (2/3)``: win rate, wins / settings decided; ``tied`` when none was decided."""
+    r, d = rate.to_numpy(dtype=float), decided.to_numpy(dtype=int)
+    cells = [
+        [
+            "" if i == j else "tied" if np.isnan(r[i, j]) else f"{r[i, j]:.0%} ({round(r[i, j] * d[i, j])}/{d[i, j]})"
+            for j in range(len(r))
+        ]
+        for i in range(len(r))
+    ]
+    return pd.DataFrame(cells, index=rate.index.rename("optimizer"), columns=rate.columns)
+
+
 def _ordinal(i: int) -> str:
     return {1: "1st", 2: "2nd", 3: "3rd"}.get(i, f"{i}th")
 
@@ -274,7 +287,7 @@ def _markdown(
     if heat:
         L.append("Row optimiser against column optimiser: settings where its mean error is lower / settings decided.")
         L.append("")
-        L.append(markdown_table(rate.rename_axis("optimizer"), index=True))
+        L.append(markdown_table(_win_cells(rate, decided), index=True))
         L += [f"![Win-rate matrix]({heat})", ""]
     else:
         L += ["Skipped: a win-rate matrix needs at least 2 optimisers.", ""]
