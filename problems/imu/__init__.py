@@ -1,0 +1,16 @@
+"""IMU calibration: recordings, static-interval detection, synthetic data (and the problems built on them)."""
+
+from problems.imu.data import ImuRecording, load_recording
+from problems.imu.static import StaticIntervals, detect_static, detect_static_sweep
+from problems.imu.synthetic import ImuTruth, default_truth, make_synthetic
+
+__all__ = [
+    "ImuRecording",
+    "ImuTruth",
+    "StaticIntervals",
+    "default_truth",
+    "detect_static",
+    "detect_static_sweep",
+    "load_recording",
+    "make_synthetic",
+]
