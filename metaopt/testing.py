@@ -1,4 +1,4 @@
-"""Conformance checks that every optimiser must pass, shipped for plugin authors.
+"""Conformance checks that every optimiser and every problem must pass, shipped for plugin authors.
 
 Each check takes an optimiser *instance* (un-set-up) and raises ``AssertionError`` with
 a readable message when the rule is broken. Run them all in a plugin's own tests::
@@ -10,7 +10,8 @@ a readable message when the rule is broken. Run them all in a plugin's own tests
     def test_conformance(check):
         check(MyOptimizer())
 
-The same list runs over every registered optimiser in this project's test suite.
+The same lists (``OPTIMIZER_CHECKS``, ``PROBLEM_CHECKS``) run over every registered
+optimiser and problem in this project's test suite.
 """
 
 from __future__ import annotations
@@ -169,3 +170,76 @@ def check_optimizer(opt: Optimizer) -> None:
     """Run every conformance check on ``opt``."""
     for check in OPTIMIZER_CHECKS:
         check(opt)
+
+
+# -- problems ------------------------------------------------------------------------------------
+def _sample(problem: Problem, n: int = 16, seed: int = 0) -> FloatArray:
+    return make_rng(seed).uniform(problem.lower, problem.upper, size=(n, problem.dim))
+
+
+def check_problem_shapes(problem: Problem) -> None:
+    """``evaluate`` maps ``(n, d)`` to ``(n,)`` floats and one point ``(d,)`` to ``(1,)``."""
+    X = _sample(problem)
+    f = problem.evaluate(X)
+    assert f.shape == (len(X),) and f.dtype == float, f"evaluate returned {f.shape} {f.dtype}"
+    assert problem.evaluate(X[0]).shape == (1,)
+    assert np.all(~np.isnan(f)), "NaN inside the box"
+
+
+def check_problem_vectorised_equals_pointwise(problem: Problem) -> None:
+    """A batch gives the same values as the same points one at a time, and twice the same."""
+    X = _sample(problem, n=6, seed=1)
+    batch = problem.evaluate(X)
+    single = np.array([problem.evaluate(x)[0] for x in X])
+    np.testing.assert_allclose(batch, single, rtol=1e-9, atol=1e-12, err_msg="batch != point by point")
+    np.testing.assert_array_equal(batch, problem.evaluate(X), err_msg="evaluation is not deterministic")
+
+
+def check_problem_metadata(problem: Problem) -> None:
+    """Bounds, names and the known optimum are consistent with the dimension."""
+    assert problem.lower.shape == problem.upper.shape == (problem.dim,)
+    assert np.all(problem.lower < problem.upper)
+    if problem.param_names is not None:
+        assert len(problem.param_names) == problem.dim
+    info = problem.info()
+    assert info["dim"] == problem.dim and isinstance(info["description"], str)
+
+
+def check_problem_known_optimum(problem: Problem) -> None:
+    """``x_opt`` lies in the box, ``f(x_opt) == f_opt`` and no sampled point beats it."""
+    if problem.x_opt is None or problem.f_opt is None:
+        return
+    x, f_opt = problem.x_opt, problem.f_opt
+    assert np.all(x >= problem.lower) and np.all(x <= problem.upper), "x_opt outside the bounds"
+    tol = 1e-9 * max(1.0, abs(f_opt))
+    assert abs(problem.evaluate(x)[0] - f_opt) <= tol, f"f(x_opt) = {problem.evaluate(x)[0]!r} != f_opt {f_opt!r}"
+    assert np.all(problem.evaluate(_sample(problem, n=256, seed=2)) >= f_opt - tol), "a random point beats f_opt"
+
+
+def check_problem_residuals(problem: Problem) -> None:
+    """With a residual form, the objective is a fixed multiple of the sum of squares."""
+    if not problem.has_residuals:
+        return
+    X = _sample(problem, n=8, seed=3)
+    f, R = problem.evaluate_residuals(X)
+    assert R.ndim == 2 and R.shape[0] == len(X)
+    ss = np.sum(R**2, axis=1)
+    ratio = f / np.where(ss > 0, ss, np.nan)
+    ratio = ratio[np.isfinite(ratio)]
+    if ratio.size:
+        np.testing.assert_allclose(ratio, ratio[0], rtol=1e-8, err_msg="f is not proportional to sum(r**2)")
+
+
+PROBLEM_CHECKS: tuple[Callable[[Problem], None], ...] = (
+    check_problem_shapes,
+    check_problem_vectorised_equals_pointwise,
+    check_problem_metadata,
+    check_problem_known_optimum,
+    check_problem_residuals,
+)
+
+
+def check_problem(problem: Problem) -> None:
+    """Run every problem conformance check on ``problem``."""
+    for check in PROBLEM_CHECKS:
+        check(problem)

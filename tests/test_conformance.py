@@ -1,16 +1,33 @@
-"""Every registered optimiser passes the conformance suite shipped in metaopt.testing."""
+"""Every registered optimiser and problem passes the conformance suite shipped in metaopt.testing."""
 
 import numpy as np
 import pytest
 
 import metaopt
-from metaopt.testing import OPTIMIZER_CHECKS, RecordingProblem
+from metaopt.testing import OPTIMIZER_CHECKS, PROBLEM_CHECKS, RecordingProblem
+
+# other test modules register throw-away plugins named test_*; they are not part of the product
+OPTIMIZERS = [n for n in metaopt.list_optimizers() if not n.startswith("test_")]
+PROBLEMS = [n for n in metaopt.list_problems() if not n.startswith("test_")]
 
 
 @pytest.mark.parametrize("check", OPTIMIZER_CHECKS, ids=lambda c: c.__name__)
-@pytest.mark.parametrize("name", metaopt.list_optimizers())
+@pytest.mark.parametrize("name", OPTIMIZERS)
 def test_registered_optimizer_conforms(name, check):
     check(metaopt.get_optimizer(name))
+
+
+@pytest.fixture(scope="module")
+def problem_instances():
+    return {}
+
+
+@pytest.mark.parametrize("check", PROBLEM_CHECKS, ids=lambda c: c.__name__)
+@pytest.mark.parametrize("name", PROBLEMS)
+def test_registered_problem_conforms(name, check, problem_instances):
+    if name not in problem_instances:  # build each problem once (the IMU ones generate data)
+        problem_instances[name] = metaopt.get_problem(name)
+    check(problem_instances[name])
 
 
 def test_suite_catches_an_optimizer_that_breaks_the_rules():
@@ -38,6 +55,23 @@ def test_suite_catches_an_optimizer_that_breaks_the_rules():
         except AssertionError:
             failed.append(check.__name__)
     assert {"check_points_inside_bounds", "check_same_seed_same_result", "check_global_rng_untouched"} <= set(failed)
+
+
+def test_problem_suite_catches_a_wrong_optimum_and_a_loop_bug():
+    calls = []
+
+    def f(X):
+        calls.append(len(X))
+        return np.sum(X**2, axis=1) + (len(calls) % 2) * 1e-3  # value depends on call order
+
+    wrong = metaopt.FunctionProblem(f, [-1, -1], [1, 1], x_opt=[0.5, 0.5], f_opt=0.0)
+    failed = []
+    for check in PROBLEM_CHECKS:
+        try:
+            check(wrong)
+        except AssertionError:
+            failed.append(check.__name__)
+    assert {"check_problem_vectorised_equals_pointwise", "check_problem_known_optimum"} <= set(failed)
 
 
 def test_recording_problem_counts_each_point_once():
