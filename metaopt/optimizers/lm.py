@@ -1,0 +1,145 @@
+"""Levenberg-Marquardt least squares on a problem's residuals, with restarts.
+
+Levenberg (1944), Marquardt (1963, SIAM J. Appl. Math. 11(2)); through
+``scipy.optimize.least_squares``. The problem must expose residuals ``r(x)`` (its
+objective is ``sum r^2``); the run loop then tells residual rows and this optimiser,
+a :class:`~metaopt.library_loop.LibraryLoopOptimizer`, hands them to scipy.
+
+Choices made here (each a hyperparameter):
+
+* ``method="trf"`` (default): scipy's trust-region reflective solver, a bounded
+  Levenberg-Marquardt-type method (Branch, Coleman, Li 1999), with the search box as
+  its bounds, so every asked point is feasible. ``method="lm"``: MINPACK's unbounded
+  Levenberg-Marquardt (More 1978); it cannot take bounds, so its points are clipped to
+  the box before evaluation (the residual is then flat outside the box).
+* The Jacobian is a forward-difference stencil asked as **one batch** of ``d`` points
+  (vectorised evaluation): with the residual of the current point already known, one
+  iteration costs two asks (the trial point, then its stencil). The step for
+  coordinate ``j`` is ``diff_step * max(1, |x_j|)``, taken backwards where the forward
+  point would leave the box.
+* Start: ``x0`` when the run gives one, else the centre of the box. After a start
+  converges, a new start is drawn uniformly in the box (from the run's generator) until
+  the budget ends (``restarts=True``); the run loop keeps the best-so-far, so the books
+  count every evaluation of every start. With ``restarts=False`` the optimiser stops
+  after the first convergence (``stop() == "library finished"``), as a polish does.
+* Non-finite residuals are replaced by ``1e100`` so the solver backs off instead of failing.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from metaopt.errors import MetaoptError
+from metaopt.library_loop import LibraryLoopOptimizer
+from metaopt.registry import register_optimizer
+from metaopt.space import FloatArray
+
+_HUGE = 1e100
+
+
+def forward_stencil(x: FloatArray, lower: FloatArray, upper: FloatArray, diff_step: float) -> FloatArray:
+    """Signed steps ``h`` (d,) for forward differences at ``x``; backward where ``x + h`` leaves the box."""
+    h = diff_step * np.maximum(1.0, np.abs(x))
+    return np.where(x + h > upper, -h, h)
+
+
+@register_optimizer("lm")
+class LevenbergMarquardt(LibraryLoopOptimizer):
+    """Levenberg-Marquardt (scipy ``least_squares``) on residuals, batched Jacobian, random restarts.
+
+    Parameters
+    ----------
+    method : str
+        ``"trf"`` (default, bounded) or ``"lm"`` (MINPACK, points clipped to the box).
+    ftol, xtol, gtol : float
+        scipy's stopping tolerances for one start (default 1e-10 each).
+    max_nfev : int or None
+        Residual evaluations (not counting Jacobians) allowed per start; None: scipy's default.
+    diff_step : float
+        Relative forward-difference step (default 1e-7, in the optimiser's coordinates,
+        which are the unit cube under the default run loop).
+    restarts : bool
+        Restart from uniform random points after convergence until the budget ends (default True).
+    """
+
+    wants_residuals = True
+
+    def __init__(
+        self,
+        method: str = "trf",
+        ftol: float = 1e-10,
+        xtol: float = 1e-10,
+        gtol: float = 1e-10,
+        max_nfev: int | None = None,
+        diff_step: float = 1e-7,
+        restarts: bool = True,
+    ) -> None:
+        self.method = method
+        self.ftol = ftol
+        self.xtol = xtol
+        self.gtol = gtol
+        self.max_nfev = max_nfev
+        self.diff_step = diff_step
+        self.restarts = restarts
+
+    def _setup(self) -> None:
+        if self.method not in ("trf", "lm"):
+            raise MetaoptError(f"lm: method={self.method!r} is not valid; choose 'trf' (bounded) or 'lm' (clipped)")
+        if not (self.diff_step > 0):
+            raise MetaoptError(f"lm: diff_step must be positive, got {self.diff_step!r}")
+        if self.max_nfev is not None and self.max_nfev < 1:
+            raise MetaoptError(f"lm: max_nfev must be a positive integer or null, got {self.max_nfev!r}")
+        self.n_starts = 0
+        super()._setup()
+
+    def _run_library(self, evaluate: Callable[[FloatArray], FloatArray]) -> None:
+        lo, hi = self.lower, self.upper
+        cache: dict[str, Any] = {"x": None, "r": None}
+
+        def residuals_of(X: FloatArray) -> FloatArray:
+            R = np.asarray(evaluate(np.clip(X, lo, hi)), dtype=float).reshape(X.shape[0], -1)
+            return np.where(np.isfinite(R), R, _HUGE)
+
+        def fun(x: FloatArray) -> FloatArray:
+            r = residuals_of(x[None, :])[0]
+            cache["x"], cache["r"] = x.copy(), r
+            return r
+
+        def jac(x: FloatArray, *_: Any) -> FloatArray:
+            h = forward_stencil(np.clip(x, lo, hi), lo, hi, self.diff_step)
+            stencil = np.clip(x, lo, hi)[None, :] + np.diag(h)
+            if cache["x"] is not None and np.array_equal(cache["x"], x):
+                r0, Rs = cache["r"], residuals_of(stencil)
+            else:  # the current point was not just evaluated: ask it with the stencil
+                R = residuals_of(np.vstack([x[None, :], stencil]))
+                r0, Rs = R[0], R[1:]
+            return np.asarray((Rs - r0[None, :]).T / h[None, :])
+
+        x = self.x0.copy() if self.x0 is not None else 0.5 * (lo + hi)
+        while True:
+            self.n_starts += 1
+            kwargs: dict[str, Any] = {
+                "jac": jac,
+                "method": self.method,
+                "ftol": self.ftol,
+                "xtol": self.xtol,
+                "gtol": self.gtol,
+                "max_nfev": self.max_nfev,
+            }
+            if self.method == "trf":
+                kwargs["bounds"] = (lo, hi)
+                x = np.clip(x, lo, hi)
+            try:
+                least_squares(fun, x, **kwargs)
+            except ValueError:  # e.g. residuals that are all non-finite at this start
+                pass
+            if not self.restarts or self.budget is None:
+                return
+            x = self.rng.uniform(lo, hi)
+
+
+__all__ = ["LevenbergMarquardt", "forward_stencil"]

@@ -1,0 +1,66 @@
+"""Local polish: continue a metaheuristic's result with a local solver from its best point.
+
+A metaheuristic finds the basin; a local least-squares solver reaches the floor of it in
+a few dozen evaluations (docs/IMU.md section 5). :func:`polish` runs the solver from
+``result.x`` and joins the two runs into one :class:`~metaopt.result.Result` whose books
+read as one run: the history is the metaheuristic's followed by the polish's (best-so-far
+continued across the join), evaluations, iterations and times are summed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from metaopt.errors import MetaoptError
+from metaopt.minimize import minimize, named_params
+from metaopt.optimizer import Optimizer
+from metaopt.problem import Problem
+from metaopt.registry import get_optimizer
+from metaopt.result import Result
+
+
+def polish(problem: Problem, result: Result, *, method: str = "lm", budget: int = 2000, seed: int = 0) -> Result:
+    """Run the local solver ``method`` from ``result.x`` for at most ``budget`` evaluations.
+
+    ``method="lm"`` (default) is Levenberg-Marquardt without restarts (it stops when it
+    converges) and needs a problem with residuals; any other registered optimiser name is
+    run with its default hyperparameters from ``x0 = result.x``.
+
+    Returns a Result with: ``x, f`` the better of the two runs; ``history`` both histories
+    joined (best-so-far continued); ``n_evals``, ``n_iterations``, ``wall_time``,
+    ``eval_time`` and ``budget`` summed; ``stop_reason`` the polish's; ``optimizer``
+    ``"<metaheuristic>+<method>"``.
+    """
+    if method == "lm":
+        if not problem.has_residuals:
+            raise MetaoptError(
+                f"polish=lm needs a least-squares problem, but {problem.name or type(problem).__name__!r} has no "
+                "residual form; choose a squared or moments cost, or another polish method"
+            )
+        opt: Optimizer = get_optimizer("lm", restarts=False)
+    else:
+        opt = get_optimizer(method)
+    local = minimize(problem, opt, budget=budget, seed=seed, x0=np.asarray(result.x, dtype=float))
+    before = float(result.history[-1]) if result.history.size else np.inf
+    history = np.concatenate([result.history, np.minimum(local.history, before)])
+    better = local.f < result.f
+    x = local.x if better else np.asarray(result.x, dtype=float)
+    return Result(
+        x=x,
+        f=float(local.f if better else result.f),
+        params=named_params(problem, x),
+        n_evals=result.n_evals + local.n_evals,
+        n_iterations=result.n_iterations + local.n_iterations,
+        wall_time=result.wall_time + local.wall_time,
+        eval_time=result.eval_time + local.eval_time,
+        stop_reason=local.stop_reason,
+        history=history,
+        problem=result.problem,
+        optimizer=f"{result.optimizer}+{method}",
+        seed=result.seed,
+        budget=(result.budget or result.n_evals) + budget,
+        f_opt=result.f_opt,
+    )
+
+
+__all__ = ["polish"]

@@ -1,0 +1,86 @@
+"""Data moments that make the squared norm cost O(1) per evaluation in the number of samples.
+
+The squared residual cost of Tedaldi et al. (ICRA 2014) for a candidate ``(K, b)``::
+
+    C = (1/N) sum_i (||K (y_i - b)||^2 - G^2)^2
+
+is a polynomial in the parameters whose coefficients are moments of the data up to fourth
+order. With the data centred (``z = y - c``, ``d = b - c``, ``Q = K^T K``) the per-sample
+residual is linear in a 10-vector of features of the sample::
+
+    p(z) = theta . f(z),   f(z) = [z_x^2, z_y^2, z_z^2, z_x z_y, z_x z_z, z_y z_z, z_x, z_y, z_z, 1]
+    theta = [Q_xx, Q_yy, Q_zz, 2 Q_xy, 2 Q_xz, 2 Q_yz, -2 Q d, d^T Q d - G^2]
+
+so ``C = theta^T (F^T F / N) theta``. Instead of the 10x10 moment matrix ``F^T F / N`` we
+keep its triangular factor ``R`` from a QR decomposition of ``F / sqrt(N)`` (``R^T R``
+equals the moment matrix but is formed without squaring the conditioning), and
+``C = ||R theta||^2``. The 10 numbers ``R theta`` are themselves a residual vector with
+the same sum of squares, which least-squares solvers can use: computed once per data set,
+each evaluation costs a few hundred flops whatever ``N`` is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from metaopt.space import FloatArray
+from problems.imu.model import SYM_INDEX, gram
+
+
+def features(Z: FloatArray) -> FloatArray:
+    """The 10 features ``f(z)`` (N, 10) of centred samples ``Z`` (N, 3)."""
+    Z = np.asarray(Z, dtype=float)
+    quad = np.stack([Z[:, i] * Z[:, j] for i, j in SYM_INDEX], axis=1)
+    return np.concatenate([quad, Z, np.ones((Z.shape[0], 1))], axis=1)
+
+
+def coefficients(K: FloatArray, b: FloatArray, center: FloatArray, gravity: float) -> FloatArray:
+    """``theta`` (n, 10) of candidates ``K`` (n, 3, 3), ``b`` (n, 3) for data centred on ``center``."""
+    Q = gram(K)
+    d = np.asarray(b, dtype=float) - np.asarray(center, dtype=float)
+    sym = np.stack([Q[:, i, j] * (1.0 if i == j else 2.0) for i, j in SYM_INDEX], axis=1)
+    lin = -2.0 * np.einsum("nij,nj->ni", Q, d)
+    const = np.einsum("ni,nij,nj->n", d, Q, d) - float(gravity) ** 2
+    return np.concatenate([sym, lin, const[:, None]], axis=1)
+
+
+@dataclass(frozen=True)
+class NormMoments:
+    """Moments of one data set for the squared norm cost.
+
+    Attributes
+    ----------
+    center : (3,) array
+        The sample mean the data were centred on (raw units).
+    R : (10, 10) array
+        Upper-triangular factor with ``R^T R = F^T F / N`` (``F`` the features, N samples).
+    n_samples : int
+        ``N``.
+    """
+
+    center: FloatArray
+    R: FloatArray
+    n_samples: int
+
+    @classmethod
+    def from_samples(cls, Y: FloatArray) -> NormMoments:
+        """Moments of samples ``Y`` (N, 3), in raw units. One O(N) pass and a QR of (N, 10)."""
+        Y = np.asarray(Y, dtype=float)
+        c = Y.mean(axis=0)
+        F = features(Y - c) / np.sqrt(Y.shape[0])
+        R = np.linalg.qr(F, mode="r")
+        return cls(center=c, R=np.asarray(R), n_samples=int(Y.shape[0]))
+
+    def residuals(self, K: FloatArray, b: FloatArray, gravity: float) -> FloatArray:
+        """``R theta`` (n, 10); their sum of squares is the mean squared norm residual."""
+        return coefficients(K, b, self.center, gravity) @ self.R.T
+
+    def cost(self, K: FloatArray, b: FloatArray, gravity: float) -> FloatArray:
+        """``(1/N) sum_i (||K (y_i - b)||^2 - G^2)^2`` (n,) in (calibrated unit)^4."""
+        r = self.residuals(K, b, gravity)
+        return np.einsum("ni,ni->n", r, r)
+
+
+__all__ = ["NormMoments", "coefficients", "features"]
