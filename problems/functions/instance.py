@@ -34,7 +34,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.stats import special_ortho_group
 
 from metaopt.errors import MetaoptError
 from metaopt.problem import Problem
@@ -112,6 +111,8 @@ class BenchmarkFunction(Problem):
         self.rotation: FloatArray | None = None
         if self.rotate:
             rng = np.random.Generator(np.random.PCG64(rotation_seq))
+            from scipy.stats import special_ortho_group  # scipy.stats takes ~1 s to import: only when rotating
+
             self.rotation = np.asarray(special_ortho_group.rvs(dim, random_state=rng), dtype=float).reshape(dim, dim)
         f_opt = float(self._textbook(self._z_opt[None, :])[0])
         super().__init__(lo, hi, x_opt=x_opt, f_opt=f_opt)
