@@ -110,6 +110,22 @@ def test_csv_explicit_mapping_semicolons_and_euroc_header(tmp_path, synth):
     np.testing.assert_allclose(out.gyro, gyro_si, rtol=1e-8, atol=1e-12)
 
 
+def test_csv_two_files_with_bare_xyz(tmp_path, synth):
+    rec, _ = synth
+    a, g = tmp_path / "acc.csv", tmp_path / "gyro.csv"
+    pd.DataFrame({"time": rec.t, "x": rec.acc[:, 0], "y": rec.acc[:, 1], "z": rec.acc[:, 2]}).to_csv(a, index=False)
+    pd.DataFrame({"time": rec.t, "x": rec.gyro[:, 0], "y": rec.gyro[:, 1], "z": rec.gyro[:, 2]}).to_csv(g, index=False)
+    out = load_recording(a, g)
+    np.testing.assert_array_equal(out.acc, rec.acc)
+    np.testing.assert_array_equal(out.gyro, rec.gyro)
+    with pytest.raises(MetaoptError, match=r"both\.txt already holds gyroscope columns"):
+        load_recording(write_txt(tmp_path / "both.txt", rec.t, np.column_stack((rec.acc, rec.gyro))), g)
+    headerless = write_txt(tmp_path / "plain.csv", rec.t, rec.acc)
+    assert load_recording(headerless).n_samples == rec.n_samples  # auto: content wins over the extension
+    with pytest.raises(MetaoptError, match=r"plain\.csv: no header line.*format='txt'"):
+        load_recording(headerless, format="csv")
+
+
 def xsens_text(rec, truth, *, sep="\t", stf0=2**32 - 30_000, with_stf=True, rate_line=True) -> str:
     acc_si, gyro_si = truth.calibrate_acc(rec.acc), truth.calibrate_gyro(rec.gyro)
     n = rec.n_samples
@@ -152,7 +168,7 @@ def test_xsens_packet_counter_fallback(tmp_path, synth):
 
 
 def test_xlsx_with_and_without_header(tmp_path, synth):
-    rec, _ = synth
+    rec = synth[0].slice(0, 600)  # openpyxl is slow; 600 rows are enough
     frame = pd.DataFrame(np.column_stack((rec.t, rec.acc, rec.gyro)), columns=["t", "ax", "ay", "az", "gx", "gy", "gz"])
     p = tmp_path / "paper.xlsx"
     frame.to_excel(p, index=False)

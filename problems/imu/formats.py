@@ -371,6 +371,8 @@ def read_csv(path: Path, columns: Mapping[str, object] | None = None, role: str 
     if not lines:
         raise MetaoptError(f"{path}: the file is empty; record or export the samples again")
     header = _csv_header(lines)
+    if _is_numeric_line(header):
+        raise MetaoptError(f"{path}: no header line (the first line is numbers); use format='txt' or 'auto'")
     sep = _sep_of(header.strip())
     names = [n.strip() for n in (header.strip().lstrip("#").split(sep) if sep != r"\s+" else header.split())]
     names = [n if n else f"column{i}" for i, n in enumerate(names)]

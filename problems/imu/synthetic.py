@@ -242,7 +242,7 @@ def make_synthetic(
     t_init: float = 40.0,
     static_duration: tuple[float, float] = (3.0, 8.0),
     motion_duration: tuple[float, float] = (2.0, 4.0),
-    gravity: float = 9.81744,
+    gravity: float | None = None,
     truth: ImuTruth | None = None,
     acc_noise: float | None = None,
     gyro_noise: float | None = None,
@@ -264,8 +264,9 @@ def make_synthetic(
         Initial still period, s.
     static_duration, motion_duration : (low, high)
         Uniform ranges of each pose's and each rotation's duration, s.
-    gravity : float
-        Local gravity, m/s^2 (overrides ``truth.gravity``).
+    gravity : float, optional
+        Local gravity, m/s^2; ``truth.gravity`` if None (9.81744, the value used with the
+        IMU-TK recording, for both presets).
     truth : ImuTruth, optional
         The calibration to apply; ``default_truth("paper")`` if None.
     acc_noise, gyro_noise : float, optional
@@ -293,9 +294,10 @@ def make_synthetic(
         raise MetaoptError(f"time_jitter={time_jitter} must be in [0, {0.25 / rate:g}) s (a quarter sample)")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     base = truth if truth is not None else default_truth("paper")
+    gravity = float(base.gravity if gravity is None else gravity)
     truth = replace(
         base,
-        gravity=float(gravity),
+        gravity=gravity,
         acc_noise=float(base.acc_noise if acc_noise is None else acc_noise),
         gyro_noise=float(base.gyro_noise if gyro_noise is None else gyro_noise),
     )
@@ -335,8 +337,13 @@ def make_synthetic(
 
     acc = _raw(f_body, truth.acc_K(), truth.acc_bias, truth.acc_noise, rng, quantize)
     gyro = _raw(w_body, truth.gyro_K(), truth.gyro_bias, truth.gyro_noise, rng, quantize)
-    bounds = np.column_stack((np.ceil(edges[0:-1:2] * rate), np.ceil(edges[1::2] * rate))).astype(np.intp)
-    bounds[-1, 1] = n
+    static_segments = np.arange(0, seg.size, 2)
+    bounds = np.column_stack(
+        (
+            np.searchsorted(segment, static_segments, side="left"),
+            np.searchsorted(segment, static_segments, side="right"),
+        )
+    ).astype(np.intp)
     gdirs = R_pose.inv().apply(np.array([0.0, 0.0, 1.0]))
     truth = replace(truth, static_bounds=bounds, gravity_directions=gdirs)
     source = f"synthetic(seed={seed})" if not isinstance(seed, np.random.Generator) else "synthetic(rng)"
