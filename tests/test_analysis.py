@@ -204,6 +204,19 @@ def test_varying_hyperparameters_label_optimizer_variants(tmp_path: Path) -> Non
     ]
 
 
+def test_budget_and_run_option_sweeps_are_not_duplicates(tmp_path: Path) -> None:
+    for i, (budget, space) in enumerate(((100, "unit"), (200, "unit"), (100, "native"))):
+        run_job(_config("sphere", "pso", 0, budget=budget) | {"space": space}, tmp_path / str(i), brief=True)
+    res = load_results(tmp_path)
+    assert not res.notes
+    pairs = sorted(zip(res.runs["setting"], res.runs["optimizer"], strict=True))
+    assert pairs == [
+        ("sphere-d3-i1-b100", "pso(space=native)"),
+        ("sphere-d3-i1-b100", "pso(space=unit)"),
+        ("sphere-d3-i1-b200", "pso(space=unit)"),
+    ]
+
+
 def test_report_command_end_to_end(sweep: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "rep"
     assert report_main([str(sweep), "--out", str(out), "--latex", "--targets", "100", "1", "1e-2"]) == 0
@@ -259,17 +272,18 @@ def test_report_command_bad_directory_is_one_line_exit_2(tmp_path: Path, capsys:
         load_results(empty)
 
 
-def test_hydra_callback_builds_the_report_and_never_raises(
-    sweep: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
-) -> None:
+def test_hydra_callback_builds_the_report_and_never_raises(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     cfg_file = REPO / "conf" / "hydra" / "callbacks" / "report.yaml"
     from hydra.utils import instantiate
 
     cb = instantiate(OmegaConf.load(cfg_file).report)
     assert isinstance(cb, ReportCallback)
-    cb.out = str(tmp_path / "cb_report")  # absolute: outside the sweep
+    sweep = tmp_path / "sweep"
+    for i, optimizer in enumerate(("pso", "hod")):
+        run_job(_config("sphere", optimizer, 0, budget=100), sweep / str(i), brief=True)
     cb.on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(sweep)}}}))
-    assert (tmp_path / "cb_report" / "report.md").is_file()
+    md = (sweep / "report" / "report.md").read_text()
+    assert "pso" in md and "hod" in md
     with caplog.at_level(logging.WARNING):
         cb.on_multirun_end(OmegaConf.create({"hydra": {"sweep": {"dir": str(tmp_path / "nothing")}}}))
     assert "could not build the benchmark report" in caplog.text

@@ -59,6 +59,8 @@ failed jobs)."""
 # keys of config.problem / config.optimizer that never distinguish settings or variants
 _PROBLEM_ID_KEYS = ("name", "dim", "instance")
 _IGNORED_CONFIG_KEYS = ("name", "_target_")
+# top-level config keys that are not run options distinguishing optimiser variants
+_NOT_RUN_OPTIONS = ("problem", "optimizer", "seed", "budget", "progress", "job_timeout", "hydra")
 
 
 @dataclass
@@ -96,7 +98,7 @@ def find_result_files(dirs: Iterable[str | os.PathLike[str]]) -> list[Path]:
         if not found:
             raise MetaoptError(f"no {RESULT_FILE} found under {str(p)!r}; is this a metaopt run or sweep directory?")
         files.extend(found)
-    return sorted(set(files))
+    return sorted({f.resolve() for f in files})
 
 
 def load_results(dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> Results:
@@ -171,9 +173,11 @@ def _record(raw: Mapping[str, Any], path: Path) -> dict[str, Any]:
         "mtime": path.stat().st_mtime,
         "history": err_hist,
         "_problem_cfg": {k: v for k, v in pcfg.items() if k not in _PROBLEM_ID_KEYS and k not in _IGNORED_CONFIG_KEYS},
-        "_optimizer_cfg": dict(
-            raw.get("optimizer_params") or {k: v for k, v in ocfg.items() if k not in _IGNORED_CONFIG_KEYS}
-        ),
+        # what the user swept: the optimiser's keyword arguments plus run options such as polish or space
+        "_optimizer_cfg": (
+            {k: v for k, v in ocfg.items() if k not in _IGNORED_CONFIG_KEYS} or dict(raw.get("optimizer_params") or {})
+        )
+        | {k: v for k, v in config.items() if k not in _NOT_RUN_OPTIONS},
     }
 
 
@@ -205,33 +209,40 @@ def _problem_key(r: dict[str, Any]) -> str:
 
 
 def _label(records: list[dict[str, Any]]) -> None:
-    """Fill ``setting`` and the optimiser label, naming only the configuration keys that vary."""
+    """Fill ``setting`` and the optimiser label, naming only the configuration keys that vary.
+
+    Keys are compared over the jobs of the same problem (resp. optimiser) name; the budget
+    joins the setting when it varies, so a budget sweep is not mistaken for duplicates.
+    """
     _fill_dims(records)
-    for kind, cfg_key, name_key in (
-        ("problem", "_problem_cfg", "problem"),
-        ("optimizer", "_optimizer_cfg", "optimizer"),
-    ):
-        by_name: dict[str, list[dict[str, Any]]] = {}
-        for r in records:
-            by_name.setdefault(r[name_key], []).append(r)
-        for group in by_name.values():
-            varying = _varying_keys([r[cfg_key] for r in group if r["status"] == "ok"] or [r[cfg_key] for r in group])
-            for r in group:
-                extra = ",".join(f"{k}={_short(r[cfg_key].get(k))}" for k in varying)
-                if kind == "optimizer":
-                    r["optimizer"] = f"{r['optimizer']}({extra})" if extra else r["optimizer"]
-                else:
-                    parts = [r["problem"]]
-                    if r["dim"] is not None:
-                        parts.append(f"d{r['dim']}")
-                    if r["instance"] is not None:
-                        parts.append(f"i{r['instance']}")
-                    r["setting"] = "-".join(parts) + (f"({extra})" if extra else "")
+    for group in _by(records, "optimizer").values():
+        varying = _varying_keys([r["_optimizer_cfg"] for r in group])
+        for r in group:
+            extra = ",".join(f"{k}={_short(r['_optimizer_cfg'].get(k, '?'))}" for k in varying)
+            r["optimizer"] = f"{r['optimizer']}({extra})" if extra else r["optimizer"]
+    for group in _by(records, "problem").values():
+        varying = _varying_keys([r["_problem_cfg"] for r in group])
+        budget_varies = len({r["budget"] for r in group}) > 1
+        for r in group:
+            parts = [r["problem"]]
+            parts += [f"d{r['dim']}"] if r["dim"] is not None else []
+            parts += [f"i{r['instance']}"] if r["instance"] is not None else []
+            parts += [f"b{r['budget']}"] if budget_varies else []
+            extra = ",".join(f"{k}={_short(r['_problem_cfg'].get(k, '?'))}" for k in varying)
+            r["setting"] = "-".join(parts) + (f"({extra})" if extra else "")
+
+
+def _by(records: list[dict[str, Any]], key: str) -> dict[str, list[dict[str, Any]]]:
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in records:
+        groups.setdefault(r[key], []).append(r)
+    return groups
 
 
 def _varying_keys(cfgs: list[dict[str, Any]]) -> list[str]:
+    """Keys with more than one value among the configs that have them (a missing key is unknown, not a value)."""
     keys = sorted({k for c in cfgs for k in c})
-    return [k for k in keys if len({json.dumps(c.get(k), sort_keys=True, default=str) for c in cfgs}) > 1]
+    return [k for k in keys if len({json.dumps(c[k], sort_keys=True, default=str) for c in cfgs if k in c}) > 1]
 
 
 def _short(v: Any) -> str:

@@ -108,17 +108,6 @@ def summary(values: ArrayLike) -> dict[str, float]:
     }
 
 
-def padded(histories: Sequence[ArrayLike], length: int) -> np.ndarray:
-    """Stack histories into ``(n_runs, length)``, each extended with its last value (``nan`` if empty)."""
-    out = np.full((len(histories), length), np.nan)
-    for i, h in enumerate(histories):  # one row per run, not per individual
-        h = np.asarray(h, dtype=float)[:length]
-        if h.size:
-            out[i, : h.size] = h
-            out[i, h.size :] = h[-1]
-    return out
-
-
 def ecdf_of_runtimes(rt: ArrayLike, grid: ArrayLike) -> np.ndarray:
     """Fraction of the ``(run, target)`` pairs in ``rt`` (any shape) solved within each budget of ``grid`` ``(g,)``."""
     r = np.sort(np.asarray(rt, dtype=float).ravel())
@@ -134,7 +123,6 @@ __all__ = [
     "ecdf_of_runtimes",
     "error_at",
     "ert",
-    "padded",
     "runtimes",
     "success_rate",
     "summary",

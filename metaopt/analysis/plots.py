@@ -56,7 +56,7 @@ def convergence(runs: pd.DataFrame, setting: str, budget: int) -> Figure:
     grid = log_grid(budget)
     shown = []
     for opt, g in runs.groupby("optimizer", sort=True):
-        H = metrics.padded(list(g["history"]), budget)[:, grid - 1]
+        H = np.stack([metrics.error_at(h, grid) for h in g["history"]])  # (n_runs, n_grid)
         with np.errstate(invalid="ignore"):
             q25, med, q75 = np.nanquantile(np.where(np.isfinite(H), H, np.nan), [0.25, 0.5, 0.75], axis=0)
         (line,) = ax.plot(grid, med, label=f"{opt} (n={len(g)})")
