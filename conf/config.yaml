@@ -5,6 +5,8 @@ defaults:
   - problem: rastrigin
   - optimizer: pso
   - _self_
+  - override hydra/launcher: local    # sweeps run in parallel; hydra/launcher=slurm for a cluster
+  - override hydra/callbacks: report  # a sweep ends with ranking tables and plots in <sweep dir>/report
 
 seed: 0               # non-negative integer; the only source of randomness of the run
 budget: 10000         # exact number of objective evaluations
@@ -16,7 +18,7 @@ time_limit: null      # seconds
 polish: null          # a local solver run after the optimizer from its best point, e.g. lm
 polish_budget: 2000   # evaluations for the polish, on top of budget
 progress: true        # a progress bar on stderr (only on a terminal, after about a second)
-job_timeout: null     # seconds: run the job in a child process cut after this long (sweeps set it)
+job_timeout: null     # seconds: run the job in a child process cut after this long (null: in-process)
 
 hydra:
   run:
