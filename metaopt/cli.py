@@ -53,6 +53,15 @@ def _default_choice(group: str) -> str:
     raise MetaoptError(f"conf/config.yaml has no default for {group}")
 
 
+def config_variants(group: str) -> dict[str, str]:
+    """YAML files of a group -> the plugin they configure (``imu_accel_tri9`` -> ``imu_accel``)."""
+    out = {}
+    for path in sorted((config_dir() / group).glob("*.yaml")):
+        node = yaml.safe_load(path.read_text()) or {}
+        out[path.stem] = str(node.get("name", path.stem))
+    return out
+
+
 def check_arguments(argv: list[str]) -> None:
     """Reject unknown plugin names and parameter keys with the closest matches."""
     top_keys = set(yaml.safe_load((config_dir() / "config.yaml").read_text())) - {"defaults", "hydra"}
@@ -67,10 +76,16 @@ def check_arguments(argv: list[str]) -> None:
             names = _split_choices(value)
             if names is None:
                 continue
+            variants = config_variants(key)
+            plugins = []
             for name in names:
-                if name not in GROUPS[key]:
+                if name in variants:
+                    plugins.append(variants[name])
+                elif name not in GROUPS[key]:
                     GROUPS[key].get(name)  # raises UnknownNameError with suggestions
-            chosen[key] = names
+                else:
+                    plugins.append(name)
+            chosen[key] = plugins
         elif "." in key and key.split(".", 1)[0] in GROUPS and not arg.startswith("+"):
             keys[key.split(".", 1)[0]].append(key.split(".", 1)[1])
         elif "." not in key and "/" not in key and key not in top_keys and not arg.startswith("+"):
@@ -78,7 +93,7 @@ def check_arguments(argv: list[str]) -> None:
             hint = f" Did you mean {', '.join(close)}?" if close else ""
             raise MetaoptError(f"unknown setting {key!r}.{hint} Settings: {', '.join(sorted(top_keys | set(GROUPS)))}")
     for group, params in keys.items():
-        names = chosen.get(group) or [_default_choice(group)]
+        names = chosen.get(group) or [config_variants(group).get(_default_choice(group), _default_choice(group))]
         for name in names:
             cls = GROUPS[group].get(name)
             valid = [p for p in inspect.signature(cls).parameters if p not in ("args", "kwargs")]
