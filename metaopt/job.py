@@ -75,8 +75,14 @@ def run_job(config: dict[str, Any], outdir: Path, *, brief: bool = False) -> dic
         "config": config,
     }
     result.save_history_csv(outdir / HISTORY_FILE)
+    artifacts = problem.save_artifacts(result.x, outdir)
+    record["artifacts"] = [p.name for p in artifacts]
     write_atomic(outdir / RESULT_FILE, json.dumps(record, indent=2, allow_nan=False))
-    print(brief_line(result) if brief else summary(result, record))
+    if brief:
+        print(brief_line(result))
+    else:
+        print(summary(result, record))
+        print(f"written    {', '.join(str(outdir / n) for n in (RESULT_FILE, HISTORY_FILE, *record['artifacts']))}")
     return record
 
 

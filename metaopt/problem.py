@@ -8,6 +8,7 @@ subclasses implement :meth:`Problem._evaluate` on already-validated arrays.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
@@ -97,6 +98,14 @@ class Problem:
         problems report invariants, truth and warnings here.
         """
         return {}
+
+    def save_artifacts(self, x: FloatArray, outdir: Path) -> list[Path]:
+        """Write problem-specific files for a solution ``x`` into ``outdir``; return their paths.
+
+        The command line calls this after ``result.json`` is written (the IMU problems
+        write a calibration file a user can apply to a recording). Default: nothing.
+        """
+        return []
 
     def info(self) -> dict[str, Any]:
         """A JSON-friendly summary: name, dimension, bounds, known optimum, names."""
