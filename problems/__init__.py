@@ -1,6 +1,5 @@
-"""Built-in problems; importing this package registers them."""
+"""Built-in problems; importing this package registers them (as a plugin's import would)."""
 
-from problems import cec2013 as cec2013  # registers the "cec2013" problem
-from problems import functions
+from problems import cec2013, functions, imu
 
-__all__ = ["functions"]
+__all__ = ["cec2013", "functions", "imu"]
