@@ -191,17 +191,28 @@ def summary(result: Result, record: dict[str, Any]) -> str:
     lines += [f"  {n:<{width}} = {result.params[n]: .8g}" for n in names[:_MAX_PARAMS_SHOWN]]
     if len(names) > _MAX_PARAMS_SHOWN:
         lines.append(f"  ... {len(names) - _MAX_PARAMS_SHOWN} more in {RESULT_FILE}")
-    for key, value in record.get("solution", {}).items():
-        lines.append(f"{key}:")
-        lines += ["  " + line for line in _format_value(value).splitlines()]
+    solution = record.get("solution") or {}
+    if solution:
+        lines.append("solution")
+        lines += _format_mapping(solution, indent=2)
     return "\n".join(lines)
 
 
-def _format_value(value: Any) -> str:
-    if isinstance(value, dict):
-        w = max((len(str(k)) for k in value), default=0)
-        return "\n".join(f"{k!s:<{w}}  {_format_scalar(v)}" for k, v in value.items())
-    return _format_scalar(value)
+def _format_mapping(d: dict[str, Any], indent: int) -> list[str]:
+    """Aligned ``key  value`` lines; nested mappings and matrices indented below their key."""
+    pad = " " * indent
+    width = max((len(str(k)) for k in d), default=0)
+    lines = []
+    for key, value in d.items():
+        if isinstance(value, dict):
+            lines.append(f"{pad}{key}")
+            lines += _format_mapping(value, indent + 2)
+        elif isinstance(value, list) and value and all(isinstance(row, list) for row in value):
+            lines.append(f"{pad}{key}")
+            lines += [f"{pad}  {_format_scalar(row)}" for row in value]
+        else:
+            lines.append(f"{pad}{key!s:<{width}}  {_format_scalar(value)}")
+    return lines
 
 
 def _format_scalar(v: Any) -> str:
