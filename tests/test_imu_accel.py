@@ -136,3 +136,15 @@ def test_shared_recording_lm_reaches_the_noise_floor():
     sq = ImuAccel(cost="squared", **kw)
     X = np.clip(res.x + np.random.default_rng(0).normal(0, 1e-3, (5, 9)) * (p.upper - p.lower), p.lower, p.upper)
     np.testing.assert_allclose(p.evaluate(X), sq.evaluate(X), rtol=1e-9)
+
+
+def test_lm_on_paper12_moments_reaches_the_tri9_minimum_and_its_invariants(problems):
+    """10 moment residuals for 12 parameters (3 flat): LM still converges; the invariants match tri9."""
+    p12, p9 = problems[("paper12", "moments")], problems[("tri9", "moments")]
+    r12 = minimize(p12, LevenbergMarquardt(restarts=False), budget=1000, seed=0, x0=p12.initial_guess())
+    r9 = minimize(p9, LevenbergMarquardt(restarts=False), budget=1000, seed=0, x0=p9.initial_guess())
+    assert r12.stop_reason == "optimizer" and r12.n_evals < 300
+    assert r12.f == pytest.approx(r9.f, rel=1e-6)
+    tri = np.array(list(p12.solution_report(r12.x)["tri9_equivalent"].values()))
+    np.testing.assert_allclose(tri[:6], r9.x[:6], rtol=1e-5)
+    np.testing.assert_allclose(tri[6:], r9.x[6:], atol=1e-5)

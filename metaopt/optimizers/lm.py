@@ -23,6 +23,9 @@ Choices made here (each a hyperparameter):
   count every evaluation of every start. With ``restarts=False`` the optimiser stops
   after the first convergence (``stop() == "library finished"``), as a polish does.
 * Non-finite residuals are replaced by ``1e100`` so the solver backs off instead of failing.
+* Fewer residuals than parameters (the 10 moment residuals of the 12-parameter IMU model)
+  are padded with zeros: MINPACK refuses ``m < d`` and scipy's ``trf`` converges far
+  slower there (measured: 1200 evaluations unconverged, 7 after padding).
 """
 
 from __future__ import annotations
@@ -102,7 +105,10 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
 
         def residuals_of(X: FloatArray) -> FloatArray:
             R = np.asarray(evaluate(np.clip(X, lo, hi)), dtype=float).reshape(X.shape[0], -1)
-            return np.where(np.isfinite(R), R, _HUGE)
+            R = np.where(np.isfinite(R), R, _HUGE)
+            if R.shape[1] < X.shape[1]:  # fewer residuals than parameters: pad with zeros (same sum of squares)
+                R = np.concatenate([R, np.zeros((X.shape[0], X.shape[1] - R.shape[1]))], axis=1)
+            return R
 
         def fun(x: FloatArray) -> FloatArray:
             r = residuals_of(x[None, :])[0]
