@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 from omegaconf import OmegaConf
 
+from metaopt import FunctionProblem, minimize
 from metaopt.analysis import load_results, metrics, ranking, tables
 from metaopt.analysis.callback import ReportCallback
 from metaopt.analysis.report import build_report
@@ -296,3 +297,29 @@ def test_build_report_with_one_optimizer_explains_skips(tmp_path: Path) -> None:
     assert rep.out == tmp_path / "report"
     assert "Skipped: only 1 optimiser(s)" in md and "win-rate matrix needs at least 2 optimisers" in md
     assert (tmp_path / "report" / "figures" / "convergence_sphere-d3-i1.png").stat().st_size > 0
+
+
+def test_unknown_f_opt_history_csv_fallback_and_unreadable_files(tmp_path: Path) -> None:
+    prob = FunctionProblem(lambda X: (X**2).sum(axis=1) + 5.0, -np.ones(2), np.ones(2))  # f_opt unknown
+    res = minimize(prob, "random_search", budget=50, seed=1)
+    cfg = {
+        "problem": {"name": "shifted_bowl", "dim": 2},
+        "optimizer": {"name": "random_search"},
+        "seed": 1,
+        "budget": 50,
+    }
+    res.save_json(tmp_path / "a" / "result.json", status="ok", message=None, problem_info=prob.info(), config=cfg)
+    res.save_history_csv(tmp_path / "a" / "history.csv")
+    raw = json.loads((tmp_path / "a" / "result.json").read_text())
+    del raw["history"]  # only history.csv holds it now
+    (tmp_path / "a" / "result.json").write_text(json.dumps(raw))
+    (tmp_path / "b").mkdir()
+    (tmp_path / "b" / "result.json").write_text("{not json")
+    loaded = load_results(tmp_path)
+    assert len(loaded.runs) == 1 and any("skipped unreadable" in n for n in loaded.notes)
+    row = loaded.runs.iloc[0]
+    assert row["setting"] == "shifted_bowl-d2" and row["error"] == pytest.approx(res.f)  # error is the raw f
+    assert np.array_equal(row["history"], res.history)
+    fb = tables.fixed_budget_table(loaded.runs)
+    assert fb["evaluations"].tolist() == [1, 5, 50]
+    assert fb["median"].tolist() == pytest.approx(res.history[[0, 4, 49]].tolist())

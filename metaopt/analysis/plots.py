@@ -26,9 +26,9 @@ def _figure(width: float, height: float) -> tuple[Figure, Axes]:
     return fig, fig.add_subplot()
 
 
-def save(fig: Figure, path: str | os.PathLike[str], dpi: int = 120) -> None:
-    """Write ``fig`` as a PNG file."""
-    fig.savefig(path, dpi=dpi, format="png", bbox_inches="tight")  # tight: CD labels sit outside the axes
+def save(fig: Figure, path: str | os.PathLike[str], dpi: int = 120, tight: bool = False) -> None:
+    """Write ``fig`` as a PNG file; ``tight`` crops to all artists (the CD diagram's labels sit outside its axes)."""
+    fig.savefig(path, dpi=dpi, format="png", bbox_inches="tight" if tight else None)
 
 
 def log_grid(n: int, points: int = 200) -> np.ndarray:
@@ -97,7 +97,10 @@ def runtime_ecdf(runs: pd.DataFrame, targets: Sequence[float]) -> Figure:
 
 
 def cd_diagram(tests: RankingTests) -> Figure:
-    """Critical-difference diagram: mean ranks, bars join optimisers the Nemenyi test cannot separate."""
+    """Critical-difference diagram: mean ranks, bars join optimisers the Nemenyi test cannot separate.
+
+    Its labels sit outside the axes: save it with ``tight=True``.
+    """
     import scikit_posthocs as sp
 
     if tests.nemenyi_p is None:

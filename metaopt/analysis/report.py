@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
 from metaopt.analysis import plots, ranking, tables
 from metaopt.analysis.load import Results, load_results
@@ -99,7 +100,7 @@ def build_report(
         if n > 0:
             conv[str(setting)] = w.png(plots.convergence(g, str(setting), n), f"figures/convergence_{_slug(setting)}")
     ecdf = w.png(plots.runtime_ecdf(runs, targets), "figures/ecdf_runtimes") if len(runs) else None
-    cd = w.png(plots.cd_diagram(tests), "figures/cd_diagram") if tests.nemenyi_p is not None else None
+    cd = w.png(plots.cd_diagram(tests), "figures/cd_diagram", tight=True) if tests.nemenyi_p is not None else None
     heat = w.png(plots.win_rate_heatmap(rate, decided), "figures/win_rate") if len(rate) >= 2 else None
 
     # -- LaTeX ----------------------------------------------------------------------------
@@ -130,9 +131,9 @@ class _Writer:
         write_atomic(path, df.to_csv(index=index))
         self.files.append(path)
 
-    def png(self, fig: object, name: str) -> str:
+    def png(self, fig: Figure, name: str, tight: bool = False) -> str:
         path = self.out / f"{name}.png"
-        plots.save(fig, path)  # type: ignore[arg-type]
+        plots.save(fig, path, tight=tight)
         self.files.append(path)
         return f"{name}.png"
 
