@@ -17,7 +17,7 @@ notion of a start point: CMA's mean, OnePlusOne's parent).
 Rules enforced here rather than trusted to nevergrad: values are clipped into the box
 (the bound layer can land a few ulps outside) and the clipped point is what the run
 evaluates, told to the candidate it came from; ``+inf`` (non-finite values) is told as
-5e20, which is what nevergrad itself substitutes (without its LossTooLargeWarning);
+(just below) 5e20, which is what nevergrad itself substitutes, without its LossTooLargeWarning;
 importing nevergrad and every ask/tell run inside
 :class:`~metaopt.baselines._common.GlobalRandomSandbox`, because nevergrad's import and
 several of its optimisers draw from the global ``np.random``.
@@ -39,7 +39,8 @@ from metaopt.optimizer import Optimizer
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
-_NG_MAX_LOSS = 5.0e20  # nevergrad's own ceiling for a loss (base.Optimizer.tell)
+# nevergrad replaces a loss >= 5e20 by 5e20 and warns (base.Optimizer.tell); just below it, it does not warn
+_NG_MAX_LOSS = float(np.nextafter(5.0e20, 0.0))
 
 
 def import_nevergrad() -> Any:

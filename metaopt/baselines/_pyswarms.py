@@ -152,7 +152,10 @@ class _PySwarmsBase(Optimizer):
 class PySwarmsGlobalBest(_PySwarmsBase):
     """pyswarms ``GlobalBestPSO`` (star topology).
 
-    ``c1, c2, w`` as in pyswarms' examples; ``velocity_clamp`` a fraction of the box width
+    pyswarms has no defaults for ``c1, c2, w``; these are Clerc and Kennedy's (2002, IEEE
+    TEC 6(1), constriction chi = 0.7298 with phi = 4.1, written as an inertia weight), the
+    standard PSO values (pyswarms' README example, 0.5/0.3/0.9, barely improves on a 4-D
+    sphere in 1000 evaluations). ``velocity_clamp`` a fraction of the box width
     (None: no clamp, pyswarms' default); ``bound_handler`` and ``velocity_handler`` are
     pyswarms' strategy names (defaults: pyswarms' own).
     """
@@ -162,9 +165,9 @@ class PySwarmsGlobalBest(_PySwarmsBase):
     def __init__(
         self,
         popsize: int = 50,
-        c1: float = 0.5,
-        c2: float = 0.3,
-        w: float = 0.9,
+        c1: float = 1.49618,
+        c2: float = 1.49618,
+        w: float = 0.7298,
         velocity_clamp: float | None = None,
         bound_handler: BoundHandler = "periodic",
         velocity_handler: VelocityHandler = "unmodified",
@@ -190,9 +193,9 @@ class PySwarmsLocalBest(_PySwarmsBase):
     def __init__(
         self,
         popsize: int = 50,
-        c1: float = 0.5,
-        c2: float = 0.3,
-        w: float = 0.9,
+        c1: float = 1.49618,
+        c2: float = 1.49618,
+        w: float = 0.7298,
         k: int = 3,
         p: int = 2,
         velocity_clamp: float | None = None,

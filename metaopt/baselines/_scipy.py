@@ -55,7 +55,8 @@ def forward_difference_stencil(
 
 def forward_difference_gradient(F: FloatArray, h: FloatArray) -> FloatArray:
     """Gradient ``(d,)`` from the stencil values ``F`` ``(d + 1,)``; non-finite components are 0."""
-    g = (F[1:] - F[0]) / h
+    with np.errstate(invalid="ignore"):  # inf - inf
+        g = (F[1:] - F[0]) / h
     return np.where(np.isfinite(g), g, 0.0)
 
 
@@ -226,16 +227,20 @@ class DualAnnealing(_ScipyBase):
         fun = _scalar(evaluate)
         first = True
         while first or self.restarts:
-            so.dual_annealing(
-                fun,
-                self._bounds(),
-                maxiter=self.maxiter,
-                initial_temp=self.initial_temp,
-                restart_temp_ratio=self.restart_temp_ratio,
-                visit=self.visit,
-                accept=self.accept,
-                no_local_search=self.no_local_search,
-                rng=self.rng,
-                x0=self.x0 if first else None,
-            )
+            with np.errstate(invalid="ignore", over="ignore"):  # +inf values in its local search's differences
+                self._anneal(fun, first)
             first = False
+
+    def _anneal(self, fun: Callable[[FloatArray], float], first: bool) -> None:
+        so.dual_annealing(
+            fun,
+            self._bounds(),
+            maxiter=self.maxiter,
+            initial_temp=self.initial_temp,
+            restart_temp_ratio=self.restart_temp_ratio,
+            visit=self.visit,
+            accept=self.accept,
+            no_local_search=self.no_local_search,
+            rng=self.rng,
+            x0=self.x0 if first else None,
+        )
