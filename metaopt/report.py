@@ -49,6 +49,9 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
+        from metaopt.analysis.files import find_result_files
+
+        find_result_files(args.dirs)  # a typo fails fast, before pandas, scipy and matplotlib load
         from metaopt.analysis.report import build_report
 
         if any(not 0 < p <= 1 for p in args.fractions):

@@ -323,3 +323,10 @@ def test_unknown_f_opt_history_csv_fallback_and_unreadable_files(tmp_path: Path)
     fb = tables.fixed_budget_table(loaded.runs)
     assert fb["evaluations"].tolist() == [1, 5, 50]
     assert fb["median"].tolist() == pytest.approx(res.history[[0, 4, 49]].tolist())
+
+
+def test_callback_import_is_light() -> None:
+    """Hydra imports the callback at the start of every run: no pandas, scipy.stats or matplotlib then."""
+    code = "import sys, metaopt.analysis.callback; print(sorted({'pandas', 'scipy.stats', 'matplotlib'} & set(sys.modules)))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.strip() == "[]", proc.stderr

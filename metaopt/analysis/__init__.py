@@ -8,13 +8,44 @@ Public API::
 Command line: ``python -m metaopt.report DIR [DIR ...] [--out OUTDIR] [--latex] [--targets ...]``.
 The definitions (COCO's ERT, Demšar's ranks and critical difference, nevergrad's win rates)
 are in the module docstrings of :mod:`~metaopt.analysis.metrics` and :mod:`~metaopt.analysis.ranking`.
+
+Names are imported lazily (PEP 562): Hydra imports :mod:`metaopt.analysis.callback` at the
+start of every run, which must not pay for pandas, scipy.stats and matplotlib.
 """
 
-from metaopt.analysis.load import Results, find_result_files, load_results
-from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS, error_at, ert, runtimes, success_rate
-from metaopt.analysis.ranking import mean_ranks, rank_tests, win_rate_matrix
-from metaopt.analysis.report import Report, build_report
-from metaopt.analysis.tables import final_error_matrix, fixed_budget_table, fixed_target_table, timing_table
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from metaopt.analysis.files import find_result_files
+    from metaopt.analysis.load import Results, load_results
+    from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS, error_at, ert, runtimes, success_rate
+    from metaopt.analysis.ranking import mean_ranks, rank_tests, win_rate_matrix
+    from metaopt.analysis.report import Report, build_report
+    from metaopt.analysis.tables import final_error_matrix, fixed_budget_table, fixed_target_table, timing_table
+
+_WHERE = {
+    "find_result_files": "files",
+    "Results": "load",
+    "load_results": "load",
+    "DEFAULT_FRACTIONS": "metrics",
+    "DEFAULT_TARGETS": "metrics",
+    "ert": "metrics",
+    "error_at": "metrics",
+    "runtimes": "metrics",
+    "success_rate": "metrics",
+    "mean_ranks": "ranking",
+    "rank_tests": "ranking",
+    "win_rate_matrix": "ranking",
+    "Report": "report",
+    "build_report": "report",
+    "final_error_matrix": "tables",
+    "fixed_budget_table": "tables",
+    "fixed_target_table": "tables",
+    "timing_table": "tables",
+}
 
 __all__ = [
     "DEFAULT_FRACTIONS",
@@ -36,3 +67,13 @@ __all__ = [
     "timing_table",
     "win_rate_matrix",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"metaopt.analysis.{_WHERE[name]}"), name)
+    raise AttributeError(f"module 'metaopt.analysis' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

@@ -18,8 +18,6 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from metaopt.analysis.metrics import DEFAULT_TARGETS
-
 log = logging.getLogger(__name__)
 
 
@@ -43,7 +41,8 @@ class ReportCallback(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         try:
-            from metaopt.analysis.report import build_report
+            from metaopt.analysis.metrics import DEFAULT_TARGETS
+            from metaopt.analysis.report import build_report  # imported here: Hydra loads this module every run
 
             sweep = Path(str(config.hydra.sweep.dir))
             targets = tuple(float(t) for t in self.targets) if self.targets else DEFAULT_TARGETS

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,9 +25,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from metaopt.analysis.files import RESULT_FILE, find_result_files
 from metaopt.errors import MetaoptError
-
-RESULT_FILE = "result.json"
 
 COLUMNS = (
     "setting",
@@ -82,23 +81,6 @@ class Results:
     def ok(self) -> pd.DataFrame:
         """Only the successful jobs."""
         return self.runs[self.runs["status"] == "ok"]
-
-
-def find_result_files(dirs: Iterable[str | os.PathLike[str]]) -> list[Path]:
-    """Every ``result.json`` under the given directories (recursively), sorted.
-
-    Raises :class:`MetaoptError` when a directory does not exist or holds no result file.
-    """
-    files: list[Path] = []
-    for d in dirs:
-        p = Path(d)
-        if not p.is_dir():
-            raise MetaoptError(f"{str(p)!r} is not a directory; give the sweep or run directory that holds result.json")
-        found = sorted(p.rglob(RESULT_FILE))
-        if not found:
-            raise MetaoptError(f"no {RESULT_FILE} found under {str(p)!r}; is this a metaopt run or sweep directory?")
-        files.extend(found)
-    return sorted({f.resolve() for f in files})
 
 
 def load_results(dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> Results:
