@@ -327,6 +327,7 @@ def test_unknown_f_opt_history_csv_fallback_and_unreadable_files(tmp_path: Path)
 
 def test_callback_import_is_light() -> None:
     """Hydra imports the callback at the start of every run: no pandas, scipy.stats or matplotlib then."""
-    code = "import sys, metaopt.analysis.callback; print(sorted({'pandas', 'scipy.stats', 'matplotlib'} & set(sys.modules)))"
+    heavy = "{'pandas', 'scipy.stats', 'matplotlib'}"
+    code = f"import sys, metaopt.analysis.callback; print(sorted({heavy} & set(sys.modules)))"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip() == "[]", proc.stderr
