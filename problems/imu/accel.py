@@ -43,11 +43,12 @@ from problems.imu.model import (
     params_to_Kb,
     squared_norms,
 )
-from problems.imu.moments import NormMoments
+from problems.imu.moments import NormMoments, coefficients, features
 
 STANDARD_GRAVITY = 9.80665  # m/s^2, used for recorded data when no local value is given
 MISALIGNMENT_HALF_WIDTH = 0.05  # "data" bounds: misalignments in [-0.05, 0.05]
 SCALE_FACTOR_RANGE = (0.5, 1.5)  # "data" bounds: scales in this multiple of the nominal value
+_CHUNK_FLOATS = 4_000_000  # candidates x samples per chunk of the direct costs (32 MB)
 
 # "paper" bounds: the magnitudes of the paper's Tables 2 and 3 (biases about 31400-33700
 # counts, accelerometer scale about 0.006, gyro scale about 0.0002). The paper prints no
@@ -247,6 +248,7 @@ class ImuAccel(Problem):
         self._Y_static = acc[self._static_mask] if self._static_mask is not None else None
         self._center = self._Y.mean(axis=0)
         self._moments = NormMoments.from_samples(self._Y) if self.cost == "moments" else None
+        self._F = features(self._Y - self._center) if self._moments is None else np.empty((0, 10))
         names = param_names(self.model)
         d = len(names)
         nominal_from = self._Y_static if self._Y_static is not None else self._Y
@@ -267,15 +269,21 @@ class ImuAccel(Problem):
         K, b = params_to_Kb(X, self.model)
         if self._moments is not None:
             return self._moments.cost(K, b, self.gravity)
-        n2 = squared_norms(K, b, self._Y, self._center)
-        return norm_costs(n2, self.gravity, self.cost)
+        # per sample: ||a_i||^2 - G^2 = theta . f(z_i), one matrix product per chunk of samples
+        theta = coefficients(K, b, self._center, self.gravity)
+        total = np.zeros(X.shape[0])
+        step = max(1, _CHUNK_FLOATS // X.shape[0])
+        for s0 in range(0, self._F.shape[0], step):
+            excess = theta @ self._F[s0 : s0 + step].T
+            total += (np.sqrt(np.abs(excess)) if self.cost == "paper" else excess * excess).sum(axis=1)
+        return total / self._F.shape[0]  # Eq. 9 (or its square) averaged over samples
 
     def _residuals(self, X: FloatArray) -> FloatArray:
         K, b = params_to_Kb(X, self.model)
         if self._moments is not None:
             return self._moments.residuals(K, b, self.gravity)
-        n2 = squared_norms(K, b, self._Y, self._center)
-        return (n2 - self.gravity**2) / np.sqrt(self._Y.shape[0])
+        theta = coefficients(K, b, self._center, self.gravity)
+        return (theta @ self._F.T) / np.sqrt(self._F.shape[0])
 
     # -- helpers for solvers and reports ---------------------------------------------------
     def initial_guess(self) -> FloatArray:

@@ -91,35 +91,42 @@ def quat_multiply(p: FloatArray, q: FloatArray) -> FloatArray:
     )
 
 
-def _times_pure(s: FloatArray, v: FloatArray, w: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``(s, v) (x) (0, w)`` for scalar parts ``s`` (...), vector parts ``v`` and ``w`` (3, ...)."""
-    dot = v[0] * w[0] + v[1] * w[1] + v[2] * w[2]
-    cross = np.stack([v[1] * w[2] - v[2] * w[1], v[2] * w[0] - v[0] * w[2], v[0] * w[1] - v[1] * w[0]])
-    return -dot, s * w + cross
+def _dot(u: FloatArray, v: FloatArray) -> FloatArray:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+def _cross(u: FloatArray, v: FloatArray) -> FloatArray:
+    return np.stack([u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]])
 
 
 def rk4_step_propagators(w0: FloatArray, w1: FloatArray, dt: FloatArray) -> FloatArray:
     """RK4 steps ``Phi`` (4, ...) of ``q' = q (x) (0, omega)/2`` started from the identity.
 
     ``w0``, ``w1`` (3, ...): body rates (rad/s) at the start and end of each step, linearly
-    interpolated (midpoint ``(w0 + w1)/2``); ``dt`` (...) step lengths in s. The equation is
-    linear in ``q``, so the RK4 step from any ``q`` is ``q (x) Phi``. ``dt = 0`` gives the identity.
+    interpolated (midpoint ``m = (w0 + w1)/2``); ``dt`` (...) step lengths in s. The equation
+    is linear in ``q``, so the RK4 step from any ``q`` is ``q (x) Phi``. ``dt = 0`` gives the
+    identity. The four stages from the identity, written with dot and cross products
+    (``(s, v) (x) (0, w) = (-v.w, s w + v x w)``, ``a = w0``, ``c = w1``, ``h = dt``)::
+
+        k1 = (0, a/2)
+        k2 = (-(h/8) a.m, m/2 + (h/8) a x m)
+        k3 = (-(h/8) |m|^2, s3 m/2 + (h^2/32) (a x m) x m),    s3 = 1 - (h^2/16) a.m
+        p4 = 1 + h k3 = (s4, v4);  k4 = (-v4.c / 2, (s4 c + v4 x c) / 2)
+        Phi = 1 + (h/6) (k1 + 2 k2 + 2 k3 + k4)
     """
     h = np.asarray(dt, dtype=float)
-    wm = 0.5 * (w0 + w1)
-    one = np.ones_like(h)
-    # stage k_i = (p_i (x) (0, w_i)) / 2 with p_1 = 1, p_2 = 1 + h k_1 / 2, p_3 = 1 + h k_2 / 2, p_4 = 1 + h k_3
-    k1s, k1v = np.zeros_like(h), 0.5 * w0
-    k2s, k2v = _times_pure(one + 0.5 * h * k1s, 0.5 * h * k1v, wm)
-    k2s, k2v = 0.5 * k2s, 0.5 * k2v
-    k3s, k3v = _times_pure(one + 0.5 * h * k2s, 0.5 * h * k2v, wm)
-    k3s, k3v = 0.5 * k3s, 0.5 * k3v
-    k4s, k4v = _times_pure(one + h * k3s, h * k3v, w1)
-    k4s, k4v = 0.5 * k4s, 0.5 * k4v
-    c = h / 6.0
-    s = one + c * (k1s + 2.0 * k2s + 2.0 * k3s + k4s)
-    v = c * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-    return np.concatenate([s[None], v])
+    a, c = w0, w1
+    m = 0.5 * (a + c)
+    am, mm = _dot(a, m), _dot(m, m)
+    axm = _cross(a, m)
+    axm_m = _cross(axm, m)
+    h2 = h * h
+    s3 = 1.0 - (h2 / 16.0) * am
+    s4 = 1.0 - (h2 / 8.0) * mm
+    v4 = (0.5 * h * s3) * m + (h2 * h / 32.0) * axm_m
+    scalar = (h / 6.0) * (-(h / 4.0) * (am + mm) - 0.5 * _dot(v4, c))
+    vector = (h / 6.0) * (0.5 * a + m + (h / 4.0) * axm + s3 * m + (h2 / 16.0) * axm_m + 0.5 * (s4 * c + _cross(v4, c)))
+    return np.concatenate([(1.0 + scalar)[None], vector])
 
 
 def chain_product(Phi: FloatArray) -> FloatArray:
