@@ -132,8 +132,13 @@ def rank_tests(matrix: pd.DataFrame, alpha: float = 0.05) -> RankingTests:
         return res
     fr = stats.friedmanchisquare(*ranks.T)
     res.friedman_statistic, res.friedman_p = float(fr.statistic), float(fr.pvalue)
-    import scikit_posthocs as sp  # imported here: slow, and only needed with >= 3 optimisers
-
+    try:
+        import scikit_posthocs as sp  # imported here: slow, and only needed with >= 3 optimisers
+    except ImportError:
+        res.notes.append(
+            "scikit-posthocs is not installed: Nemenyi test and CD diagram skipped (pip install scikit-posthocs)"
+        )
+        return res
     nem = sp.posthoc_nemenyi_friedman(pd.DataFrame(ranks, index=matrix.index, columns=matrix.columns))
     res.nemenyi_p = nem.loc[matrix.columns, matrix.columns]
     res.cd = critical_difference(k, n, alpha)

@@ -21,6 +21,7 @@ from metaopt.analysis import plots, ranking, tables
 from metaopt.analysis.load import Results, load_results
 from metaopt.analysis.markdown import fmt, markdown_table
 from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS
+from metaopt.errors import MetaoptError
 from metaopt.result import write_atomic
 
 
@@ -50,6 +51,8 @@ def build_report(
     view), ``fractions`` the budget fractions of the fixed-budget tables.
     """
     dir_list = [dirs] if isinstance(dirs, str | os.PathLike) else list(dirs)
+    if latex:
+        _require_jinja2()
     results = load_results(dir_list)
     out_dir = Path(out) if out is not None else Path(dir_list[0]) / "report"
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -148,6 +151,13 @@ class _Writer:
         )
         write_atomic(path, text)
         self.files.append(path)
+
+
+def _require_jinja2() -> None:
+    try:
+        import jinja2  # noqa: F401  # pandas' LaTeX writer needs it
+    except ImportError:
+        raise MetaoptError("--latex needs the jinja2 package: pip install jinja2 (or leave out --latex)") from None
 
 
 def _tex_escape(s: str) -> str:
