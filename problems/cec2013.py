@@ -6,17 +6,20 @@ files), ``x_opt = o_1`` (opfunu's ``x_global``) and ``f_opt`` = the function's b
 (-1400, -1300, ..., -100, 100, ..., 1400; opfunu's ``f_global``).
 
 Values are opfunu 1.0.4's, not those of the competition's C code: opfunu departs from the
-report [1]_ in places, e.g. its T_asy exponent is ``beta (i - 1)/(D - 1) sqrt(x_i)`` for
-0-based ``i`` (the report: ``beta i/(D - 1)``), F7 lacks the ``1/(D - 1)`` inside the square
-and F18 has no rotation. So errors ``f - f_opt`` are comparable with other opfunu-based
-results, not digit for digit with published CEC-2013 tables. In every function each term is
-non-negative and zero at ``o_1``, so ``f_opt`` is the true minimum.
+report [1]_ in places, e.g. its T_asy exponent is ``1 + beta (i - 1)/(D - 1) sqrt(x_i)`` for
+0-based ``i`` (the report's is ``beta i/(D - 1)`` in 0-based terms), F7 lacks the ``1/(D - 1)``
+inside the square, F17 and F18 lack Lambda^100 in the cosine term and F18 its rotations. So
+errors ``f - f_opt`` are comparable with other opfunu-based results, not digit for digit with
+published CEC-2013 tables. In every function each term is non-negative (up to rounding) and
+zero at ``o_1``, so ``f_opt`` is the minimum; ``f(x_opt) == f_opt`` to 1e-8 for all 28
+functions at all 12 dimensions (measured).
 
-Evaluation: opfunu evaluates one point at a time (15 us to 2 ms per point at d = 10). With
-``vectorised=True`` (the default) each function is recomputed here on the whole batch
-``X (n, d)`` from opfunu's own data (shift, matrices, lambdas, sigmas), step by step in
-opfunu's order, so values agree with opfunu's to rounding (tested at random points for
-every function). ``vectorised=False`` loops over rows calling opfunu itself.
+Evaluation: opfunu evaluates one point at a time (4 us for F1 to 2-5 ms for F16 per point,
+d = 10-30). With ``vectorised=True`` (the default) each function is recomputed here on the
+whole batch ``X (n, d)`` from opfunu's own data (shift, matrices, lambdas, sigmas), step by
+step in opfunu's order, so values agree with opfunu's to 3e-12 relative (most bit for bit;
+tested at random points for every function); a batch of 1000 costs 0.05-30 us per point.
+``vectorised=False`` loops over rows calling opfunu itself.
 
 opfunu is imported on first use (it takes about 1.3 s, through ``pkg_resources``), with
 its warnings silenced; importing this module does not load it.
@@ -24,8 +27,8 @@ its warnings silenced; importing this module does not load it.
 .. [1] J. J. Liang, B. Y. Qu, P. N. Suganthan, A. G. Hernandez-Diaz, "Problem definitions and
    evaluation criteria for the CEC 2013 special session on real-parameter optimization",
    Technical Report 201212, Zhengzhou University and Nanyang Technological University (2013).
-.. [2] M. Kaur et al., "Harnessing the wisdom of crowds: opinion dynamics as an optimisation
-   heuristic (HOD)", Sci. Rep. 3, 3008 (2013).
+.. [2] R. Kaur, R. Kumar, A. P. Bhondekar, P. Kapur, "Human opinion dynamics: an inspiration to
+   solve complex optimization problems", Sci. Rep. 3, 3008 (2013).
 """
 
 from __future__ import annotations
@@ -230,7 +233,7 @@ def expanded_schaffer_f6(Z: FloatArray) -> FloatArray:
 
 
 def composition_weights(D: FloatArray, sigma: float) -> FloatArray:
-    """Weights ``w = exp(-|D|^2 / (2 d sigma^2)) / |D|`` of rows ``D = X - o_i``; ``1e99`` at ``o_i``."""
+    """Weights ``w = exp(-|D|^2 / (2 d sigma^2)) / |D|`` of rows ``D = X - o_i`` (n, d) -> (n,); ``1e99`` at ``o_i``."""
     t = np.sum(D**2, axis=1)
     with np.errstate(divide="ignore"):
         w = np.sqrt(1.0 / t) * np.exp(-t / (2 * D.shape[1] * sigma**2))
