@@ -148,3 +148,15 @@ def test_lm_on_paper12_moments_reaches_the_tri9_minimum_and_its_invariants(probl
     tri = np.array(list(p12.solution_report(r12.x)["tri9_equivalent"].values()))
     np.testing.assert_allclose(tri[:6], r9.x[:6], rtol=1e-5)
     np.testing.assert_allclose(tri[6:], r9.x[6:], atol=1e-5)
+
+
+def test_all_samples_without_static_intervals_still_works():
+    """samples='all' does not need static intervals; the report says why the static figures are missing."""
+    p = ImuAccel(samples="all", min_intervals=1000)
+    assert p.dataset.static is None and "static" in p.dataset.static_error
+    assert p._Y.shape[0] == p.dataset.recording.acc.shape[0]
+    rep = p.solution_report(p.initial_guess())
+    assert rep["static_norm_rms_m_s2"] is None and "min_intervals" not in rep
+    assert "static-interval detection found" in rep["static_detection"]
+    with pytest.raises(MetaoptError, match="static"):
+        ImuAccel(samples="static", min_intervals=1000)

@@ -155,3 +155,15 @@ def test_shared_recording_gravity_method():
     assert rep["transitions"] == 37
     assert 0.4 < rep["direction_residual_rms_deg"] < 0.65, rep["direction_residual_rms_deg"]  # IMU-TK: about 0.5
     assert abs(1 / res.x[0] - 4770) < 100  # about 4770 counts per rad/s (data README)
+
+
+def test_gravity_bias_method_fits_bias_too(gravity_problem):
+    p = ImuGyro(method="gravity_bias", acc_params=gravity_problem.acc_params.tolist())
+    assert p.dim == 12 and p.param_names[:3] == ("b_x", "b_y", "b_z")
+    assert np.all((p.lower[:3] < p.gyro_bias0) & (p.gyro_bias0 < p.upper[:3]))
+    res = minimize(p, LevenbergMarquardt(restarts=False), budget=600, seed=0, x0=p.initial_guess())
+    truth = truth_in_accelerometer_frame(p.dataset.truth)
+    np.testing.assert_allclose(res.x[3:6], truth[3:6], rtol=1e-3)
+    assert np.max(np.abs(res.x[6:] - truth[6:])) < 2e-3
+    fixed = gravity_problem.evaluate(gravity_problem.initial_guess())
+    assert res.f < fixed[0]
