@@ -115,6 +115,19 @@ def test_rank_tests_say_why_they_are_skipped() -> None:
     assert two.wilcoxon_p is not None and two.wilcoxon_p < 0.05
 
 
+def test_seed_ranks_use_only_seeds_every_optimizer_ran() -> None:
+    runs = pd.DataFrame(
+        {
+            "setting": ["s"] * 5,
+            "optimizer": ["a", "b", "a", "b", "b"],
+            "seed": [0, 0, 1, 1, 2],  # seed 2: b alone, must not count as a win for b
+        }
+    )
+    scores = pd.Series([1.0, 2.0, np.inf, 0.5, 9.0])  # a failed on seed 1 (+inf)
+    sr = ranking.seed_ranks(runs, scores).set_index("optimizer")["seed_rank"]
+    assert sr.to_dict() == {"a": 1.5, "b": 1.5}
+
+
 def test_win_rate_matrix_values() -> None:
     m = _matrix([[1.0, 2.0, 3.0], [2.0, 1.0, 3.0], [1.0, 1.0, np.nan], [0.5, 0.7, 0.1]])
     rate, decided = ranking.win_rate_matrix(m)

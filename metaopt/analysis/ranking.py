@@ -48,10 +48,13 @@ def seed_ranks(runs: pd.DataFrame, scores: pd.Series) -> pd.DataFrame:
     """Per setting, the mean over seeds of each optimiser's rank among the runs with that seed.
 
     ``scores`` is the final error of each job (``+inf`` for failed jobs), indexed like ``runs``.
-    Returns columns ``setting, optimizer, seed_rank``.
+    Only seeds that every optimiser of the setting ran count (a seed run by one optimiser alone
+    would rank it first). Returns columns ``setting, optimizer, seed_rank`` (``nan`` without such seeds).
     """
     df = runs[["setting", "optimizer", "seed"]].assign(score=scores.to_numpy(dtype=float))
-    df["rank"] = df.groupby(["setting", "seed"], dropna=False)["score"].rank(method="average")
+    n_opt = df.groupby("setting")["optimizer"].transform("nunique")
+    n_here = df.groupby(["setting", "seed"], dropna=False)["optimizer"].transform("nunique")
+    df["rank"] = df[n_here == n_opt].groupby(["setting", "seed"], dropna=False)["score"].rank(method="average")
     return df.groupby(["setting", "optimizer"], sort=True)["rank"].mean().rename("seed_rank").reset_index()
 
 

@@ -58,7 +58,7 @@ def build_report(
     out_dir.mkdir(parents=True, exist_ok=True)
     fig_dir = out_dir / "figures"
     fig_dir.mkdir(exist_ok=True)
-    w = _Writer(out_dir, latex)
+    w = _Writer(out_dir)
     runs = results.runs
     notes = list(results.notes)
 
@@ -108,7 +108,8 @@ def build_report(
 
     # -- LaTeX ----------------------------------------------------------------------------
     if latex:
-        w.tex(_hod_layout(fb), "fixed_budget", "Error f - f_opt over seeds at 1, 10, 100 % of the budget")
+        pct = ", ".join(f"{p:.0%}" for p in fractions)
+        w.tex(_hod_layout(fb), "fixed_budget", f"Error f - f_opt over seeds at {pct} of the budget")
         w.tex(_ert_wide(ft), "fixed_target", "ERT (evaluations) to target error dF; successes/runs in brackets")
         w.tex(tests.mean_ranks.to_frame(), "mean_ranks", "Mean rank over settings (median final error)")
 
@@ -125,8 +126,8 @@ def build_report(
 class _Writer:
     """Writes tables and figures under ``out`` and remembers the paths."""
 
-    def __init__(self, out: Path, latex: bool) -> None:
-        self.out, self.latex = out, latex
+    def __init__(self, out: Path) -> None:
+        self.out = out
         self.files: list[Path] = []
 
     def csv(self, df: pd.DataFrame | pd.Series, name: str, index: bool = False) -> None:
