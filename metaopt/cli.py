@@ -62,10 +62,24 @@ def config_variants(group: str) -> dict[str, str]:
     return out
 
 
+def _experiment(argv: list[str]) -> dict[str, Any]:
+    """The file chosen by ``+experiment=NAME``: its top-level keys are settings, its swept plugins the choices."""
+    for arg in argv:
+        key, _, value = arg.partition("=")
+        path = config_dir() / "experiment" / f"{value}.yaml"
+        if key.lstrip("+") == "experiment" and path.is_file():
+            return yaml.safe_load(path.read_text()) or {}
+    return {}
+
+
 def check_arguments(argv: list[str]) -> None:
     """Reject unknown plugin names and parameter keys with the closest matches."""
-    top_keys = set(yaml.safe_load((config_dir() / "config.yaml").read_text())) - {"defaults", "hydra"}
+    experiment = _experiment(argv)
+    top_keys = set(yaml.safe_load((config_dir() / "config.yaml").read_text())) | set(experiment)
+    top_keys -= {"defaults", "hydra"}
     chosen: dict[str, list[str]] = {}
+    swept = ((experiment.get("hydra") or {}).get("sweeper") or {}).get("params") or {}
+    argv = [f"{g}={swept[g]}" for g in GROUPS if g in swept and not any(a.startswith(f"{g}=") for a in argv)] + argv
     keys: dict[str, list[str]] = {"problem": [], "optimizer": []}
     for arg in argv:
         if arg.startswith("-") or "=" not in arg:
