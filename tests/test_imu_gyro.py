@@ -111,7 +111,7 @@ def test_gravity_method_recovers_the_synthetic_gyro_truth(gravity_problem):
     rep = p.solution_report(res.x)
     assert rep["direction_residual_rms_deg"] < 0.15
     assert rep["direction_residual_rms_deg"] <= rep["truth_direction_residual_rms_deg"] * 1.001
-    assert rep["transitions"] == rep["static_intervals"] - 1
+    assert rep["transitions"] == rep["static_intervals"] - 1 == len(rep["direction_residual_deg"])
     f, R = p.evaluate_residuals(res.x)
     np.testing.assert_allclose(np.sum(R**2), f[0], rtol=1e-10)
 

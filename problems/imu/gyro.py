@@ -447,6 +447,7 @@ class ImuGyro(Problem):
             "transitions": int(ang.size),
             "direction_residual_rms_deg": float(np.sqrt(np.mean(ang**2))),
             "direction_residual_max_deg": float(ang.max()),
+            "direction_residual_deg": [round(float(v), 4) for v in ang],
             "gyro_params12": dict(zip(PAPER12_NAMES, P12.tolist(), strict=True)),
             "gyro_bias_still_period": self.gyro_bias0.tolist(),
             "nominal_scale": self.nominal_scale,
