@@ -24,7 +24,7 @@ import numpy as np
 from metaopt.errors import MetaoptError
 from metaopt.minimize import minimize
 from metaopt.progress import progress_bar
-from metaopt.registry import get_optimizer, get_problem
+from metaopt.registry import get_optimizer, get_problem, optimizers, problems
 from metaopt.result import Result, write_atomic
 
 RESULT_FILE = "result.json"
@@ -124,6 +124,9 @@ def write_failure(config: dict[str, Any], outdir: Path, message: str, detail: st
 
 
 def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: bool) -> dict[str, Any]:
+    # Import every plugin here, once per process: a forked child's imports die with it.
+    optimizers.load_plugins()
+    problems.load_plugins()
     ctx = multiprocessing.get_context("fork")
     errors: multiprocessing.queues.SimpleQueue[tuple[str, str, str]] = ctx.SimpleQueue()
     proc = ctx.Process(target=_child_main, args=(config, outdir, errors, brief), daemon=False)
