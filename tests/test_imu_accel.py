@@ -160,3 +160,17 @@ def test_all_samples_without_static_intervals_still_works():
     assert "static-interval detection found" in rep["static_detection"]
     with pytest.raises(MetaoptError, match="static"):
         ImuAccel(samples="static", min_intervals=1000)
+
+
+def test_static_k_sweep_keeps_the_best_fitting_threshold():
+    from problems.imu.accel import calibrate_accelerometer
+
+    p = ImuAccel(model="tri9", cost="moments", static_k="sweep")
+    k = p.dataset.static.k
+    assert k in range(2, 11) and p.solution_report(p.initial_guess())["static_k"] == k
+    acc = p.dataset.recording.acc
+    chosen = calibrate_accelerometer(acc[p._static_mask], p.gravity)[1]
+    k6 = ImuAccel(model="tri9", cost="moments")
+    assert chosen <= calibrate_accelerometer(acc[k6._static_mask], p.gravity)[1]
+    with pytest.raises(MetaoptError, match="sweep"):
+        ImuAccel(static_k="best")

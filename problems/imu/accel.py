@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from metaopt.errors import MetaoptError
 from metaopt.problem import Problem
@@ -48,6 +49,7 @@ from problems.imu.moments import NormMoments, coefficients, features
 STANDARD_GRAVITY = 9.80665  # m/s^2, used for recorded data when no local value is given
 MISALIGNMENT_HALF_WIDTH = 0.05  # "data" bounds: misalignments in [-0.05, 0.05]
 SCALE_FACTOR_RANGE = (0.5, 1.5)  # "data" bounds: scales in this multiple of the nominal value
+SWEEP_KS = tuple(range(2, 11))  # static_k="sweep": the thresholds of Tedaldi et al.
 _CHUNK_FLOATS = 4_000_000  # candidates x samples per chunk of the direct costs (32 MB)
 
 # "paper" bounds: the magnitudes of the paper's Tables 2 and 3 (biases about 31400-33700
@@ -90,7 +92,7 @@ def load_dataset(
     format: str,
     gravity: float | None,
     t_init: float,
-    static_k: float,
+    static_k: float | str,
     window: int,
     min_length: int,
     min_intervals: int,
@@ -102,8 +104,13 @@ def load_dataset(
 
     ``gravity=None`` means the synthetic truth's value for synthetic data, else the standard
     9.80665 m/s^2 (the shared Xsens recording needs 9.81744: pass it).
+
+    ``static_k="sweep"`` tries k = 2..10 (:func:`problems.imu.static.detect_static_sweep`),
+    fits the tri9 accelerometer model on each set of static samples and keeps the k with
+    the smallest mean squared cost (a mean over samples, so sets of different sizes compare),
+    as Tedaldi et al. and IMU-TK do (docs/IMU.md section 4).
     """
-    from problems.imu.static import detect_static
+    from problems.imu.static import detect_static, detect_static_sweep
 
     truth = None
     if data == "synthetic":
@@ -122,21 +129,46 @@ def load_dataset(
     if not (np.isfinite(g) and g > 0):
         raise MetaoptError(f"gravity must be a positive number of m/s^2, got {gravity!r}")
     static, err = None, None
+    detect: dict[str, Any] = {
+        "t_init": t_init,
+        "window": window,
+        "min_length": min_length,
+        "min_intervals": min_intervals,
+    }
     try:
-        static = detect_static(
-            rec.t,
-            rec.acc,
-            t_init=t_init,
-            window=window,
-            k=static_k,
-            min_length=min_length,
-            min_intervals=min_intervals,
-        )
+        if isinstance(static_k, str):
+            if static_k != "sweep":
+                raise MetaoptError(f"static_k={static_k!r} must be a number (Tedaldi et al. use 2..10) or 'sweep'")
+            acc = np.asarray(rec.acc, dtype=float)
+            found = detect_static_sweep(rec.t, acc, ks=SWEEP_KS, **detect)
+            costs = [calibrate_accelerometer(acc[f.mask(acc.shape[0])], g)[1] for f in found]
+            static = found[int(np.argmin(costs))]
+        else:
+            static = detect_static(rec.t, rec.acc, k=float(static_k), **detect)
     except MetaoptError as exc:
         if require_static:
             raise
         err = str(exc)
     return Dataset(rec, truth, g, static, err)
+
+
+def calibrate_accelerometer(acc_static: FloatArray, gravity: float) -> tuple[FloatArray, float]:
+    """tri9 accelerometer parameters (9,) and their mean squared norm cost, by LM on static samples.
+
+    Solved in the unit cube of :func:`data_bounds` (``trf``, the box as
+    bounds) from its centre, on the 10 moment residuals (O(1) per evaluation).
+    """
+    lo, hi = data_bounds(acc_static, gravity, 9)
+    mom = NormMoments.from_samples(acc_static)
+    width = hi - lo
+
+    def fun(u: FloatArray) -> FloatArray:
+        K, b = params_to_Kb((lo + u * width)[None, :], "tri9")
+        return mom.residuals(K, b, gravity)[0]
+
+    sol = least_squares(fun, np.full(9, 0.5), bounds=(0.0, 1.0), xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    x = np.asarray(lo + sol.x * width)
+    return x, float(2.0 * sol.cost)  # scipy's cost is half the sum of squares
 
 
 def data_bounds(Y: FloatArray, gravity: float, d: int) -> tuple[FloatArray, FloatArray]:
@@ -198,8 +230,9 @@ class ImuAccel(Problem):
         Local gravity in m/s^2; None: the synthetic truth's value, else 9.80665.
     t_init, static_k, window, min_length, min_intervals
         Static-interval detection (docs/IMU.md section 4): initial still period in s,
-        threshold factor k, variance window in samples, shortest interval in samples,
-        fewest intervals accepted. Defaults 50.0, 6.0, 101, 100, 12.
+        threshold factor k (or ``"sweep"``: the best of 2..10, see :func:`load_dataset`),
+        variance window in samples, shortest interval in samples, fewest intervals
+        accepted. Defaults 50.0, 6.0, 101, 100, 12.
     bounds : str
         ``"data"`` (default, :func:`data_bounds`) or ``"paper"`` (the paper's magnitudes).
     """
@@ -217,7 +250,7 @@ class ImuAccel(Problem):
         samples: str = "static",
         gravity: float | None = None,
         t_init: float = 50.0,
-        static_k: float = 6.0,
+        static_k: float | str = 6.0,
         window: int = 101,
         min_length: int = 100,
         min_intervals: int = 12,
@@ -312,6 +345,7 @@ class ImuAccel(Problem):
             "gravity_m_s2": self.gravity,
             "n_samples_used": int(self._Y.shape[0]),
             "static_intervals": None if self.dataset.static is None else len(self.dataset.static),
+            "static_k": None if self.dataset.static is None else self.dataset.static.k,
             "static_norm_rms_m_s2": self.static_norm_rms(x),
             "biases": b[0].tolist(),
             "KtK": Q.tolist(),
@@ -354,4 +388,12 @@ def _safe_tri9(Q: FloatArray, b: FloatArray) -> FloatArray | None:
         return None
 
 
-__all__ = ["Dataset", "ImuAccel", "data_bounds", "load_dataset", "norm_costs", "paper_bounds"]
+__all__ = [
+    "Dataset",
+    "ImuAccel",
+    "calibrate_accelerometer",
+    "data_bounds",
+    "load_dataset",
+    "norm_costs",
+    "paper_bounds",
+]

@@ -43,7 +43,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from metaopt.errors import MetaoptError
 from metaopt.problem import Problem
@@ -53,13 +52,12 @@ from problems.imu.accel import (
     MISALIGNMENT_HALF_WIDTH,
     PAPER_GYRO_SCALE,
     _choice,
-    data_bounds,
+    calibrate_accelerometer,
     load_dataset,
     norm_costs,
     paper_bounds,
 )
 from problems.imu.model import PAPER12_NAMES, Kb_to_paper12, paper_K, params_to_Kb, squared_norms
-from problems.imu.moments import NormMoments
 
 EARTH_RATE = 7.292115e-5  # rad/s (IERS)
 GRAVITY_NAMES = PAPER12_NAMES[3:]
@@ -219,24 +217,6 @@ def gravity_residuals(R: FloatArray, u: FloatArray) -> FloatArray:
     return np.einsum("npji,pj->npi", R, u[:-1]) - u[None, 1:]
 
 
-def calibrate_accelerometer(acc_static: FloatArray, gravity: float) -> FloatArray:
-    """tri9 accelerometer parameters (9,) by Levenberg-Marquardt on the squared norm cost of static samples.
-
-    Solved in the unit cube of :func:`problems.imu.accel.data_bounds` (``trf``, the box as
-    bounds) from its centre, on the 10 moment residuals (O(1) per evaluation).
-    """
-    lo, hi = data_bounds(acc_static, gravity, 9)
-    mom = NormMoments.from_samples(acc_static)
-    width = hi - lo
-
-    def fun(u: FloatArray) -> FloatArray:
-        K, b = params_to_Kb((lo + u * width)[None, :], "tri9")
-        return mom.residuals(K, b, gravity)[0]
-
-    sol = least_squares(fun, np.full(9, 0.5), bounds=(0.0, 1.0), xtol=1e-12, ftol=1e-12, gtol=1e-12)
-    return np.asarray(lo + sol.x * width)
-
-
 def truth_in_accelerometer_frame(truth: Any) -> FloatArray:
     """The true gyro parameters (12,) expressed in the calibrated accelerometer frame of the tri9 model.
 
@@ -271,7 +251,8 @@ class ImuGyro(Problem):
         Accelerometer calibration to use (9 tri9 or 12 paper12 parameters); None: calibrate here.
     t_init, static_k, window, min_length, min_intervals
         Static-interval detection and the initial still period used for the gyro bias
-        (defaults 50.0 s, 6.0, 101, 100, 12).
+        (defaults 50.0 s, 6.0, 101, 100, 12); ``static_k="sweep"`` keeps the k in 2..10 whose
+        accelerometer fit is best.
     bounds : str
         ``"data"`` (default): scales around the nominal isotropic scale found by a scan of
         the gravity cost, misalignments +-0.1, bias (``gravity_bias``) the still-period mean
@@ -293,7 +274,7 @@ class ImuGyro(Problem):
         gravity: float | None = None,
         acc_params: list[float] | None = None,
         t_init: float = 50.0,
-        static_k: float = 6.0,
+        static_k: float | str = 6.0,
         window: int = 101,
         min_length: int = 100,
         min_intervals: int = 12,
@@ -369,7 +350,7 @@ class ImuGyro(Problem):
     # -- setup helpers ---------------------------------------------------------------------
     def _acc_params(self, given: list[float] | None, acc_static: FloatArray) -> FloatArray:
         if given is None:
-            return calibrate_accelerometer(acc_static, self.gravity)
+            return calibrate_accelerometer(acc_static, self.gravity)[0]
         p = np.asarray(list(given), dtype=float)
         if p.shape not in ((9,), (12,)) or not np.all(np.isfinite(p)):
             raise MetaoptError(
@@ -444,6 +425,7 @@ class ImuGyro(Problem):
         rep: dict[str, Any] = {
             "method": self.method,
             "static_intervals": len(self.dataset.static),
+            "static_k": self.dataset.static.k,
             "transitions": int(ang.size),
             "direction_residual_rms_deg": float(np.sqrt(np.mean(ang**2))),
             "direction_residual_max_deg": float(ang.max()),
