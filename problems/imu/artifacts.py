@@ -1,0 +1,296 @@
+"""``calibration.yaml`` for a solution of ``imu_accel`` or ``imu_gyro``: the file a user applies.
+
+:func:`save_calibration_artifacts` is the body of the problems' ``save_artifacts`` hook
+(:meth:`metaopt.problem.Problem.save_artifacts`, called by the command line after a run).
+It builds a :class:`~problems.imu.calibration.Calibration` from the problem's public state
+(``dataset``, ``model``/``method``, ``solution_report``, ``static_norm_rms``,
+``direction_residuals_deg``, ``initial_guess``) and writes it with
+:func:`~problems.imu.calibration.save_calibration`.
+
+* ``imu_accel``: the accelerometer section. Residuals: RMS of ``||a|| - g`` over the static
+  samples, before (no fit: :func:`~problems.imu.calibration.nominal_accelerometer`) and
+  after. ``paper12`` adds the identifiability note and the invariants (biases, ``K^T K``,
+  the equivalent identifiable tri9 parameters): docs/IMU.md section 2.
+* ``imu_gyro``: the gyroscope section. Residuals: gravity-direction residual per transition
+  between static intervals in degrees (Tedaldi et al. 2014), before (still-period bias,
+  isotropic scale from a 1-D scan, no misalignment: ``ImuGyro.initial_guess``) and after.
+  The paper's method (Eq. 11-15) carries the degeneracy warning (docs/IMU.md section 3).
+  The gravity methods calibrate the accelerometer first and express the gyro in its frame,
+  so the file also holds that accelerometer calibration: apply both together.
+
+The optimiser, seed and evaluation count come from ``run`` when given, else from the job
+directory (``.hydra/config.yaml`` and ``history.csv``, written before the hook is called).
+"""
+
+from __future__ import annotations
+
+import re
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+import metaopt
+from metaopt.errors import MetaoptError
+from metaopt.space import FloatArray
+from problems.imu.calibration import (
+    NOMINAL_DESCRIPTION,
+    Calibration,
+    SensorCalibration,
+    apply_calibration,
+    nominal_accelerometer,
+    norm_rms,
+    parameter_units,
+    save_calibration,
+)
+from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, params_to_Kb
+
+CALIBRATION_FILE = "calibration.yaml"
+GYRO_FRAME_NOTE = (
+    "The gravity method expresses the gyroscope in the calibrated accelerometer frame (the accelerometer section "
+    "of this file, tri9 gauge): apply both sections together."
+)
+ACC_STEP_DESCRIPTION = (
+    "first step of imu_gyro: scipy least_squares (trf) on the 10 moment residuals of the squared norm cost"
+)
+GYRO_BEFORE_DESCRIPTION = (
+    "before = no fit: bias = mean raw gyro over the initial still period, isotropic scale from a 1-D scan of the "
+    "gravity-direction cost, no misalignment"
+)
+
+
+def run_info(outdir: Path) -> dict[str, Any]:
+    """Optimiser, seed, budget, evaluations and best f of the job in ``outdir`` (what is known; None otherwise)."""
+    info: dict[str, Any] = {"optimizer": None, "optimizer_params": None, "seed": None, "budget": None}
+    cfg_path = outdir / ".hydra" / "config.yaml"
+    if cfg_path.is_file():
+        try:
+            cfg = yaml.safe_load(cfg_path.read_text()) or {}
+        except yaml.YAMLError:
+            cfg = {}
+        opt = dict(cfg.get("optimizer") or {})
+        info.update(
+            optimizer=opt.pop("name", None),
+            optimizer_params=opt or None,
+            seed=cfg.get("seed"),
+            budget=cfg.get("budget"),
+            polish=cfg.get("polish"),
+            problem_config=cfg.get("problem"),
+        )
+    hist = outdir / "history.csv"
+    if hist.is_file():
+        lines = hist.read_text().strip().splitlines()[1:]
+        info["evaluations"] = len(lines)
+        if lines:
+            info["best_f"] = float(lines[-1].split(",")[1])
+    return info
+
+
+def _fit_section(run: dict[str, Any], f: float | None) -> dict[str, Any]:
+    fit = {
+        "optimizer": run.get("optimizer"),
+        "optimizer_params": run.get("optimizer_params"),
+        "polish": run.get("polish"),
+        "seed": run.get("seed"),
+        "budget": run.get("budget"),
+        "evaluations": run.get("evaluations"),
+        "best_f": run.get("best_f", f),
+        "metaopt_version": metaopt.__version__,
+        "date": datetime.now(UTC).replace(microsecond=0).isoformat(),
+    }
+    return {k: v for k, v in fit.items() if v is not None or k in ("optimizer", "seed", "evaluations")}
+
+
+def _data_section(problem: Any, sensor: str, run: dict[str, Any]) -> dict[str, Any]:
+    ds = problem.dataset
+    rec = ds.recording
+    st = ds.static
+    pcfg = run.get("problem_config") or {}
+    units = rec.acc_units if sensor == "accelerometer" else rec.gyro_units
+    d: dict[str, Any] = {"source": rec.source}
+    m = re.fullmatch(r"synthetic\(seed=(\d+)\)", str(rec.source))
+    if m:
+        d["synthetic_seed"] = int(m.group(1))
+    d.update(
+        n_samples=rec.n_samples,
+        duration_s=rec.duration,
+        rate_hz=rec.rate,
+        units=units,
+        gravity_m_s2=float(ds.gravity),
+    )
+    if st is not None:
+        d["static_intervals"] = len(st)
+        d["n_static_samples"] = int(st.lengths.sum())
+        detection = {"k": float(st.k)}
+        for key in ("t_init", "window", "min_length"):
+            if key in pcfg:
+                detection[key] = pcfg[key]
+        d["static_detection"] = detection
+    if ds.truth is not None:
+        truth12 = ds.truth.acc_params12() if sensor == "accelerometer" else ds.truth.gyro_params12()
+        d["truth_params12_sensor_frame"] = dict(zip(PAPER12_NAMES, np.asarray(truth12).tolist(), strict=True))
+    return d
+
+
+def _parameters(names: tuple[str, ...], values: FloatArray, sensor: str, units: str) -> dict[str, dict[str, Any]]:
+    unit = parameter_units(names, sensor, units)
+    return {n: {"value": float(v), "unit": unit[n]} for n, v in zip(names, values, strict=True)}
+
+
+def accelerometer_calibration(problem: Any, x: FloatArray, run: dict[str, Any] | None = None) -> SensorCalibration:
+    """The accelerometer section for a solution ``x`` (d,) of an ``imu_accel`` problem."""
+    run = run or {}
+    x = np.asarray(x, dtype=float)
+    K, b = params_to_Kb(x[None, :], problem.model)
+    rec, ds = problem.dataset.recording, problem.dataset
+    rep = problem.solution_report(x)
+    residuals: dict[str, Any] = {"metric": "RMS of ||a|| - g over the static samples, m/s^2"}
+    if ds.static is not None:
+        Y = ds.static.samples(rec.acc)
+        K0, b0 = nominal_accelerometer(Y, ds.gravity)
+        residuals.update(
+            before=norm_rms(apply_calibration(K0, b0, Y), ds.gravity),
+            before_method=NOMINAL_DESCRIPTION,
+            after=problem.static_norm_rms(x),
+            mean_abs_sq_residual_after=rep.get("static_mean_abs_sq_residual"),
+        )
+    else:
+        residuals["static_detection_failed"] = ds.static_error
+    if "truth_static_norm_rms_m_s2" in rep:
+        residuals["truth"] = rep["truth_static_norm_rms_m_s2"]
+    invariants, notes = None, []
+    if problem.model == "paper12":
+        invariants = {"biases": rep["biases"], "KtK": rep["KtK"], "tri9_equivalent": rep.get("tri9_equivalent")}
+        notes.append(rep["note"])
+    names = PAPER12_NAMES if problem.model == "paper12" else TRI9_NAMES
+    return SensorCalibration(
+        sensor="accelerometer",
+        model=problem.model,
+        K=K[0],
+        b=b[0],
+        input_units=rec.acc_units,
+        parameters=_parameters(names, x, "accelerometer", rec.acc_units),
+        data={**_data_section(problem, "accelerometer", run), "cost": problem.cost, "samples": problem.samples},
+        residuals=residuals,
+        fit=_fit_section(run, None),
+        invariants=invariants,
+        notes=tuple(notes),
+    )
+
+
+def gyro_accelerometer_calibration(problem: Any, run: dict[str, Any] | None = None) -> SensorCalibration:
+    """The accelerometer calibration an ``imu_gyro`` gravity method used (its own first step, or ``acc_params``)."""
+    run = run or {}
+    p = np.asarray(problem.acc_params, dtype=float)
+    model = "tri9" if p.size == 9 else "paper12"
+    K, b = params_to_Kb(p[None, :], model)
+    rec, ds = problem.dataset.recording, problem.dataset
+    Y = ds.static.samples(rec.acc)
+    K0, b0 = nominal_accelerometer(Y, ds.gravity)
+    given = (run.get("problem_config") or {}).get("acc_params") is not None
+    return SensorCalibration(
+        sensor="accelerometer",
+        model=model,
+        K=K[0],
+        b=b[0],
+        input_units=rec.acc_units,
+        parameters=_parameters(TRI9_NAMES if model == "tri9" else PAPER12_NAMES, p, "accelerometer", rec.acc_units),
+        data={**_data_section(problem, "accelerometer", run), "cost": "squared", "samples": "static"},
+        residuals={
+            "metric": "RMS of ||a|| - g over the static samples, m/s^2",
+            "before": norm_rms(apply_calibration(K0, b0, Y), ds.gravity),
+            "before_method": NOMINAL_DESCRIPTION,
+            "after": norm_rms(apply_calibration(K[0], b[0], Y), ds.gravity),
+        },
+        fit={
+            "optimizer": "given (acc_params)" if given else "lm",
+            "method": "given by the user" if given else ACC_STEP_DESCRIPTION,
+            "metaopt_version": metaopt.__version__,
+            "date": datetime.now(UTC).replace(microsecond=0).isoformat(),
+        },
+        notes=("Written with the gyroscope calibration that was fitted in this accelerometer frame.",),
+    )
+
+
+def gyroscope_calibration(problem: Any, x: FloatArray, run: dict[str, Any] | None = None) -> SensorCalibration:
+    """The gyroscope section for a solution ``x`` (d,) of an ``imu_gyro`` problem."""
+    run = run or {}
+    x = np.asarray(x, dtype=float)
+    rep = problem.solution_report(x)
+    P12 = np.array([rep["gyro_params12"][n] for n in PAPER12_NAMES])
+    K, b = params_to_Kb(P12[None, :], "paper12")
+    rec = problem.dataset.recording
+    before = np.asarray(problem.direction_residuals_deg(problem.initial_guess()), dtype=float)
+    after = np.asarray(problem.direction_residuals_deg(x), dtype=float)
+    residuals: dict[str, Any] = {
+        "metric": "angle between predicted and measured gravity direction per transition between static "
+        "intervals, degrees",
+        "transitions": int(after.size),
+        "before_rms_deg": float(np.sqrt(np.mean(before**2))),
+        "before_max_deg": float(before.max()),
+        "before_method": GYRO_BEFORE_DESCRIPTION,
+        "after_rms_deg": float(np.sqrt(np.mean(after**2))),
+        "after_max_deg": float(after.max()),
+    }
+    if "truth_direction_residual_rms_deg" in rep:
+        residuals["truth_rms_deg"] = rep["truth_direction_residual_rms_deg"]
+    notes: list[str] = []
+    if problem.method == "paper":
+        notes.append(rep["note"])
+        residuals.update(
+            mean_static_rate_norm_rad_s=rep["mean_static_rate_norm_rad_s"],
+            earth_rate_rad_s=rep["earth_rate_rad_s"],
+            scale_over_nominal=rep["scale_over_nominal"],
+        )
+    else:
+        notes.append(GYRO_FRAME_NOTE)
+    parameters = _parameters(PAPER12_NAMES, P12, "gyroscope", rec.gyro_units)
+    if problem.method == "gravity":  # the bias is the still-period mean, not a parameter of the fit
+        for n in PAPER12_NAMES[:3]:
+            parameters[n]["fitted"] = False
+    return SensorCalibration(
+        sensor="gyroscope",
+        model="paper12" if problem.method == "paper" else problem.method,
+        K=K[0],
+        b=b[0],
+        input_units=rec.gyro_units,
+        parameters=parameters,
+        data={**_data_section(problem, "gyroscope", run), "method": problem.method},
+        residuals=residuals,
+        fit=_fit_section(run, None),
+        notes=tuple(notes),
+    )
+
+
+def calibration_of(problem: Any, x: FloatArray, run: dict[str, Any] | None = None) -> Calibration:
+    """The :class:`Calibration` of a solution ``x`` of ``imu_accel`` or ``imu_gyro``."""
+    kind = getattr(problem, "name", "") or type(problem).__name__
+    if hasattr(problem, "method") and hasattr(problem, "direction_residuals_deg"):
+        gyro = gyroscope_calibration(problem, x, run)
+        acc = None if problem.method == "paper" else gyro_accelerometer_calibration(problem, run)
+        return Calibration(accelerometer=acc, gyroscope=gyro)
+    if hasattr(problem, "model") and hasattr(problem, "static_norm_rms"):
+        return Calibration(accelerometer=accelerometer_calibration(problem, x, run))
+    raise MetaoptError(f"problem {kind!r} is not an IMU calibration problem (imu_accel or imu_gyro)")
+
+
+def save_calibration_artifacts(
+    problem: Any, x: FloatArray, outdir: Path, run: dict[str, Any] | None = None
+) -> list[Path]:
+    """Write ``outdir/calibration.yaml`` for the solution ``x`` (d,) of ``problem``; return ``[path]``."""
+    outdir = Path(outdir)
+    info = run_info(outdir) if run is None else run
+    return [save_calibration(calibration_of(problem, x, info), outdir / CALIBRATION_FILE)]
+
+
+__all__ = [
+    "CALIBRATION_FILE",
+    "accelerometer_calibration",
+    "calibration_of",
+    "gyro_accelerometer_calibration",
+    "gyroscope_calibration",
+    "run_info",
+    "save_calibration_artifacts",
+]
