@@ -167,3 +167,16 @@ def test_gravity_bias_method_fits_bias_too(gravity_problem):
     assert np.max(np.abs(res.x[6:] - truth[6:])) < 2e-3
     fixed = gravity_problem.evaluate(gravity_problem.initial_guess())
     assert res.f < fixed[0]
+
+
+def test_given_paper12_accelerometer_sets_the_frame():
+    """With the generator's own accelerometer K (paper12 truth), the gyro fit lands on the generator's gyro truth."""
+    from problems.imu.synthetic import make_synthetic
+
+    truth = make_synthetic(seed=0, t_init=50.0)[1]
+    p = ImuGyro(method="gravity", acc_params=truth.acc_params12().tolist())
+    res = minimize(p, LevenbergMarquardt(restarts=False), budget=400, seed=0, x0=p.initial_guess())
+    t12 = truth.gyro_params12()
+    np.testing.assert_allclose(res.x[:3], t12[3:6], rtol=1e-3)
+    assert np.max(np.abs(res.x[3:] - t12[6:])) < 2e-3
+    np.testing.assert_allclose(truth_in_accelerometer_frame(truth, truth.acc_K()), t12, rtol=1e-9, atol=1e-12)

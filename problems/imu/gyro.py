@@ -217,18 +217,24 @@ def gravity_residuals(R: FloatArray, u: FloatArray) -> FloatArray:
     return np.einsum("npji,pj->npi", R, u[:-1]) - u[None, 1:]
 
 
-def truth_in_accelerometer_frame(truth: Any) -> FloatArray:
-    """The true gyro parameters (12,) expressed in the calibrated accelerometer frame of the tri9 model.
+def truth_in_accelerometer_frame(truth: Any, K_acc: FloatArray | None = None) -> FloatArray:
+    """The true gyro parameters (12,) expressed in the frame of a calibrated accelerometer.
 
-    The tri9 gauge makes the body frame the orthogonalised accelerometer frame, which differs
+    Gravity directions, hence the gyro fit, live in the frame of the accelerometer model
+    used. For the tri9 gauge that is the orthogonalised accelerometer frame, which differs
     from the generator's frame by the rotation ``R0 = U K_a^-1`` (``U`` the upper-triangular
-    factor of ``K_a^T K_a``). Gravity directions, hence the gyro fit, live in that frame, so
-    the gyro truth to compare with is ``R0 K_g`` (same bias).
+    factor of ``K_a^T K_a``); this is used when ``K_acc`` is None. With a given ``K_acc``
+    (3, 3), ``R0`` is the rotation nearest to ``K_acc K_a^-1`` (polar factor). The gyro truth
+    to compare with is ``R0 K_g`` (same bias).
     """
     Ka = np.asarray(truth.acc_K(), dtype=float)
-    U = np.linalg.cholesky(Ka.T @ Ka).T
-    R0 = U @ np.linalg.inv(Ka)
-    return Kb_to_paper12((R0 @ np.asarray(truth.gyro_K(), dtype=float))[None], np.asarray(truth.gyro_bias)[None])[0]
+    if K_acc is None:
+        R0 = np.linalg.cholesky(Ka.T @ Ka).T @ np.linalg.inv(Ka)
+    else:
+        U, _, Vt = np.linalg.svd(np.asarray(K_acc, dtype=float) @ np.linalg.inv(Ka))
+        R0 = U @ Vt
+    Kg = R0 @ np.asarray(truth.gyro_K(), dtype=float)
+    return Kb_to_paper12(Kg[None], np.asarray(truth.gyro_bias)[None])[0]
 
 
 @register_problem("imu_gyro")
@@ -249,6 +255,7 @@ class ImuGyro(Problem):
         Local gravity (m/s^2) for the accelerometer step; None: the synthetic truth's, else 9.80665.
     acc_params : list of float or None
         Accelerometer calibration to use (9 tri9 or 12 paper12 parameters); None: calibrate here.
+        Its frame is the frame of the gyro calibration (the gravity directions are measured in it).
     t_init, static_k, window, min_length, min_intervals
         Static-interval detection and the initial still period used for the gyro bias
         (defaults 50.0 s, 6.0, 101, 100, 12); ``static_k="sweep"`` keeps the k in 2..10 whose
@@ -312,6 +319,7 @@ class ImuGyro(Problem):
         # 1. accelerometer calibration and gravity directions
         self.acc_params = self._acc_params(acc_params, acc[mask])
         Ka, ba = params_to_Kb(self.acc_params[None, :], "tri9" if self.acc_params.size == 9 else "paper12")
+        self._K_acc = Ka[0]
         u = np.einsum("ij,kj->ki", Ka[0], st.means(acc) - ba[0])
         self._u = u / np.linalg.norm(u, axis=1, keepdims=True)
         # 2. gyro bias from the initial still period
@@ -444,7 +452,7 @@ class ImuGyro(Problem):
             rep["scale_over_nominal"] = (P12[3:6] / self.nominal_scale).tolist()
         truth = self.dataset.truth
         if truth is not None:
-            t12 = truth_in_accelerometer_frame(truth)
+            t12 = truth_in_accelerometer_frame(truth, self._K_acc)
             rep["truth_params12_sensor_frame"] = dict(zip(PAPER12_NAMES, truth.gyro_params12().tolist(), strict=True))
             rep["truth_params12"] = dict(zip(PAPER12_NAMES, t12.tolist(), strict=True))
             rep["params12_error"] = dict(zip(PAPER12_NAMES, (P12 - t12).tolist(), strict=True))
