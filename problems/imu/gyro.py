@@ -64,7 +64,7 @@ GRAVITY_NAMES = PAPER12_NAMES[3:]
 # The gravity methods' misalignments also absorb the gyro-to-accelerometer rotation: on the
 # shared Xsens recording one of them is -0.053 (about 3 degrees), outside the accelerometer's +-0.05.
 GYRO_MISALIGNMENT_HALF_WIDTH = 0.1
-_CHUNK_STEPS = 1_500_000  # candidates x integration steps per chunk (keeps intermediates near 100 MB)
+_CHUNK_STEPS = 100_000  # candidates x steps per chunk: cache-sized arrays (faster and ~20x less memory than one block)
 
 DEGENERACY_NOTE = (
     "method='paper' (Eq. 11-15) is degenerate for MEMS gyros: the per-sample noise is far above the Earth rate "
