@@ -28,6 +28,7 @@ the calibrated output are in m/s^2; scales are (m/s^2) per raw unit.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -332,6 +333,12 @@ class ImuAccel(Problem):
         K, b = params_to_Kb(np.asarray(x, dtype=float)[None, :], self.model)
         n2 = squared_norms(K, b, self._Y_static)[0]
         return float(np.sqrt(np.mean((np.sqrt(np.maximum(n2, 0.0)) - self.gravity) ** 2)))
+
+    def save_artifacts(self, x: FloatArray, outdir: Path) -> list[Path]:
+        """Write ``outdir/calibration.yaml`` for ``x`` (:mod:`problems.imu.artifacts`); return its path."""
+        from problems.imu.artifacts import save_calibration_artifacts
+
+        return save_calibration_artifacts(self, np.asarray(x, dtype=float), Path(outdir))
 
     def solution_report(self, x: FloatArray) -> dict[str, Any]:
         """Invariants, static residual, and (synthetic data) the truth beside the estimate."""

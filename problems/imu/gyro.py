@@ -40,6 +40,7 @@ Units: gyro raw units (counts or rad/s), scales in rad/s per raw unit, times in 
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -424,6 +425,12 @@ class ImuGyro(Problem):
         x = np.asarray(x, dtype=float)[None, :]
         P12 = self._params12(x) if self.method != "paper" else x
         return direction_residual_degrees(self._gravity_e(P12))[0]
+
+    def save_artifacts(self, x: FloatArray, outdir: Path) -> list[Path]:
+        """Write ``outdir/calibration.yaml`` for ``x`` (:mod:`problems.imu.artifacts`); return its path."""
+        from problems.imu.artifacts import save_calibration_artifacts
+
+        return save_calibration_artifacts(self, np.asarray(x, dtype=float), Path(outdir))
 
     def solution_report(self, x: FloatArray) -> dict[str, Any]:
         """Direction residuals per transition, the accelerometer step, warnings and truth."""
