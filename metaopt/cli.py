@@ -72,14 +72,35 @@ def _experiment(argv: list[str]) -> dict[str, Any]:
     return {}
 
 
+def _swept_plugins(experiment: dict[str, Any]) -> dict[str, list[str]]:
+    """Plugins an experiment's sweep chooses: swept ``problem``/``optimizer`` values, or the
+    ``override /problem: NAME`` defaults of the files of another swept config group."""
+    swept = ((experiment.get("hydra") or {}).get("sweeper") or {}).get("params") or {}
+    out: dict[str, list[str]] = {}
+    for key, value in swept.items():
+        group, names = str(key).lstrip("+~"), _split_choices(str(value)) or []
+        if group in GROUPS:
+            out.setdefault(group, []).extend(names)
+            continue
+        for name in names:
+            path = config_dir() / group / f"{name}.yaml"
+            node = (yaml.safe_load(path.read_text()) or {}) if path.is_file() else {}
+            for item in node.get("defaults") or []:
+                for k, v in item.items() if isinstance(item, dict) else ():
+                    g = str(k).replace("override", "").strip().lstrip("/")
+                    if g in GROUPS:
+                        out.setdefault(g, []).append(str(v))
+    return out
+
+
 def check_arguments(argv: list[str]) -> None:
     """Reject unknown plugin names and parameter keys with the closest matches."""
     experiment = _experiment(argv)
     top_keys = set(yaml.safe_load((config_dir() / "config.yaml").read_text())) | set(experiment)
     top_keys -= {"defaults", "hydra"}
     chosen: dict[str, list[str]] = {}
-    swept = ((experiment.get("hydra") or {}).get("sweeper") or {}).get("params") or {}
-    argv = [f"{g}={swept[g]}" for g in GROUPS if g in swept and not any(a.startswith(f"{g}=") for a in argv)] + argv
+    implied = _swept_plugins(experiment)
+    argv = [f"{g}={','.join(v)}" for g, v in implied.items() if not any(a.startswith(f"{g}=") for a in argv)] + argv
     keys: dict[str, list[str]] = {"problem": [], "optimizer": []}
     for arg in argv:
         if arg.startswith("-") or "=" not in arg:
