@@ -1,0 +1,20 @@
+# @package _global_
+# The seed paper's comparison, PSO against HOD, with the baselines beside them, many seeds:
+# on the IMU calibration problems (the paper's 12-parameter accelerometer fitness, and the
+# identifiable accelerometer and gyroscope formulations) and on shifted standard functions.
+# The report at the end (<sweep dir>/report/report.md) says which optimiser ranks where.
+#   python -m metaopt -m +experiment=paper_comparison
+#   python -m metaopt -m +experiment=paper_comparison 'seed=range(3)' budget=3000    # a quick look
+# The paper's gyroscope fitness is left out: it is degenerate (docs in problems/imu/gyro.py),
+# so ranking optimisers on it would rank how fast they shrink the scale.
+budget: 10000
+job_timeout: 1800
+progress: false
+hydra:
+  sweep:
+    dir: multirun/paper_comparison
+  sweeper:
+    params:
+      problem: imu_accel,imu_accel_tri9,imu_gyro_gravity,rastrigin,sphere,rosenbrock,ackley,griewank,schwefel
+      optimizer: pso,hod,pyswarms_gbest,ng_cma,ng_de,pymoo_de,scipy_de,random_search
+      seed: range(10)
