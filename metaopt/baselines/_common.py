@@ -25,13 +25,13 @@ from __future__ import annotations
 
 import ctypes
 from types import TracebackType
-from typing import Any
 
 import numpy as np
 
 from metaopt.space import FloatArray
 
 _MT_STATE_BYTES = 624 * 4 + 4  # struct mt19937_state { uint32_t key[624]; int pos; }
+_MT_POS_OFFSET = 624 * 4
 
 
 def library_seed(rng: np.random.Generator) -> int:
@@ -48,11 +48,14 @@ class GlobalRandomSandbox:
     """Context manager: inside it the global ``np.random`` is a private stream seeded from ``rng``.
 
     The private stream persists between uses, so a library driven step by step sees one
-    continuous stream (its cached Gaussian aside). Not thread-safe: other threads must
-    not use the global ``np.random`` meanwhile (they must not anyway, by the project's rules).
+    continuous stream (its cached Gaussian aside). ``gaussian=False`` is for libraries
+    that draw only uniforms (pyswarms): the Gaussian cache is then neither read nor
+    touched, which halves the cost. Not thread-safe: other threads must not use the
+    global ``np.random`` meanwhile (they must not anyway, by the project's rules).
     """
 
-    def __init__(self, rng: np.random.Generator) -> None:
+    def __init__(self, rng: np.random.Generator, *, gaussian: bool = True) -> None:
+        self.gaussian = gaussian
         self._private_bitgen = np.random.MT19937(library_seed(rng))  # storage for the private state
         self._private_addr = int(self._private_bitgen.ctypes.state_address)
         self._saved = (ctypes.c_char * _MT_STATE_BYTES)()
@@ -61,7 +64,8 @@ class GlobalRandomSandbox:
     def __enter__(self) -> GlobalRandomSandbox:
         g = _global_state_address()
         ctypes.memmove(self._saved, g, _MT_STATE_BYTES)
-        self._caller_gauss = _empty_gauss_cache(g, self._saved)
+        if self.gaussian:
+            self._caller_gauss = _empty_gauss_cache(g, ctypes.addressof(self._saved))
         ctypes.memmove(g, self._private_addr, _MT_STATE_BYTES)
         return self
 
@@ -70,13 +74,15 @@ class GlobalRandomSandbox:
     ) -> None:
         g = _global_state_address()
         ctypes.memmove(self._private_addr, g, _MT_STATE_BYTES)
-        _empty_gauss_cache(g, self._private_addr)
+        if self.gaussian:
+            _empty_gauss_cache(g, self._private_addr)
         ctypes.memmove(g, self._saved, _MT_STATE_BYTES)
         if self._caller_gauss is not None:
             raw = bytes(self._saved)
             key = np.frombuffer(raw, dtype=np.uint32, count=624).copy()
-            pos = int(np.frombuffer(raw, dtype=np.int32, count=1, offset=624 * 4)[0])
+            pos = int(np.frombuffer(raw, dtype=np.int32, count=1, offset=_MT_POS_OFFSET)[0])
             np.random.set_state(("MT19937", key, pos, 1, self._caller_gauss))  # noqa: NPY002 (restoring it)
+            self._caller_gauss = None
 
 
 def _global_state_address() -> int:
@@ -87,13 +93,18 @@ def _global_state_address() -> int:
     return int(bitgen.ctypes.state_address)
 
 
-def _empty_gauss_cache(g: int, copy: Any) -> float | None:
-    """Empty the global Gaussian cache, leaving the key as in ``copy`` (a copy of it made just before).
+def _empty_gauss_cache(g: int, copy: int) -> float | None:
+    """Empty the global Gaussian cache, leaving the key as at address ``copy`` (a copy made just before).
 
-    Returns the cached value if there was one, else None.
+    Returns the cached value if there was one, else None. A fresh Gaussian draws at least
+    four 32-bit words, so an unchanged position almost surely means the cached value was
+    returned; the full key comparison makes it certain.
     """
+    pos_before = ctypes.c_int.from_address(copy + _MT_POS_OFFSET).value
     z = float(np.random.standard_normal())  # noqa: NPY002 (reading the global cache)
-    if ctypes.string_at(g, _MT_STATE_BYTES) == ctypes.string_at(copy, _MT_STATE_BYTES):
+    if ctypes.c_int.from_address(g + _MT_POS_OFFSET).value == pos_before and ctypes.string_at(
+        g, _MT_STATE_BYTES
+    ) == ctypes.string_at(copy, _MT_STATE_BYTES):
         return z  # the key did not move: z was the cached value
     np.random.standard_normal()  # noqa: NPY002 (consume the value the first draw cached)
     ctypes.memmove(g, copy, _MT_STATE_BYTES)
@@ -102,7 +113,7 @@ def _empty_gauss_cache(g: int, copy: Any) -> float | None:
 
 def clip_to_box(X: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
     """``X`` ``(k, d)`` clipped into ``[lower, upper]`` (libraries may step a few ulps outside)."""
-    return np.clip(np.asarray(X, dtype=float), lower, upper)
+    return np.minimum(np.maximum(np.asarray(X, dtype=float), lower), upper)  # np.clip costs 1.5 us more
 
 
 def check_popsize(popsize: int, name: str, minimum: int = 1) -> None:

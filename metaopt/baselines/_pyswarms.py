@@ -113,7 +113,7 @@ class _PySwarmsBase(Optimizer):
         width = self.upper - self.lower
         vmax = None if self.velocity_clamp is None else self.velocity_clamp * width
         self._clamp = None if vmax is None else (-vmax, vmax)
-        self._sandbox = GlobalRandomSandbox(self.rng)
+        self._sandbox = GlobalRandomSandbox(self.rng, gaussian=False)  # pyswarms draws uniforms only
         options: dict[str, Any] = {"c1": self.c1, "c2": self.c2, "w": self.w, **self._topology_kwargs()}
         with self._sandbox:
             swarm = create_swarm(self.popsize, self.dim, options=options, bounds=self._bounds, clamp=self._clamp)
