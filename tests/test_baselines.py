@@ -229,6 +229,57 @@ def test_pymoo_adapter_reproduces_native_minimize():
     assert ours.f == float(native.F[0])
 
 
+def test_nevergrad_adapter_reproduces_native_ask_tell():
+    """The points the adapter evaluates are exactly those of nevergrad's own ask/tell loop."""
+    import nevergrad as ng
+
+    seed, pop, budget = 8, 6, 60
+    prob = CountingSphere()
+    minimize(prob, metaopt.get_optimizer("ng_cma", popsize=pop), budget=budget, seed=seed, space="native")
+    rng = make_rng(seed)
+    library_seed(rng)  # the sandbox's seed comes first, then nevergrad's RandomState
+    param = ng.p.Array(shape=(4,), lower=LOWER, upper=UPPER)
+    param.random_state = np.random.RandomState(library_seed(rng))
+    opt = ng.optimizers.registry["CMA"](parametrization=param, budget=budget, num_workers=pop)
+    native = []
+    for _ in range(budget // pop):
+        cands = [opt.ask() for _ in range(pop)]
+        X = np.array([c.value for c in cands])
+        native.append(X)
+        for c, v in zip(cands, CountingSphere()._f(X), strict=True):
+            opt.tell(c, float(v))
+    assert np.array_equal(prob.points, np.concatenate(native))
+
+
+@pytest.mark.parametrize("name", ["nelder_mead", "scipy_de"])
+def test_scipy_adapters_reproduce_native_calls(name):
+    """Same generator -> the same points as calling scipy directly."""
+    import scipy.optimize as so
+
+    seed, budget = 1, 300
+    prob = CountingSphere()
+    minimize(prob, name, budget=budget, seed=seed, space="native")
+    rng, seen = make_rng(seed), []
+
+    def f(X):
+        seen.append(np.atleast_2d(X).copy())
+        return CountingSphere()._f(np.atleast_2d(X))
+
+    bounds = so.Bounds(LOWER, UPPER)
+    if name == "nelder_mead":
+        options = {"xatol": 1e-4, "fatol": 1e-4, "maxfev": budget}
+        so.minimize(
+            lambda x: float(f(x)[0]), rng.uniform(LOWER, UPPER), method="Nelder-Mead", bounds=bounds, options=options
+        )
+    else:
+        so.differential_evolution(
+            lambda xT: f(xT.T), bounds, rng=rng, polish=False, updating="deferred", vectorized=True, maxiter=3
+        )
+    native = np.concatenate(seen)
+    n = min(len(native), budget)
+    assert np.array_equal(prob.points[:n], native[:n])
+
+
 def test_sandbox_is_exact_and_private():
     state0 = global_state_with_cached_gauss()
     streams = []
