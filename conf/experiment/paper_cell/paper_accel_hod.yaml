@@ -1,0 +1,5 @@
+# @package _global_
+# One cell of the paper_tables experiment: problem imu_accel by hod.
+defaults:
+  - override /problem: imu_accel
+  - override /optimizer: hod

@@ -1,0 +1,5 @@
+# @package _global_
+# One cell of the paper_tables experiment: problem imu_gyro by pso.
+defaults:
+  - override /problem: imu_gyro
+  - override /optimizer: pso
