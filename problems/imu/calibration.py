@@ -166,13 +166,18 @@ class SensorCalibration:
         return d
 
     @classmethod
-    def from_dict(cls, d: Any, where: str) -> SensorCalibration:
-        """Validate one sensor section ``d`` (``where`` names the file and section in errors)."""
+    def from_dict(cls, d: Any, where: str, section: str | None = None) -> SensorCalibration:
+        """Validate one sensor section ``d`` (``where`` names the file and section in errors).
+
+        ``section``: the key the section was found under; its ``sensor`` must match it.
+        """
         if not isinstance(d, Mapping):
             raise MetaoptError(f"{where}: must be a mapping with keys sensor, model, input_units, K, b")
         missing = [k for k in ("sensor", "model", "input_units", "K", "b") if k not in d]
         if missing:
             raise MetaoptError(f"{where}: missing key(s) {', '.join(missing)}; re-save the calibration")
+        if section is not None and d["sensor"] != section:
+            raise MetaoptError(f"{where}: the {section} section holds a {d['sensor']} calibration")
         for key in ("parameters", "data", "residuals", "fit"):
             if not isinstance(d.get(key, {}), Mapping):
                 raise MetaoptError(f"{where}: {key} must be a mapping")
@@ -308,7 +313,7 @@ def load_calibration(path: str | PathLike[str]) -> Calibration:
     present = [s for s in SENSORS if doc.get(s) is not None]
     if not present:
         raise MetaoptError(f"{p}: no accelerometer or gyroscope section; is this a calibration file?")
-    sections = {s: SensorCalibration.from_dict(doc[s], f"{p}: {s}") for s in present}
+    sections = {s: SensorCalibration.from_dict(doc[s], f"{p}: {s}", s) for s in present}
     try:
         return Calibration(**sections)
     except MetaoptError as exc:
