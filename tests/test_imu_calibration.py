@@ -42,6 +42,7 @@ def run_apply(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 def write_recording(path: Path, seed: int, *, gyro: bool = True) -> None:
     """A synthetic recording (raw counts) as a CSV file with a t,ax,...,gz header."""
     rec, _ = make_synthetic(seed=seed, t_init=50.0)
+    assert rec.gyro is not None
     cols = [rec.t[:, None], rec.acc] + ([rec.gyro] if gyro else [])
     names = "t,ax,ay,az" + (",gx,gy,gz" if gyro else "")
     np.savetxt(
@@ -88,6 +89,7 @@ def test_json_is_accepted_on_load(fitted, tmp_path):
     cal = load_calibration(fitted["gravity"][0])
     (tmp_path / "cal.json").write_text(json.dumps(cal.to_dict()))
     back = load_calibration(tmp_path / "cal.json")
+    assert back.gyroscope and cal.gyroscope and back.accelerometer and cal.accelerometer
     assert np.array_equal(back.gyroscope.K, cal.gyroscope.K)
     assert np.array_equal(back.accelerometer.b, cal.accelerometer.b)
 
@@ -123,7 +125,7 @@ def test_gyro_files_carry_warnings_and_the_accelerometer_frame(fitted):
     paper = yaml.safe_load(fitted["gyro_paper"][0].read_text())
     assert "accelerometer" not in paper and any("degenerate" in n for n in paper["gyroscope"]["notes"])
     grav = load_calibration(fitted["gravity"][0])
-    assert grav.accelerometer is not None and grav.gyroscope.model == "gravity"
+    assert grav.accelerometer is not None and grav.gyroscope is not None and grav.gyroscope.model == "gravity"
     r = grav.gyroscope.residuals
     assert r["after_rms_deg"] < 0.5 < r["before_rms_deg"] and r["transitions"] == 30
 
@@ -178,6 +180,7 @@ def test_apply_recovers_gravity_norm_on_an_independent_recording(fitted, tmp_pat
     assert back.acc_units == "m/s^2" and back.gyro_units == "rad/s" and back.n_samples == len(load_recording(rec_path))
     _, truth = make_synthetic(seed=5, t_init=50.0)
     st = truth.static_bounds
+    assert st is not None
     norms = np.linalg.norm(back.acc[st[0, 0] : st[0, 1]], axis=1)
     assert abs(np.mean(norms) - truth.gravity) < 0.01
 
