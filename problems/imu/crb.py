@@ -1,0 +1,318 @@
+"""Cramer-Rao bound of the identifiable IMU calibration models (docs/IMU.md section 7).
+
+For residuals ``r(theta)`` of measurements with Gaussian noise of covariance ``C`` the
+Fisher information is ``J^T C^-1 J`` (``J = dr/dtheta`` at the truth), and every unbiased
+estimator has ``cov >= (J^T C^-1 J)^-1``; with white noise of one level ``sigma`` this is
+``sigma^2 (J^T J)^-1``. Maximum likelihood attains it asymptotically (Panahandeh, Skog,
+Jansson, IPIN 2010; Skog and Handel 2006). Generic kernels: :func:`jacobian` (central
+differences, one vectorised batch), :func:`crb_covariance`; :class:`CramerRao` holds the
+result and gives z-scores.
+
+Accelerometer (tri9, Tedaldi et al. ICRA 2014). A static sample is ``y_i = K^-1 G v_i + b + n_i``
+with an unknown unit direction ``v_i`` per sample and white noise ``n_i`` of ``sigma`` counts
+per axis. The direction is a nuisance: eliminating it leaves, to first order, the radial
+residual ``e_i = ||K (y_i - b)|| - G`` with standard deviation ``s_i = sigma ||K^T v_i||``
+(m/s^2), so the bound is ``(J^T diag(s^-2) J)^-1`` with ``J = de/dtheta``
+(:func:`accel_crb`). Rounding to counts adds ``1/12`` count^2 to ``sigma^2``.
+
+Gyroscope (gravity method, Tedaldi et al.; :mod:`problems.imu.gyro`). The residual of
+transition ``k`` is ``e_k = R_k^T u_k - u_k+1``. White gyro noise ``n_j`` (counts) perturbs
+the integrated rotation by ``dphi_k = sum_j w_j C_j K_g n_j`` in the end frame (``C_j`` the
+rotation from the body frame at sample ``j`` to the end, ``w_j`` the trapezoid weight of
+sample ``j``), hence ``de_k = [R_k^T u_k]_x dphi_k``; the noise of the static means behind
+``u_k`` adds ``R_k^T du_k - du_k+1`` (:func:`gyro_residual_covariance`). Each ``e_k`` lies in
+the plane orthogonal to ``R_k^T u_k`` (to first order), so residuals and Jacobian are
+projected on that plane (2 numbers per transition) before the bound is formed
+(:func:`gyro_crb`). The still-period gyro bias enters as a nuisance with the prior
+information ``N_init / sigma^2`` per axis.
+
+Units: raw counts for samples and biases, m/s^2 (accelerometer) and rad/s (gyro) for
+calibrated values, the parameters in their problem's units.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from metaopt.errors import MetaoptError
+from metaopt.space import FloatArray
+from problems.imu.gyro import Motions, quat_multiply, quat_to_matrix, rk4_step_propagators
+from problems.imu.model import param_names, params_to_Kb, squared_norms
+
+QUANTIZATION_VARIANCE = 1.0 / 12.0  # count^2: rounding to integer counts (uniform error of width 1)
+
+
+# -- generic kernels -------------------------------------------------------------------------
+def jacobian(fun: Callable[[FloatArray], FloatArray], x: ArrayLike, step: ArrayLike) -> FloatArray:
+    """Central-difference Jacobian ``dr/dx`` (m, d) of a vectorised residual ``fun(X (n, d)) -> (n, m)``.
+
+    ``step`` (d,) or scalar: absolute step per coordinate. All ``2 d`` points go in one call.
+    """
+    x = np.asarray(x, dtype=float)
+    h = np.broadcast_to(np.asarray(step, dtype=float), x.shape)
+    if not np.all(h > 0):
+        raise MetaoptError("jacobian: every step must be positive")
+    E = np.diag(h)
+    R = np.asarray(fun(np.vstack([x + E, x - E])), dtype=float).reshape(2 * x.size, -1)
+    return np.asarray((R[: x.size] - R[x.size :]).T / (2.0 * h[None, :]))
+
+
+def crb_covariance(
+    J: ArrayLike,
+    *,
+    sigma: float | ArrayLike = 1.0,
+    noise_cov: ArrayLike | None = None,
+    prior_information: ArrayLike | None = None,
+) -> FloatArray:
+    """Cramer-Rao bound ``(J^T C^-1 J + P)^-1`` (d, d) for residuals with Jacobian ``J`` (m, d).
+
+    ``C`` is ``noise_cov`` (m, m) when given, else ``diag(sigma^2)`` (``sigma`` a scalar or
+    (m,), in the residuals' unit); ``P`` an optional prior information matrix (d, d), e.g.
+    from a separate measurement of some parameters. Raises when the information matrix is
+    singular: some direction of the parameters is not identifiable from these residuals.
+    """
+    J = np.asarray(J, dtype=float)
+    if J.ndim != 2:
+        raise MetaoptError(f"crb_covariance: J must be (m, d), got shape {J.shape}")
+    if noise_cov is None:
+        s = np.broadcast_to(np.asarray(sigma, dtype=float), (J.shape[0],))
+        if not np.all(s > 0):
+            raise MetaoptError("crb_covariance: the noise standard deviations must be positive")
+        Jw = J / s[:, None]
+    else:
+        C = np.asarray(noise_cov, dtype=float)
+        if C.shape != (J.shape[0], J.shape[0]):
+            raise MetaoptError(f"crb_covariance: noise_cov must be ({J.shape[0]}, {J.shape[0]}), got {C.shape}")
+        try:
+            L = np.linalg.cholesky(C)
+        except np.linalg.LinAlgError:
+            raise MetaoptError("crb_covariance: noise_cov is not positive definite") from None
+        Jw = np.linalg.solve(L, J)  # whitened: L^-1 J
+    F = Jw.T @ Jw
+    if prior_information is not None:
+        F = F + np.asarray(prior_information, dtype=float)
+    # scale to unit diagonal before inverting: parameters differ by orders of magnitude
+    d = np.sqrt(np.diag(F))
+    if not np.all(d > 0):
+        raise MetaoptError("crb_covariance: a parameter has zero information (the residuals do not depend on it)")
+    Fn = F / np.outer(d, d)
+    if np.linalg.cond(Fn) > 1e12:
+        raise MetaoptError(
+            "crb_covariance: the Fisher information is singular (condition number above 1e12): some direction "
+            "of the parameters is not identifiable (e.g. the 12-parameter norm model); use an identifiable model"
+        )
+    return np.asarray(np.linalg.inv(Fn) / np.outer(d, d))
+
+
+@dataclass(frozen=True)
+class CramerRao:
+    """A Cramer-Rao bound: covariance (d, d), standard deviations (d,) and parameter names."""
+
+    cov: FloatArray
+    names: tuple[str, ...]
+
+    @property
+    def sd(self) -> FloatArray:
+        """Standard deviations (d,), the square roots of the diagonal."""
+        return np.asarray(np.sqrt(np.diag(self.cov)))
+
+    def z_scores(self, estimate: ArrayLike, truth: ArrayLike) -> FloatArray:
+        """``(estimate - truth) / sd`` (d,) per parameter."""
+        return np.asarray((np.asarray(estimate, dtype=float) - np.asarray(truth, dtype=float)) / self.sd)
+
+
+# -- accelerometer -------------------------------------------------------------------------
+def accel_norm_residuals(P: FloatArray, Y: FloatArray, gravity: float, model: str = "tri9") -> FloatArray:
+    """``||K (y_i - b)|| - G`` (n, N) in m/s^2 for parameters ``P`` (n, d) and raw samples ``Y`` (N, 3)."""
+    K, b = params_to_Kb(P, model)
+    return np.sqrt(np.maximum(squared_norms(K, b, Y), 0.0)) - gravity
+
+
+def accel_crb(
+    params: ArrayLike,
+    Y: ArrayLike,
+    gravity: float,
+    noise: float,
+    *,
+    model: str = "tri9",
+    quantized: bool = True,
+) -> CramerRao:
+    """Cramer-Rao bound of the accelerometer parameters from static samples ``Y`` (N, 3), raw counts.
+
+    ``params`` (d,): the true parameters of ``model`` (tri9 for an identifiable bound; the
+    12-parameter model raises, its information is singular); ``noise``: white-noise std per
+    axis in counts, plus 1/12 count^2 when ``quantized``. Evaluated at the measured samples
+    (the noise-free ones differ by O(noise), a relative change of about 1e-3).
+    """
+    p = np.asarray(params, dtype=float)
+    Y = np.asarray(Y, dtype=float)
+    var = noise**2 + (QUANTIZATION_VARIANCE if quantized else 0.0)
+    if not var > 0:
+        raise MetaoptError("accel_crb: the noise level must be positive")
+    K, b = params_to_Kb(p[None, :], model)
+    a = (Y - b[0]) @ K[0].T
+    v = a / np.linalg.norm(a, axis=1, keepdims=True)
+    s = np.sqrt(var) * np.linalg.norm(v @ K[0], axis=1)  # std of ||a|| - G per sample, m/s^2
+    step = np.full(p.size, 1e-6)  # misalignments (dimensionless)
+    step[:3], step[3:6] = 1e-3, 1e-6 * np.abs(p[3:6])  # biases in counts, scales relative
+    J = jacobian(lambda X: accel_norm_residuals(X, Y, gravity, model), p, step)
+    return CramerRao(crb_covariance(J, sigma=s), param_names(model))
+
+
+# -- gyroscope -----------------------------------------------------------------------------
+def motion_rotations(
+    t: FloatArray, gyro: FloatArray, starts: ArrayLike, stops: ArrayLike, K: FloatArray, b: FloatArray
+) -> tuple[Motions, FloatArray]:
+    """Body-to-motion-start rotations (P, L + 1, 3, 3) at every sample of every transition.
+
+    Entry ``[p, c]`` is the orientation of sample ``first_p + c`` relative to the start of
+    transition ``p`` (``c = 0`` the identity), by the RK4 steps of
+    :func:`problems.imu.gyro.rk4_step_propagators`; entries past a transition's end repeat
+    its last rotation. Also returns the :class:`~problems.imu.gyro.Motions` used.
+    """
+    mot = Motions(t, np.asarray(starts), np.asarray(stops))
+    w = (np.asarray(gyro, dtype=float) - b) @ np.asarray(K, dtype=float).T  # rad/s (N, 3)
+    phi = rk4_step_propagators(w[mot.start].T, w[mot.end].T, mot.dt)  # (4, M)
+    padded = np.zeros((4, mot.n, mot.length))
+    padded[0] = 1.0
+    padded[:, mot.row, mot.col] = phi
+    q = np.zeros((4, mot.n, mot.length + 1))
+    q[0, :, 0] = 1.0
+    for c in range(mot.length):  # sequential in time, vectorised over transitions
+        nxt = quat_multiply(q[:, :, c], padded[:, :, c])
+        q[:, :, c + 1] = nxt / np.sqrt(np.sum(nxt * nxt, axis=0))
+    return mot, quat_to_matrix(q)
+
+
+def gyro_residual_covariance(
+    t: FloatArray,
+    gyro: FloatArray,
+    starts: ArrayLike,
+    stops: ArrayLike,
+    K: FloatArray,
+    b: FloatArray,
+    u: FloatArray,
+    gyro_noise: float,
+    *,
+    acc_K: FloatArray | None = None,
+    acc_noise: float = 0.0,
+    gravity: float = 9.81,
+    quantized: bool = True,
+) -> FloatArray:
+    """Covariance (3P, 3P) of the stacked transition residuals ``e_k = R_k^T u_k - u_k+1``.
+
+    Gyro noise: ``gyro_noise`` counts per axis and sample (plus 1/12 when ``quantized``),
+    propagated through the integration (module docstring); ``K`` (3, 3), ``b`` (3,) the
+    gyro calibration, ``u`` (P+1, 3) the unit gravity directions of the static intervals.
+    With ``acc_K`` (3, 3) and ``acc_noise`` (counts), the noise of the static means behind
+    ``u`` is added (it couples neighbouring transitions).
+    """
+    q2 = QUANTIZATION_VARIANCE if quantized else 0.0
+    starts, stops = np.asarray(starts), np.asarray(stops)
+    mot, Rs = motion_rotations(t, gyro, starts, stops, K, b)
+    P = mot.n
+    counts = np.bincount(mot.row, minlength=P)
+    R_end = Rs[np.arange(P), counts]  # (P, 3, 3)
+    # trapezoid weight of each sample of a transition: half of each adjacent step
+    dt = np.zeros((P, mot.length + 1))
+    dt[mot.row, mot.col] = mot.dt
+    wts = 0.5 * dt
+    wts[:, 1:] += 0.5 * dt[:, :-1]
+    C = np.einsum("pji,pcjk->pcik", R_end, Rs)  # body at sample -> end frame
+    CK = C @ np.asarray(K, dtype=float)
+    S = (gyro_noise**2 + q2) * np.einsum("pc,pcik,pcjk->pij", wts**2, CK, CK)  # cov of dphi (P, 3, 3)
+    w = np.einsum("pji,pj->pi", R_end, u[:-1])  # predicted end direction R^T u
+    Wx = _skew(w)
+    cov = np.zeros((3 * P, 3 * P))
+    blocks = Wx @ S @ np.transpose(Wx, (0, 2, 1))
+    for p in range(P):  # P small blocks
+        cov[3 * p : 3 * p + 3, 3 * p : 3 * p + 3] = blocks[p]
+    if acc_K is not None and acc_noise > 0:
+        n_k = stops - starts
+        Ka = np.asarray(acc_K, dtype=float)
+        proj = np.eye(3)[None] - np.einsum("ki,kj->kij", u, u)
+        U = proj @ Ka @ Ka.T @ proj * ((acc_noise**2 + q2) / (n_k * gravity**2))[:, None, None]  # cov of u_k
+        A = np.zeros((3 * P, 3 * (P + 1)))  # de = A du
+        for p in range(P):
+            A[3 * p : 3 * p + 3, 3 * p : 3 * p + 3] = R_end[p].T
+            A[3 * p : 3 * p + 3, 3 * p + 3 : 3 * p + 6] = -np.eye(3)
+        Ublk = np.zeros((3 * (P + 1), 3 * (P + 1)))
+        for k in range(P + 1):
+            Ublk[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = U[k]
+        cov += A @ Ublk @ A.T
+    return cov
+
+
+def tangent_bases(w: FloatArray) -> FloatArray:
+    """Orthonormal bases (P, 3, 2) of the planes orthogonal to the unit vectors ``w`` (P, 3)."""
+    a = np.where(np.abs(w[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]]))
+    e1 = np.cross(w, a)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(w, e1)
+    return np.stack([e1, e2], axis=2)
+
+
+def gyro_crb(
+    residuals: Callable[[FloatArray], FloatArray],
+    params12: ArrayLike,
+    residual_cov: FloatArray,
+    end_directions: FloatArray,
+    *,
+    bias_information: ArrayLike | None = None,
+    names: Sequence[str] | None = None,
+) -> CramerRao:
+    """Cramer-Rao bound of the gyro parameters of the gravity method.
+
+    ``residuals(X (n, 12)) -> (n, 3P)``: the stacked ``e_k`` for parameters
+    ``[b_x, b_y, b_z, s_x, ..., a_yx]`` (the ``gravity_bias`` layout, unscaled);
+    ``params12`` (12,) the truth; ``residual_cov`` (3P, 3P) from
+    :func:`gyro_residual_covariance`; ``end_directions`` (P, 3) the unit ``R_k^T u_k``.
+    ``bias_information`` (3, 3): prior information on the bias (``N_init / sigma^2 I`` for the
+    still-period mean); None treats the bias as a free parameter without a prior. Returns the
+    bound of all 12 parameters (take ``cov[3:, 3:]`` for the 9 of the ``gravity`` method).
+    """
+    p = np.asarray(params12, dtype=float)
+    step = np.concatenate([np.full(3, 1e-2), 1e-6 * np.abs(p[3:6]), np.full(6, 1e-6)])
+    J = jacobian(residuals, p, step)
+    E = tangent_bases(end_directions)
+    P = E.shape[0]
+    T = np.zeros((2 * P, 3 * P))  # projection on the tangent planes
+    for k in range(P):
+        T[2 * k : 2 * k + 2, 3 * k : 3 * k + 3] = E[k].T
+    prior = None
+    if bias_information is not None:
+        prior = np.zeros((12, 12))
+        prior[:3, :3] = np.asarray(bias_information, dtype=float)
+    cov = crb_covariance(T @ J, noise_cov=T @ residual_cov @ T.T, prior_information=prior)
+    return CramerRao(cov, tuple(names) if names is not None else param_names("paper12"))
+
+
+def _skew(v: FloatArray) -> FloatArray:
+    """``[v]_x`` (n, 3, 3) with ``[v]_x w = v x w``."""
+    z = np.zeros(v.shape[0])
+    return np.stack(
+        [
+            np.stack([z, -v[:, 2], v[:, 1]], axis=1),
+            np.stack([v[:, 2], z, -v[:, 0]], axis=1),
+            np.stack([-v[:, 1], v[:, 0], z], axis=1),
+        ],
+        axis=1,
+    )
+
+
+__all__ = [
+    "QUANTIZATION_VARIANCE",
+    "CramerRao",
+    "accel_crb",
+    "accel_norm_residuals",
+    "crb_covariance",
+    "gyro_crb",
+    "gyro_residual_covariance",
+    "jacobian",
+    "motion_rotations",
+    "tangent_bases",
+]
