@@ -32,7 +32,7 @@ calibrated values, the parameters in their problem's units.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,8 +40,8 @@ from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
-from problems.imu.gyro import Motions, quat_multiply, quat_to_matrix, rk4_step_propagators
-from problems.imu.model import param_names, params_to_Kb, squared_norms
+from problems.imu.gyro import Motions, gravity_residuals, quat_multiply, quat_to_matrix, rk4_step_propagators
+from problems.imu.model import paper_K, param_names, params_to_Kb, squared_norms
 
 QUANTIZATION_VARIANCE = 1.0 / 12.0  # count^2: rounding to integer counts (uniform error of width 1)
 
@@ -257,38 +257,66 @@ def tangent_bases(w: FloatArray) -> FloatArray:
 
 
 def gyro_crb(
-    residuals: Callable[[FloatArray], FloatArray],
-    params12: ArrayLike,
-    residual_cov: FloatArray,
-    end_directions: FloatArray,
+    t: ArrayLike,
+    gyro: ArrayLike,
+    acc: ArrayLike,
+    starts: ArrayLike,
+    stops: ArrayLike,
+    acc_params: ArrayLike,
+    gyro_params12: ArrayLike,
+    gyro_noise: float,
     *,
-    bias_information: ArrayLike | None = None,
-    names: Sequence[str] | None = None,
+    acc_noise: float = 0.0,
+    gravity: float = 9.81,
+    n_init: int | None = None,
+    quantized: bool = True,
 ) -> CramerRao:
-    """Cramer-Rao bound of the gyro parameters of the gravity method.
+    """Cramer-Rao bound (12 parameters) of the gyro calibration by the gravity method.
 
-    ``residuals(X (n, 12)) -> (n, 3P)``: the stacked ``e_k`` for parameters
-    ``[b_x, b_y, b_z, s_x, ..., a_yx]`` (the ``gravity_bias`` layout, unscaled);
-    ``params12`` (12,) the truth; ``residual_cov`` (3P, 3P) from
-    :func:`gyro_residual_covariance`; ``end_directions`` (P, 3) the unit ``R_k^T u_k``.
-    ``bias_information`` (3, 3): prior information on the bias (``N_init / sigma^2 I`` for the
-    still-period mean); None treats the bias as a free parameter without a prior. Returns the
-    bound of all 12 parameters (take ``cov[3:, 3:]`` for the 9 of the ``gravity`` method).
+    ``t`` (N,) s, ``gyro``/``acc`` (N, 3) raw counts, static intervals ``[starts, stops)``;
+    ``acc_params`` the accelerometer calibration (tri9 (9,) or paper12 (12,)) that defines the
+    gravity directions ``u_k``, ``gyro_params12`` (12,) the true gyro parameters in that frame
+    (``[b_x, b_y, b_z, s_x, ..., a_yx]``, see :func:`problems.imu.gyro.truth_in_accelerometer_frame`).
+    Residuals ``e_k`` as in :mod:`problems.imu.gyro` (same kernels), their covariance from
+    :func:`gyro_residual_covariance`, both projected on the tangent planes of ``R_k^T u_k``.
+    ``n_init``: samples of the still period whose mean gives the gyro bias (prior information
+    ``n_init / sigma^2`` per axis); None leaves the bias free without a prior. Take
+    ``cov[3:, 3:]`` for the 9 parameters of the ``gravity`` method.
     """
-    p = np.asarray(params12, dtype=float)
+    t, gyro, acc = (np.asarray(a, dtype=float) for a in (t, gyro, acc))
+    starts, stops = np.asarray(starts, dtype=np.intp), np.asarray(stops, dtype=np.intp)
+    pa, p = np.asarray(acc_params, dtype=float), np.asarray(gyro_params12, dtype=float)
+    Ka, ba = params_to_Kb(pa[None, :], "tri9" if pa.size == 9 else "paper12")
+    csum = np.concatenate([np.zeros((1, 3)), np.cumsum(acc, axis=0)])
+    means = (csum[stops] - csum[starts]) / (stops - starts)[:, None]
+    u = (means - ba[0]) @ Ka[0].T
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    mot = Motions(t, starts, stops)
+
+    def residuals(X: FloatArray) -> FloatArray:
+        K, b = paper_K(X)
+        return gravity_residuals(mot.rotations(K, b, gyro), u).reshape(X.shape[0], -1)
+
+    Kg, bg = paper_K(p[None, :])
+    P = mot.n
+    w = residuals(p[None, :])[0].reshape(P, 3) + u[1:]  # R_k^T u_k
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    cov_e = gyro_residual_covariance(
+        t, gyro, starts, stops, Kg[0], bg[0], u, gyro_noise,
+        acc_K=Ka[0], acc_noise=acc_noise, gravity=gravity, quantized=quantized,
+    )  # fmt: skip
     step = np.concatenate([np.full(3, 1e-2), 1e-6 * np.abs(p[3:6]), np.full(6, 1e-6)])
     J = jacobian(residuals, p, step)
-    E = tangent_bases(end_directions)
-    P = E.shape[0]
+    E = tangent_bases(w)
     T = np.zeros((2 * P, 3 * P))  # projection on the tangent planes
     for k in range(P):
         T[2 * k : 2 * k + 2, 3 * k : 3 * k + 3] = E[k].T
     prior = None
-    if bias_information is not None:
+    if n_init is not None:
         prior = np.zeros((12, 12))
-        prior[:3, :3] = np.asarray(bias_information, dtype=float)
-    cov = crb_covariance(T @ J, noise_cov=T @ residual_cov @ T.T, prior_information=prior)
-    return CramerRao(cov, tuple(names) if names is not None else param_names("paper12"))
+        prior[:3, :3] = np.eye(3) * n_init / (gyro_noise**2 + (QUANTIZATION_VARIANCE if quantized else 0.0))
+    cov = crb_covariance(T @ J, noise_cov=T @ cov_e @ T.T, prior_information=prior)
+    return CramerRao(cov, param_names("paper12"))
 
 
 def _skew(v: FloatArray) -> FloatArray:
