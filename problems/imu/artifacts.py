@@ -66,10 +66,7 @@ def run_info(outdir: Path) -> dict[str, Any]:
     info: dict[str, Any] = {"optimizer": None, "optimizer_params": None, "seed": None, "budget": None}
     cfg_path = outdir / ".hydra" / "config.yaml"
     if cfg_path.is_file():
-        try:
-            cfg = yaml.safe_load(cfg_path.read_text()) or {}
-        except yaml.YAMLError:
-            cfg = {}
+        cfg = _job_config(cfg_path)
         opt = dict(cfg.get("optimizer") or {})
         info.update(
             optimizer=opt.pop("name", None),
@@ -86,6 +83,21 @@ def run_info(outdir: Path) -> dict[str, Any]:
         if lines:
             info["best_f"] = float(lines[-1].split(",")[1])
     return info
+
+
+def _job_config(path: Path) -> dict[str, Any]:
+    """The job's config as Hydra saved it (interpolations resolved where they can be), or {}."""
+    try:
+        raw = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError):
+        return {}
+    try:
+        from omegaconf import OmegaConf
+
+        resolved = OmegaConf.to_container(OmegaConf.create(raw), resolve=True)
+        return resolved if isinstance(resolved, dict) else raw  # type: ignore[return-value]
+    except Exception:  # an interpolation that needs Hydra's resolvers: keep the raw values
+        return raw if isinstance(raw, dict) else {}
 
 
 def _fit_section(run: dict[str, Any], f: float | None) -> dict[str, Any]:
