@@ -92,6 +92,8 @@ class Estimate:
         gravity-direction residual per transition (degrees).
     scale_over_nominal : float or None
         Paper gyroscope method: mean fitted scale / nominal scale (the degeneracy shows here).
+    invariant_error : float or None
+        Accelerometer on synthetic data: ``||K^T K - K_t^T K_t|| / ||K_t^T K_t||``, what the norm cost determines.
     source, problem : str
         Data source and problem variant (e.g. ``imu_accel(model=paper12, cost=paper)``).
     evals : int
@@ -106,6 +108,7 @@ class Estimate:
     f: float | None
     residual: float | None
     scale_over_nominal: float | None
+    invariant_error: float | None
     source: str
     problem: str
     evals: int
@@ -170,6 +173,7 @@ def estimate_of(record: dict[str, Any]) -> Estimate | None:
         f=record.get("f"),
         residual=None if residual is None else float(residual),
         scale_over_nominal=son,
+        invariant_error=sol.get("KtK_relative_error") if sensor == "accelerometer" else None,
         source=str(prob.get("data", "")),
         problem=variant,
         evals=int(record.get("n_evals") or 0),
@@ -307,6 +311,7 @@ def summary_rows(all_cells: dict[tuple[str, str], dict[str, Cell]]) -> list[dict
                     if sensor == "accelerometer"
                     else "deg (RMS direction residual per transition)",
                     "median_scale_over_nominal": _median_or_none([e.scale_over_nominal for e in es]),
+                    "median_KtK_relative_error": _median_or_none([e.invariant_error for e in es]),
                     "data": ", ".join(sorted({e.source for e in es})) + f" ({truth_note})",
                 }
             )
@@ -314,15 +319,21 @@ def summary_rows(all_cells: dict[tuple[str, str], dict[str, Cell]]) -> list[dict
 
 
 def _summary_markdown(rows: list[dict[str, Any]]) -> str:
-    head = "| formulation | optimiser | sensor | problem | seeds | evals | median f | median residual | unit |"
-    lines = [head, "|---|---|---|---|---:|---:|---:|---:|---|"]
+    head = (
+        "| formulation | optimiser | sensor | problem | seeds | evals | median f | median residual | unit "
+        "| K^T K rel. error | scale / nominal |"
+    )
+    lines = [head, "|---|---|---|---|---:|---:|---:|---:|---|---:|---:|"]
+
+    def num(v: float | None) -> str:
+        return "-" if v is None else f"{v:.4g}"
+
     for r in rows:
-        f = "-" if r["median_f"] is None else f"{r['median_f']:.4g}"
-        res = "-" if r["median_residual"] is None else f"{r['median_residual']:.4g}"
         unit = r["residual_unit"].replace("|", "\\|")  # a pipe would end the Markdown cell
         lines.append(
             f"| {r['formulation']} | {r['optimizer']} | {r['sensor']} | {r['problem']} | {r['seeds']} | "
-            f"{r['evaluations']} | {f} | {res} | {unit} |"
+            f"{r['evaluations']} | {num(r['median_f'])} | {num(r['median_residual'])} | {unit} | "
+            f"{num(r['median_KtK_relative_error'])} | {num(r['median_scale_over_nominal'])} |"
         )
     return "\n".join(lines)
 
