@@ -1,6 +1,7 @@
 """The paper's Tables 2 and 3: a real Hydra multirun of the paper_tables experiment, its rebuild, the data override."""
 
 import csv
+import inspect
 import json
 import os
 import subprocess
@@ -9,10 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
 from metaopt.cli import check_arguments, config_dir
+from problems.imu import ImuAccel, ImuGyro
 from problems.imu.synthetic import make_synthetic
 from problems.imu.tables import ROWS
 
@@ -162,12 +165,6 @@ def test_a_recording_named_once_reaches_every_job_and_has_no_truth(tmp_path):
 
 @pytest.mark.parametrize("path", sorted((config_dir() / "problem").glob("imu_*.yaml")), ids=lambda p: p.stem)
 def test_imu_config_variants_mirror_the_signature(path):
-    import inspect
-
-    import yaml
-
-    from problems.imu import ImuAccel, ImuGyro
-
     node = yaml.safe_load(path.read_text())
     cls = {"imu_accel": ImuAccel, "imu_gyro": ImuGyro}[node.pop("name")]
     defaults = {k: p.default for k, p in inspect.signature(cls).parameters.items()}
