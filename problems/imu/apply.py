@@ -235,21 +235,22 @@ def report(cal: Calibration, rec: ImuRecording, applied: Applied, out: Path, cal
         f"recording     {rec.source}: {rec.n_samples} samples, {rec.duration:.4g} s",
         f"static        {applied.static_intervals} intervals, {applied.static_samples} samples",
     ]
-    if applied.acc_rms_before is not None:
-        after = "-" if applied.acc_rms_after is None else f"{applied.acc_rms_after:.6g}"
+    if applied.acc_rms_before is not None and applied.acc_rms_after is not None:
         lines.append(
-            f"||a|| - g     RMS over static samples: before {applied.acc_rms_before:.6g} m/s^2, after {after} m/s^2 "
-            f"(g = {applied.gravity:g}; {applied.before_method})"
+            f"||a|| - g     RMS over static samples: before {applied.acc_rms_before:.6g} m/s^2, after "
+            f"{applied.acc_rms_after:.6g} m/s^2 (g = {applied.gravity:g}; {applied.before_method})"
         )
     if applied.gyro_direction_rms_deg is not None:
         lines.append(
             f"gyro          gravity-direction residual per transition: RMS {applied.gyro_direction_rms_deg:.4g} deg "
             f"({applied.static_intervals - 1} transitions)"
         )
-    skipped = [s for s in ("gyro",) if getattr(rec, s) is not None and cal.gyroscope is None]
-    if skipped:
-        lines.append("note          the recording's gyroscope is not in the calibration file; left out of the CSV")
+    for sensor, raw in (("accelerometer", rec.acc), ("gyroscope", rec.gyro)):
+        if raw is not None and getattr(cal, sensor) is None:
+            lines.append(f"note          the recording's {sensor} is not in the calibration file; left out of the CSV")
     lines += [f"note          {n}" for n in applied.notes]
+    for sec in cal.sensors:  # the calibration's own warnings (non-identifiable model, degenerate gyro method)
+        lines += [f"warning       {sec.sensor}: {n}" for n in sec.notes if "NOT identifiable" in n or "degenerate" in n]
     lines.append(f"written       {out}")
     return "\n".join(lines)
 
