@@ -57,65 +57,83 @@ def _median_times(fn: Callable[[], Any], repeats: int) -> tuple[Any, float, floa
     return out, statistics.median(walls), statistics.median(cpus)
 
 
-def whole_calibration(files: dict[str, str], repeats: int) -> str:
-    """Target 1: accelerometer fit + gyro fit by LM, step by step, median of ``repeats``."""
-    steps: dict[str, list[tuple[float, float]]] = {
-        k: [] for k in ("load", "detect", "acc_build", "acc_fit", "gyro_build", "gyro_fit")
+STEPS = ("load", "detect", "acc_build", "acc_fit", "gyro_build", "gyro_fit")
+TOLERANCES = (1e-10, 1e-6)  # LM's default ftol = xtol = gtol, and a looser one
+
+
+def _step(fn: Callable[[], Any]) -> tuple[Any, tuple[float, float]]:
+    out, wall, cpu = timed(fn)
+    return out, (wall, cpu)
+
+
+def _calibrate_once(files: dict[str, str], tol: float) -> tuple[dict[str, tuple[float, float]], dict[str, Any]]:
+    """One whole calibration, each step timed ``(wall, CPU)``, and what it found."""
+    lm = partial(metaopt.get_optimizer, "lm", restarts=False, ftol=tol, xtol=tol, gtol=tol)
+    t: dict[str, tuple[float, float]] = {}
+    rec, t["load"] = _step(partial(load_recording, files["data"], files["gyro_data"]))
+    _, t["detect"] = _step(partial(detect_static, rec.t, rec.acc, k=6.0))
+    acc, t["acc_build"] = _step(
+        partial(metaopt.get_problem, "imu_accel", model="tri9", cost="moments", gravity=GRAVITY, **files)
+    )
+    ra, t["acc_fit"] = _step(partial(metaopt.minimize, acc, lm(), budget=5000, seed=0))
+    gyro, t["gyro_build"] = _step(
+        partial(metaopt.get_problem, "imu_gyro", method="gravity", gravity=GRAVITY, acc_params=list(ra.x), **files)
+    )
+    rg, t["gyro_fit"] = _step(partial(metaopt.minimize, gyro, lm(), budget=5000, seed=0, x0=gyro.initial_guess()))
+    ang = gyro.direction_residuals_deg(rg.x)
+    facts = {
+        "acc_evals": ra.n_evals,
+        "gyro_evals": rg.n_evals,
+        "acc_rms": acc.static_norm_rms(ra.x),
+        "gyro_rms": float(np.sqrt(np.mean(ang**2))),
     }
-    facts: dict[str, Any] = {}
+    return t, facts
+
+
+def whole_calibration(files: dict[str, str], repeats: int) -> str:
+    """Target 1: accelerometer fit + gyro fit by LM, step by step, median of ``repeats``, two LM tolerances."""
+    runs: dict[float, list[dict[str, tuple[float, float]]]] = {tol: [] for tol in TOLERANCES}
+    facts: dict[float, dict[str, Any]] = {}
     for _ in range(repeats):
-        rec, w, c = timed(partial(load_recording, files["data"], files["gyro_data"]))
-        steps["load"].append((w, c))
-        _, w, c = timed(partial(detect_static, rec.t, rec.acc, k=6.0))
-        steps["detect"].append((w, c))
-        acc, w, c = timed(
-            partial(metaopt.get_problem, "imu_accel", model="tri9", cost="moments", gravity=GRAVITY, **files)
-        )
-        steps["acc_build"].append((w, c))
-        ra, w, c = timed(partial(metaopt.minimize, acc, lm_local(), budget=5000, seed=0))
-        steps["acc_fit"].append((w, c))
-        gyro, w, c = timed(
-            partial(metaopt.get_problem, "imu_gyro", method="gravity", gravity=GRAVITY, acc_params=list(ra.x), **files)
-        )
-        steps["gyro_build"].append((w, c))
-        rg, w, c = timed(partial(metaopt.minimize, gyro, lm_local(), budget=5000, seed=0, x0=gyro.initial_guess()))
-        steps["gyro_fit"].append((w, c))
-        ang = gyro.direction_residuals_deg(rg.x)
-        facts = {
-            "acc_evals": ra.n_evals,
-            "gyro_evals": rg.n_evals,
-            "acc_rms": acc.static_norm_rms(ra.x),
-            "gyro_rms": float(np.sqrt(np.mean(ang**2))),
-        }
+        for tol in TOLERANCES:  # interleaved, so that load from other jobs affects both alike
+            t, facts[tol] = _calibrate_once(files, tol)
+            runs[tol].append(t)
 
-    def med(key: str, i: int) -> float:
-        return statistics.median(s[i] for s in steps[key])
+    def med(tol: float, key: str, i: int) -> float:
+        return statistics.median(r[key][i] for r in runs[tol])
 
+    f0 = facts[TOLERANCES[0]]
     labels = {
         "load": "read both files (`load_recording`)",
         "detect": "static detection k = 6 (`detect_static`)",
         "acc_build": "`get_problem('imu_accel', tri9, moments)`: load + detect + moments",
-        "acc_fit": f"accelerometer LM ({facts['acc_evals']} evaluations)",
+        "acc_fit": "accelerometer LM (evaluations: " + " / ".join(str(facts[t]["acc_evals"]) for t in TOLERANCES) + ")",
         "gyro_build": "`get_problem('imu_gyro', gravity, acc_params)`: load + detect + bias, motions, scale scan",
-        "gyro_fit": f"gyro LM ({facts['gyro_evals']} evaluations)",
+        "gyro_fit": "gyro LM (evaluations: " + " / ".join(str(facts[t]["gyro_evals"]) for t in TOLERANCES) + ")",
     }
-    rows = [[labels[k], f"{med(k, 0):.3f}", f"{med(k, 1):.3f}"] for k in steps]
-    total = [sum(med(k, i) for k in ("acc_build", "acc_fit", "gyro_build", "gyro_fit")) for i in (0, 1)]
-    io = [2 * (med("load", i) + med("detect", i)) for i in (0, 1)]
-    net = [total[i] - io[i] for i in (0, 1)]
-    rows.append(["**end to end through the API** (the four calls above)", f"{total[0]:.3f}", f"{total[1]:.3f}"])
-    rows.append(["minus 2 x (load + detect): **from loaded data**", f"{net[0]:.3f}", f"{net[1]:.3f}"])
-    text = f"## 1. Whole calibration by Levenberg-Marquardt (median of {repeats})\n\n"
-    text += table(["step", "wall s", "CPU s"], rows)
+    rows = [[labels[k], *[f"{med(tol, k, i):.3f}" for tol in TOLERANCES for i in (0, 1)]] for k in STEPS]
+    total = {tol: [sum(med(tol, k, i) for k in STEPS[2:]) for i in (0, 1)] for tol in TOLERANCES}
+    net = {
+        tol: [total[tol][i] - 2 * (med(tol, "load", i) + med(tol, "detect", i)) for i in (0, 1)] for tol in TOLERANCES
+    }
+    rows.append(
+        ["**end to end through the API** (the four calls above)", *[f"{v:.3f}" for t in TOLERANCES for v in total[t]]]
+    )
+    rows.append(["minus 2 x (load + detect): **from loaded data**", *[f"{v:.3f}" for t in TOLERANCES for v in net[t]]])
+    rows.append(["target: from loaded data < 1 s", *[verdict(v < 1.0) for t in TOLERANCES for v in net[t]]])
+    cols = ["step", *[f"{kind} s, tol {tol:g}" for tol in TOLERANCES for kind in ("wall", "CPU")]]
+    text = f"## 1. Whole calibration by Levenberg-Marquardt (median of {repeats})\n\n" + table(cols, rows)
+    f1 = facts[TOLERANCES[1]]
     text += (
-        f"\nTarget: under 1 s from loaded data: wall {net[0]:.3f} s {verdict(net[0] < 1.0)}, CPU {net[1]:.3f} s "
-        f"{verdict(net[1] < 1.0)}. IMU-TK: 0.8-1.8 s (docs/IMU.md section 5). Included in 'from loaded data': the "
-        "accelerometer moments (one pass over the static samples and a 10x10 QR), its LM fit (tri9, 10 moment "
-        "residuals, box centre start), the gyro set-up (gravity directions, still-period bias, motion steps, "
-        "and the isotropic scale scan over 118 candidates that starts the fit) and the gyro LM (9 parameters, "
-        "37 transitions, batched Jacobian). Not included: reading the files and static detection (rows 1-2, "
-        "done once per `get_problem` call). Results: accelerometer RMS "
-        f"{facts['acc_rms']:.6f} m/s² (floor {NOISE_FLOOR}), gyro direction residual RMS {facts['gyro_rms']:.3f}°.\n"
+        "\nIMU-TK: 0.8-1.8 s (docs/IMU.md section 5). 'tol' is LM's ftol = xtol = gtol for both fits (1e-10 is "
+        "the `lm` default). Included in 'from loaded data': the accelerometer moments (one pass over the static "
+        "samples and a 10x10 QR), its LM fit (tri9, 10 moment residuals, box centre start), the gyro set-up "
+        "(gravity directions, still-period bias, motion steps, and the isotropic scale scan over 118 candidates "
+        "that starts the fit) and the gyro LM (9 parameters, 37 transitions, batched Jacobian). Not included: "
+        "reading the files and static detection (rows 1-2, done once per `get_problem` call, so subtracted "
+        "twice). CPU time is this process's (less sensitive to the other jobs on the machine). Results, tol "
+        f"1e-10 / 1e-6: accelerometer RMS {f0['acc_rms']:.7f} / {f1['acc_rms']:.7f} m/s² (floor {NOISE_FLOOR}), "
+        f"gyro direction residual RMS {f0['gyro_rms']:.5f} / {f1['gyro_rms']:.5f}°.\n"
     )
     return text
 
