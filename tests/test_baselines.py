@@ -18,6 +18,7 @@ import metaopt
 import metaopt.baselines
 from metaopt import FunctionProblem, MetaoptError, minimize
 from metaopt.baselines._common import GlobalRandomSandbox, library_seed
+from metaopt.baselines._pyswarms import pyswarms_logging_untouched
 from metaopt.baselines._scipy import forward_difference_gradient, forward_difference_stencil
 from metaopt.minimize import make_rng
 
@@ -174,18 +175,26 @@ def test_import_is_cheap_and_lazy():
     assert out.stdout.strip() == "[]"
 
 
-def test_pyswarms_leaves_logging_and_cwd_alone(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    root = logging.getLogger()
-    handlers, level = list(root.handlers), root.level
-    minimize(CountingSphere(), "pyswarms_lbest", budget=60, seed=0)
-    assert root.handlers == handlers and root.level == level
-    assert not (tmp_path / "report.log").exists()
+def test_pyswarms_leaves_logging_and_cwd_alone(tmp_path):
+    """pyswarms' import and objects call logging.config.dictConfig (./report.log, root handler); the
+    adapter suspends that. Checked in a fresh process, where pyswarms is imported for the first time."""
+    code = (
+        "import logging, os, metaopt.baselines;"
+        "from metaopt import FunctionProblem, minimize;"
+        "p = FunctionProblem(lambda X: (X ** 2).sum(1), [-1.0, -1.0], [1.0, 1.0]);"
+        "minimize(p, 'pyswarms_lbest', budget=100, seed=0);"
+        "print(logging.getLogger().handlers, logging.getLogger().level, os.path.exists('report.log'))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60, check=True
+    )
+    assert out.stdout.split() == ["[]", str(logging.WARNING), "False"]
 
 
 def test_pyswarms_adapter_reproduces_native_global_best_pso():
     """Same private stream -> GlobalBestPSO.optimize finds exactly the same best."""
-    from pyswarms.single import GlobalBestPSO
+    with pyswarms_logging_untouched():  # importing pyswarms or building its optimisers configures logging
+        from pyswarms.single import GlobalBestPSO
 
     seed, n, iters = 11, 20, 15
     prob = CountingSphere()
@@ -195,7 +204,8 @@ def test_pyswarms_adapter_reproduces_native_global_best_pso():
     saved = np.random.get_state()  # noqa: NPY002
     try:
         options = {"c1": opt.c1, "c2": opt.c2, "w": opt.w}
-        native = GlobalBestPSO(n, 4, options=options, bounds=(LOWER, UPPER), bh_strategy="nearest")
+        with pyswarms_logging_untouched():
+            native = GlobalBestPSO(n, 4, options=options, bounds=(LOWER, UPPER), bh_strategy="nearest")
         # the adapter's private stream (the first draw of the run's generator seeds it); the
         # constructor drew its swarm twice (SwarmOptimizer.__init__ and GlobalBestPSO.__init__
         # both reset), so draw it once more from the start of that stream

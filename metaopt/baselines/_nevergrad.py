@@ -22,7 +22,8 @@ importing nevergrad and every ask/tell run inside
 :class:`~metaopt.baselines._common.GlobalRandomSandbox`, because nevergrad's import and
 several of its optimisers draw from the global ``np.random``.
 
-To keep one sandbox entry per generation, ``tell`` also asks the next population.
+To keep one sandbox entry per generation, ``tell`` also asks the next population (unless
+the budget is spent, so nevergrad is not asked for a population nobody will evaluate).
 """
 
 from __future__ import annotations
@@ -96,6 +97,7 @@ class Nevergrad(Optimizer):
                 param = ng.p.Array(init=self.x0, lower=self.lower, upper=self.upper)
             param.random_state = legacy_random_state(self.rng)
             self._opt = registry[self.method](parametrization=param, budget=self.budget, num_workers=self.popsize)
+            self._n_told = 0
             self._ask_population()
 
     def _ask_population(self) -> None:
@@ -103,18 +105,25 @@ class Nevergrad(Optimizer):
         ask = self._opt.ask
         self._candidates = [ask() for _ in range(self.popsize)]
         X = np.array([c.value for c in self._candidates], dtype=float).reshape(self.popsize, self.dim)
-        self._X = clip_to_box(X, self.lower, self.upper)
+        self._X: FloatArray | None = clip_to_box(X, self.lower, self.upper)
 
     def _ask(self) -> FloatArray:
+        if self._X is None:  # not asked ahead by the last tell
+            with self._sandbox:
+                self._ask_population()
+        assert self._X is not None
         return self._X.copy()
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
         losses = np.minimum(f, _NG_MAX_LOSS).tolist()
         tell = self._opt.tell
+        self._n_told += len(losses)
         with self._sandbox:
             for cand, loss in zip(self._candidates, losses, strict=True):
                 tell(cand, loss)
-            self._ask_population()
+            self._X = None
+            if self.budget is None or self._n_told < self.budget:  # never ask nevergrad past the budget
+                self._ask_population()
 
 
 @register_optimizer("ng_cma")

@@ -3,12 +3,13 @@ Optimization in Python", IEEE Access 8) through pymoo's own ask/tell interface::
 
     algorithm.setup(problem, termination=NoTermination(), seed=seed, verbose=False)
     pop = algorithm.ask()                       # a pymoo Population, X (k, d)
-    static = StaticProblem(problem, F=f[:, None])
-    Evaluator().eval(static, pop)               # sets F, CV, feasibility flags as pymoo expects
+    problem.told_F = f[:, None]                 # the run loop's values of those points
+    algorithm.evaluator.eval(problem, pop)      # sets F, CV, feasibility flags as pymoo expects
     algorithm.tell(infills=pop)
 
-``problem`` is a pymoo ``Problem`` with ``xl, xu`` = the box and no objective of its
-own (the run loop evaluates). pymoo's own termination is never used: the budget is
+``problem`` is a pymoo ``Problem`` with ``xl, xu`` = the box whose "objective" returns
+the values just told (the run loop evaluates; it replaces pymoo's ``StaticProblem``,
+which deep-copies the problem at every tell). pymoo's own termination is never used: the budget is
 the run loop's; an algorithm that stops by itself (CMA-ES converged without restarts)
 reports ``stop() == "library finished"``.
 
@@ -37,6 +38,25 @@ from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
 
+def _told_values_problem(dim: int, lower: FloatArray, upper: FloatArray) -> Any:
+    """A pymoo ``Problem`` on the box whose "evaluation" returns the values just told.
+
+    pymoo's documented way is ``StaticProblem(problem, F=...)`` per tell, but that
+    deep-copies the problem and builds a class each time (300 us per generation here).
+    """
+    from pymoo.core.problem import Problem as PymooProblem
+
+    class ToldValues(PymooProblem):
+        told_F: FloatArray | None = None
+
+        def _evaluate(self, x: FloatArray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
+            if self.told_F is None or len(self.told_F) != len(x):
+                raise RuntimeError("pymoo evaluated points that were not asked; metaopt evaluates them itself")
+            out["F"] = self.told_F
+
+    return ToldValues(n_var=dim, n_obj=1, xl=lower, xu=upper)
+
+
 class _PymooBase(Optimizer):
     """Shared ask/tell driver; subclasses build the pymoo algorithm in ``_algorithm()``."""
 
@@ -44,11 +64,10 @@ class _PymooBase(Optimizer):
         raise NotImplementedError
 
     def _setup(self) -> None:
-        from pymoo.core.problem import Problem as PymooProblem
         from pymoo.core.termination import NoTermination
 
         self._sandbox = GlobalRandomSandbox(self.rng)
-        self._problem = PymooProblem(n_var=self.dim, n_obj=1, xl=self.lower.copy(), xu=self.upper.copy())
+        self._problem = _told_values_problem(self.dim, self.lower.copy(), self.upper.copy())
         with self._sandbox:
             self._alg = self._algorithm()
             self._alg.setup(self._problem, termination=NoTermination(), seed=library_seed(self.rng), verbose=False)
@@ -57,7 +76,7 @@ class _PymooBase(Optimizer):
     def _ask(self) -> FloatArray:
         with self._sandbox:
             pop = self._alg.ask()
-        X = np.asarray(pop.get("X"), dtype=float)
+        X = np.array([ind.X for ind in pop], dtype=float)  # Population.get("X") costs 5x more
         Xc = clip_to_box(X, self.lower, self.upper)
         if not np.array_equal(X, Xc):
             pop.set("X", Xc)
@@ -65,13 +84,12 @@ class _PymooBase(Optimizer):
         return Xc
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
-        from pymoo.core.evaluator import Evaluator
-        from pymoo.problems.static import StaticProblem
-
         pop, self._pop = self._pop, None
+        self._problem.told_F = f[:, None]
         with self._sandbox:
-            Evaluator().eval(StaticProblem(self._problem, F=f[:, None]), pop)
+            self._alg.evaluator.eval(self._problem, pop)  # sets F, CV, feasibility as pymoo expects
             self._alg.tell(infills=pop)
+        self._problem.told_F = None
 
     def stop(self) -> str | None:
         return None if self._alg.has_next() else "library finished"
