@@ -103,6 +103,11 @@ def _fmt_range(values: list[float], fmt: str) -> str:
     return f"{format(statistics.median(values), fmt)} ({format(min(values), fmt)}-{format(max(values), fmt)})"
 
 
+def _within(values: list[float]) -> str:
+    ok = sum(v <= TOLERANCE * NOISE_FLOOR for v in values)
+    return f"{ok}/{len(values)}" if ok == len(values) else f"**{ok}/{len(values)}**"
+
+
 def metaheuristic_rows(files: dict[str, str], seeds: int, budget: int, quick: bool) -> str:
     """Target 2: metaheuristics alone, then polished by LM; moments cost over seeds, direct costs once."""
     problems: dict[tuple[str, str], Any] = {}
@@ -123,7 +128,8 @@ def metaheuristic_rows(files: dict[str, str], seeds: int, budget: int, quick: bo
     if not quick:
         plan.append(("ng_cma", "tri9", "moments", 1))  # nevergrad asks one point at a time: slow, one seed
 
-    rows = []
+    rows: list[list[Any]] = []
+    medians: list[tuple[float, float, str]] = []
     for opt, model, cost, n_seeds in plan:
         prob = problem(model, cost)
         # the paper's sqrt cost has no residuals: polish its point on the squared cost of the same samples
@@ -140,6 +146,7 @@ def metaheuristic_rows(files: dict[str, str], seeds: int, budget: int, quick: bo
                 pol = metaopt.minimize(lsq, lm_local(), budget=POLISH_BUDGET, seed=seed, x0=res.x)
                 pevals.append(pol.n_evals)
             polished.append(lsq.static_norm_rms(pol.x))
+        medians.append((statistics.median(alone), statistics.median(polished), f"{opt} ({model}, {cost})"))
         rows.append(
             [
                 opt,
@@ -150,11 +157,11 @@ def metaheuristic_rows(files: dict[str, str], seeds: int, budget: int, quick: bo
                 _fmt_range(walls, ".2f"),
                 _fmt_range(alone, ".5f"),
                 _fmt_range([a / NOISE_FLOOR for a in alone], ".3f"),
-                verdict(max(alone) <= TOLERANCE * NOISE_FLOOR),
+                _within(alone),
                 _fmt_range([float(e) for e in pevals], ".0f"),
                 _fmt_range(polished, ".6f"),
                 _fmt_range([a / NOISE_FLOOR for a in polished], ".3f"),
-                verdict(max(polished) <= TOLERANCE * NOISE_FLOOR),
+                _within(polished),
             ]
         )
     cols = [
@@ -166,11 +173,11 @@ def metaheuristic_rows(files: dict[str, str], seeds: int, budget: int, quick: bo
         "wall s",
         "RMS alone",
         "ratio alone",
-        "alone ≤ 1.02",
+        "seeds ≤ 1.02 alone",
         "polish evals",
         "RMS + LM polish",
         "ratio polished",
-        "polished ≤ 1.02",
+        "seeds ≤ 1.02 polished",
     ]
     text = f"## 2. Metaheuristics alone at {budget} evaluations, then an LM polish\n\n" + table(
         cols, rows, "lllrrrrrlrrrl"
@@ -183,6 +190,13 @@ def metaheuristic_rows(files: dict[str, str], seeds: int, budget: int, quick: bo
         "runs on the squared cost of the same samples from the metaheuristic's point. paper12 is the paper's "
         "12-parameter model (3 flat directions; its residual is still well defined). Direct costs "
         "(`squared`, `paper`) run once (seed 0): they cost ~0.3-1 ms per candidate, see imu_speed.md.\n"
+    )
+    best = min(medians)
+    text += (
+        f"\nBest metaheuristic alone (lowest median RMS): {best[2]}, {best[0]:.6f} m/s² "
+        f"(ratio {best[0] / NOISE_FLOOR:.3f}); followed by the LM polish: {best[1]:.6f} m/s² "
+        f"(ratio {best[1] / NOISE_FLOOR:.3f}, {verdict(best[1] <= TOLERANCE * NOISE_FLOOR)}). With the polish every "
+        "optimiser ends at the same least-squares minimum; alone, pso's and hod's defaults do not all get there.\n"
     )
     return text
 

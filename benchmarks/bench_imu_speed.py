@@ -222,7 +222,7 @@ def metaheuristic_runs(problems: dict[tuple[str, str], Any], budget: int, repeat
                         f"{res.eval_time:.3f}",
                         f"{(wall - res.eval_time) / res.n_evals * 1e6:.1f}",
                         f"{wall / moments_wall[model, opt]:.0f}",
-                        f"< {limit:g} s: {verdict(wall < limit)}",
+                        f"< {limit:g} s: wall {verdict(wall < limit)}, CPU {verdict(cpu < limit)}",
                         f"{prob.static_norm_rms(res.x):.5f}",
                     ]
                 )
@@ -247,7 +247,10 @@ def metaheuristic_runs(problems: dict[tuple[str, str], Any], budget: int, repeat
         "same trajectory), while `paper` is the paper's sqrt cost (a different function, hence a different "
         "residual). Wall time of `metaopt.minimize` (moments: median of the repeats); 'in objective' is the "
         "run's own eval_time; overhead = (wall - objective) / evaluations. The residual column shows what the "
-        "fast cost buys: see imu_accuracy.md for the accuracy over seeds.\n"
+        "fast cost buys: see imu_accuracy.md for the accuracy over seeds. The direct costs spend over 95 % of "
+        "the run in the objective (one (50 x 10) x (10 x N) product and an elementwise pass over N = 32820 "
+        "static samples per batch), so their wall time moves with the machine's load; CPU time is the steadier "
+        "figure here.\n"
     )
     return text
 

@@ -172,8 +172,11 @@ def main(argv: list[str] | None = None) -> None:
     parts.append(
         f"Fraction within 3 sd over {args.seeds} seeds: accelerometer {f_acc:.3f}, gyroscope {f_gyr:.3f}. "
         "Units: biases in counts, scales in (m/s²)/count or (rad/s)/count, misalignments dimensionless. The gyro "
-        "fit uses its own accelerometer calibration (estimated, not the truth) and a still-period bias that "
-        "contains the Earth rate; neither is in the bound, both are small against it here.\n"
+        "fit uses its own accelerometer calibration (estimated, not the truth), a still-period bias that also "
+        "contains the Earth rate (a systematic error the bound does not model), and weighs all transitions "
+        "equally (the bound weighs them by their noise): an RMS z a little above 1 for the gyro is the price. "
+        "Mean z² is 1 if the estimator attains the bound; the z of one recording are correlated across "
+        "parameters, so single values near 3 are less rare than for independent normals.\n"
     )
     print("\n".join(parts[1:]), flush=True)
     if args.out:
