@@ -26,32 +26,40 @@ imports everything first).
 
 Usage::
 
-    python benchmarks/bench_adapter_overhead.py [--budget 6000] [--repeats 3] [--only ng_cma,pso]
+    python benchmarks/bench_adapter_overhead.py [--budget 6000] [--repeats 5] [--only ng_cma,pso] [--space native]
 """
 
 from __future__ import annotations
 
-import argparse
-import datetime as _dt
-import importlib.metadata
 import os
-import platform
-import statistics
-import sys
-import time
-import warnings
-from collections.abc import Callable
-from typing import Any
 
-import numpy as np
+# One BLAS thread unless the caller says otherwise (set before numpy loads OpenBLAS). On a
+# small shared machine OpenBLAS' threads make tiny linear algebra (L-BFGS-B's setulb, pycma's
+# eigendecompositions) 10-15x slower and the timings erratic: measured here, 6000 evaluations
+# of L-BFGS-B with restarts took 3.6 s with the default threads, 0.2 s with one.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-import metaopt
-import metaopt.baselines
-from metaopt import minimize
-from metaopt.baselines._common import library_seed
-from metaopt.minimize import make_rng
-from metaopt.optimizer import Optimizer
-from metaopt.problem import Problem
+import argparse  # noqa: E402
+import datetime as _dt  # noqa: E402
+import importlib.metadata  # noqa: E402
+import platform  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from collections.abc import Callable  # noqa: E402
+from typing import Any  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import metaopt  # noqa: E402
+import metaopt.baselines  # noqa: E402
+from metaopt import minimize  # noqa: E402
+from metaopt.baselines._common import library_seed  # noqa: E402
+from metaopt.minimize import make_rng  # noqa: E402
+from metaopt.optimizer import Optimizer  # noqa: E402
+from metaopt.problem import Problem  # noqa: E402
 
 DIM = 10
 LOWER, UPPER = np.full(DIM, -5.12), np.full(DIM, 5.12)
@@ -412,7 +420,8 @@ def main(argv: list[str] | None = None) -> None:
     print(
         f"Machine: {info['cpu']}, {info['cores']} cores (shared with other jobs); Python {info['python']}, "
         f"numpy {v['numpy']}, scipy {v['scipy']}, pyswarms {v['pyswarms']}, nevergrad {v['nevergrad']}, "
-        f"pymoo {v['pymoo']}, cma {v['cma']}; {info['date']}. Command: "
+        f"pymoo {v['pymoo']}, cma {v['cma']}; OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}; "
+        f"{info['date']}. Command: "
         f"`python benchmarks/bench_adapter_overhead.py {' '.join(argv if argv is not None else sys.argv[1:])}`.\n"
     )
     print(
