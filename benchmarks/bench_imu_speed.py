@@ -26,6 +26,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import statistics
 import sys
 import time
@@ -41,6 +42,35 @@ from problems.imu.data import load_recording
 from problems.imu.static import detect_static
 
 BATCH = 50
+DEFAULT_THREADS = "default"
+
+
+def blas(threads: int | str) -> contextlib.AbstractContextManager[Any]:
+    """Limit the BLAS threads (threadpoolctl) for ``threads`` an int; ``"default"``: numpy's own setting."""
+    if threads == DEFAULT_THREADS:
+        return contextlib.nullcontext()
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=int(threads))
+
+
+def blas_default() -> str:
+    try:
+        from threadpoolctl import threadpool_info
+    except ImportError:
+        return "unknown (threadpoolctl not installed)"
+    return ", ".join(f"{i['internal_api']} {i['num_threads']} threads" for i in threadpool_info()) or "none found"
+
+
+def thread_options() -> list[int | str]:
+    """The BLAS settings compared: numpy's default, and 1 thread when threadpoolctl is available."""
+    try:
+        import threadpoolctl  # noqa: F401
+    except ImportError:
+        return [DEFAULT_THREADS]
+    return [DEFAULT_THREADS, 1]
+
+
 PROTOTYPE = "3.6 us (moments) vs 3.9 ms (direct), relative difference 6.5e-12"
 
 
@@ -58,7 +88,7 @@ def _median_times(fn: Callable[[], Any], repeats: int) -> tuple[Any, float, floa
 
 
 STEPS = ("load", "detect", "acc_build", "acc_fit", "gyro_build", "gyro_fit")
-TOLERANCES = (1e-10, 1e-6)  # LM's default ftol = xtol = gtol, and a looser one
+Config = tuple[int | str, float]  # (BLAS threads, LM ftol = xtol = gtol)
 
 
 def _step(fn: Callable[[], Any]) -> tuple[Any, tuple[float, float]]:
@@ -90,50 +120,60 @@ def _calibrate_once(files: dict[str, str], tol: float) -> tuple[dict[str, tuple[
     return t, facts
 
 
+def _label(cfg: Config) -> str:
+    threads, tol = cfg
+    return f"{'BLAS default' if threads == DEFAULT_THREADS else f'BLAS {threads} thread'}, tol {tol:g}"
+
+
 def whole_calibration(files: dict[str, str], repeats: int) -> str:
-    """Target 1: accelerometer fit + gyro fit by LM, step by step, median of ``repeats``, two LM tolerances."""
-    runs: dict[float, list[dict[str, tuple[float, float]]]] = {tol: [] for tol in TOLERANCES}
-    facts: dict[float, dict[str, Any]] = {}
+    """Target 1: accelerometer fit + gyro fit by LM, step by step, median of ``repeats``, side by side configs."""
+    threads = thread_options()
+    configs: list[Config] = [(th, 1e-10) for th in threads] + [(threads[-1], 1e-6)]
+    runs: dict[Config, list[dict[str, tuple[float, float]]]] = {c: [] for c in configs}
+    facts: dict[Config, dict[str, Any]] = {}
     for _ in range(repeats):
-        for tol in TOLERANCES:  # interleaved, so that load from other jobs affects both alike
-            t, facts[tol] = _calibrate_once(files, tol)
-            runs[tol].append(t)
+        for cfg in configs:  # interleaved, so that load from other jobs affects all alike
+            with blas(cfg[0]):
+                t, facts[cfg] = _calibrate_once(files, cfg[1])
+            runs[cfg].append(t)
 
-    def med(tol: float, key: str, i: int) -> float:
-        return statistics.median(r[key][i] for r in runs[tol])
+    def med(cfg: Config, key: str, i: int) -> float:
+        return statistics.median(r[key][i] for r in runs[cfg])
 
-    f0 = facts[TOLERANCES[0]]
+    def evals(key: str) -> str:
+        return " / ".join(str(facts[c][key]) for c in configs)
+
     labels = {
         "load": "read both files (`load_recording`)",
         "detect": "static detection k = 6 (`detect_static`)",
         "acc_build": "`get_problem('imu_accel', tri9, moments)`: load + detect + moments",
-        "acc_fit": "accelerometer LM (evaluations: " + " / ".join(str(facts[t]["acc_evals"]) for t in TOLERANCES) + ")",
+        "acc_fit": f"accelerometer LM (evaluations: {evals('acc_evals')})",
         "gyro_build": "`get_problem('imu_gyro', gravity, acc_params)`: load + detect + bias, motions, scale scan",
-        "gyro_fit": "gyro LM (evaluations: " + " / ".join(str(facts[t]["gyro_evals"]) for t in TOLERANCES) + ")",
+        "gyro_fit": f"gyro LM (evaluations: {evals('gyro_evals')})",
     }
-    rows = [[labels[k], *[f"{med(tol, k, i):.3f}" for tol in TOLERANCES for i in (0, 1)]] for k in STEPS]
-    total = {tol: [sum(med(tol, k, i) for k in STEPS[2:]) for i in (0, 1)] for tol in TOLERANCES}
-    net = {
-        tol: [total[tol][i] - 2 * (med(tol, "load", i) + med(tol, "detect", i)) for i in (0, 1)] for tol in TOLERANCES
-    }
+    rows = [[labels[k], *[f"{med(c, k, i):.3f}" for c in configs for i in (0, 1)]] for k in STEPS]
+    total = {c: [sum(med(c, k, i) for k in STEPS[2:]) for i in (0, 1)] for c in configs}
+    net = {c: [total[c][i] - 2 * (med(c, "load", i) + med(c, "detect", i)) for i in (0, 1)] for c in configs}
     rows.append(
-        ["**end to end through the API** (the four calls above)", *[f"{v:.3f}" for t in TOLERANCES for v in total[t]]]
+        ["**end to end through the API** (the four calls above)", *[f"{v:.3f}" for c in configs for v in total[c]]]
     )
-    rows.append(["minus 2 x (load + detect): **from loaded data**", *[f"{v:.3f}" for t in TOLERANCES for v in net[t]]])
-    rows.append(["target: from loaded data < 1 s", *[verdict(v < 1.0) for t in TOLERANCES for v in net[t]]])
-    cols = ["step", *[f"{kind} s, tol {tol:g}" for tol in TOLERANCES for kind in ("wall", "CPU")]]
+    rows.append(["minus 2 x (load + detect): **from loaded data**", *[f"{v:.3f}" for c in configs for v in net[c]]])
+    rows.append(["target: from loaded data < 1 s", *[verdict(v < 1.0) for c in configs for v in net[c]]])
+    cols = ["step", *[f"{kind} s ({_label(c)})" for c in configs for kind in ("wall", "CPU")]]
     text = f"## 1. Whole calibration by Levenberg-Marquardt (median of {repeats})\n\n" + table(cols, rows)
-    f1 = facts[TOLERANCES[1]]
+    res = " / ".join(f"{facts[c]['acc_rms']:.7f}" for c in configs)
+    gres = " / ".join(f"{facts[c]['gyro_rms']:.5f}" for c in configs)
     text += (
-        "\nIMU-TK: 0.8-1.8 s (docs/IMU.md section 5). 'tol' is LM's ftol = xtol = gtol for both fits (1e-10 is "
-        "the `lm` default). Included in 'from loaded data': the accelerometer moments (one pass over the static "
-        "samples and a 10x10 QR), its LM fit (tri9, 10 moment residuals, box centre start), the gyro set-up "
-        "(gravity directions, still-period bias, motion steps, and the isotropic scale scan over 118 candidates "
-        "that starts the fit) and the gyro LM (9 parameters, 37 transitions, batched Jacobian). Not included: "
-        "reading the files and static detection (rows 1-2, done once per `get_problem` call, so subtracted "
-        "twice). CPU time is this process's (less sensitive to the other jobs on the machine). Results, tol "
-        f"1e-10 / 1e-6: accelerometer RMS {f0['acc_rms']:.7f} / {f1['acc_rms']:.7f} m/s² (floor {NOISE_FLOOR}), "
-        f"gyro direction residual RMS {f0['gyro_rms']:.5f} / {f1['gyro_rms']:.5f}°.\n"
+        f"\nIMU-TK: 0.8-1.8 s (docs/IMU.md section 5). BLAS default here: {blas_default()}; '1 thread' limits it "
+        "with threadpoolctl (on this loaded 2-core machine a 2-thread BLAS often waits for a core: see table 2). "
+        "'tol' is LM's ftol = xtol = gtol for both fits (1e-10 is the `lm` default). Included in 'from loaded "
+        "data': the accelerometer moments (one pass over the static samples and a 10x10 QR), its LM fit (tri9, "
+        "10 moment residuals, box centre start), the gyro set-up (gravity directions, still-period bias, motion "
+        "steps, and the isotropic scale scan over 118 candidates that starts the fit) and the gyro LM (9 "
+        "parameters, 37 transitions, batched Jacobian). Not included: reading the files and static detection "
+        "(rows 1-2, done once per `get_problem` call, so subtracted twice). CPU time is this process's (less "
+        "sensitive to the other jobs on the machine). Results, in column order: accelerometer RMS "
+        f"{res} m/s² (floor {NOISE_FLOOR}), gyro direction residual RMS {gres}°.\n"
     )
     return text
 
@@ -153,35 +193,39 @@ def per_candidate(problems: dict[tuple[str, str], Any], repeats: int) -> str:
         for label, X in (("random in the box", X_box), ("near the optimum", X_near)):
             fs, fm = sq.evaluate(X), mo.evaluate(X)
             diffs[label] = float(np.max(np.abs(fm - fs) / np.abs(fs)))
-        per: dict[str, float] = {}
+        threads = thread_options()
+        per: dict[tuple[str, int | str], float] = {}
         for cost in ("paper", "squared", "moments"):
             prob = problems[model, cost]
             n_inner = 3 if cost != "moments" else 200
-            ts = []
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                for _ in range(n_inner):
-                    prob.evaluate(X_box)
-                ts.append((time.perf_counter() - t0) / (n_inner * BATCH))
-            per[cost] = statistics.median(ts)
+            for th in threads:
+                ts = []
+                with blas(th):
+                    for _ in range(repeats):
+                        t0 = time.perf_counter()
+                        for _ in range(n_inner):
+                            prob.evaluate(X_box)
+                        ts.append((time.perf_counter() - t0) / (n_inner * BATCH))
+                per[cost, th] = statistics.median(ts)
         for cost in ("paper", "squared", "moments"):
             rows.append(
                 [
                     model,
                     cost,
                     n_samples[model] if cost != "moments" else "10 x 10 moments",
-                    f"{per[cost] * 1e6:.2f}",
-                    f"{per[cost] / per['moments']:.0f}",
+                    *[f"{per[cost, th] * 1e6:.2f}" for th in threads],
+                    *[f"{per[cost, th] / per['moments', th]:.0f}" for th in threads],
                     "-" if cost != "moments" else f"{diffs['random in the box']:.1e}",
                     "-" if cost != "moments" else f"{diffs['near the optimum']:.1e}",
                 ]
             )
+    names = ["BLAS default" if th == DEFAULT_THREADS else f"BLAS {th} thread" for th in thread_options()]
     cols = [
         "model",
         "cost",
         "samples per evaluation",
-        "us per candidate",
-        "x moments",
+        *[f"us per candidate, {n}" for n in names],
+        *[f"x moments, {n}" for n in names],
         "rel. diff. to squared (random)",
         "rel. diff. (near optimum)",
     ]
@@ -190,7 +234,9 @@ def per_candidate(problems: dict[tuple[str, str], Any], repeats: int) -> str:
         f"\nThe issue's prototype: {PROTOTYPE}. Relative difference = max over the batch of "
         "\\|f_moments - f_squared\\| / f_squared, the same candidates (random in the `data` box, and the LM "
         "optimum plus 0.1 % of the box width). Direct costs: one matrix product of the candidates' 10 "
-        "coefficients with cached sample features (chunked), then sqrt\\|.\\| (paper) or the square.\n"
+        "coefficients with cached sample features (chunked), then sqrt\\|.\\| (paper) or the square. The matrix "
+        "product is small ((50 x 10) x (10 x N)); with BLAS's default 2 threads on this shared 2-core machine "
+        "it waits for the second core, which the 1-thread column avoids.\n"
     )
     return text
 
@@ -198,7 +244,7 @@ def per_candidate(problems: dict[tuple[str, str], Any], repeats: int) -> str:
 def metaheuristic_runs(problems: dict[tuple[str, str], Any], budget: int, repeats: int) -> str:
     """Target 3: 20,000-evaluation pso/hod runs on each cost, same seed and budget."""
     rows = []
-    moments_wall: dict[tuple[str, str], float] = {}
+    moments_wall: dict[tuple[str, str, int | str], float] = {}
     for model in ("tri9", "paper12"):
         for opt in ("pso", "hod"):
             for cost in ("moments", "squared", "paper"):
@@ -206,30 +252,36 @@ def metaheuristic_runs(problems: dict[tuple[str, str], Any], budget: int, repeat
                     continue  # the direct costs of paper12 cost the same per sample as tri9 (shown once)
                 prob = problems[model, cost]
                 n_rep = repeats if cost == "moments" else 1
-                res, wall, cpu = _median_times(partial(metaopt.minimize, prob, opt, budget=budget, seed=0), n_rep)
-                limit = 0.5 if cost == "moments" else 10.0
-                if cost == "moments":
-                    moments_wall[model, opt] = wall
-                rows.append(
-                    [
-                        opt,
-                        model,
-                        cost,
-                        n_rep,
-                        res.n_evals,
-                        f"{wall:.3f}",
-                        f"{cpu:.3f}",
-                        f"{res.eval_time:.3f}",
-                        f"{(wall - res.eval_time) / res.n_evals * 1e6:.1f}",
-                        f"{wall / moments_wall[model, opt]:.0f}",
-                        f"< {limit:g} s: wall {verdict(wall < limit)}, CPU {verdict(cpu < limit)}",
-                        f"{prob.static_norm_rms(res.x):.5f}",
-                    ]
-                )
+                for th in thread_options():
+                    with blas(th):
+                        res, wall, cpu = _median_times(
+                            partial(metaopt.minimize, prob, opt, budget=budget, seed=0), n_rep
+                        )
+                    limit = 0.5 if cost == "moments" else 10.0
+                    if cost == "moments":
+                        moments_wall[model, opt, th] = wall
+                    rows.append(
+                        [
+                            opt,
+                            model,
+                            cost,
+                            "default" if th == DEFAULT_THREADS else th,
+                            n_rep,
+                            res.n_evals,
+                            f"{wall:.3f}",
+                            f"{cpu:.3f}",
+                            f"{res.eval_time:.3f}",
+                            f"{(wall - res.eval_time) / res.n_evals * 1e6:.1f}",
+                            f"{wall / moments_wall[model, opt, th]:.0f}",
+                            f"< {limit:g} s: wall {verdict(wall < limit)}, CPU {verdict(cpu < limit)}",
+                            f"{prob.static_norm_rms(res.x):.5f}",
+                        ]
+                    )
     cols = [
         "optimizer",
         "model",
         "cost",
+        "BLAS threads",
         "repeats",
         "evals",
         "wall s",
@@ -240,7 +292,9 @@ def metaheuristic_runs(problems: dict[tuple[str, str], Any], budget: int, repeat
         "target",
         "RMS(‖a‖-g) reached",
     ]
-    text = f"## 3. {budget}-evaluation metaheuristic runs, seed 0, side by side\n\n" + table(cols, rows, "lllrrrrrrrlr")
+    text = f"## 3. {budget}-evaluation metaheuristic runs, seed 0, side by side\n\n" + table(
+        cols, rows, "lllrrrrrrrrlr"
+    )
     text += (
         "\nSame seed, same budget, default hyperparameters (population 50): only the cost's implementation "
         "differs between `moments` and `squared` (they are the same function to ~1e-12, so pso follows the "
@@ -249,8 +303,8 @@ def metaheuristic_runs(problems: dict[tuple[str, str], Any], budget: int, repeat
         "run's own eval_time; overhead = (wall - objective) / evaluations. The residual column shows what the "
         "fast cost buys: see imu_accuracy.md for the accuracy over seeds. The direct costs spend over 95 % of "
         "the run in the objective (one (50 x 10) x (10 x N) product and an elementwise pass over N = 32820 "
-        "static samples per batch), so their wall time moves with the machine's load; CPU time is the steadier "
-        "figure here.\n"
+        "static samples per batch), so their wall time moves with the machine's load and with BLAS threading "
+        "(see table 2); CPU time is the steadier figure here.\n"
     )
     return text
 
