@@ -9,9 +9,10 @@ Optimization in Python", IEEE Access 8) through pymoo's own ask/tell interface::
 
 ``problem`` is a pymoo ``Problem`` with ``xl, xu`` = the box whose "objective" returns
 the values just told (the run loop evaluates; it replaces pymoo's ``StaticProblem``,
-which deep-copies the problem at every tell). pymoo's own termination is never used: the budget is
-the run loop's; an algorithm that stops by itself (CMA-ES converged without restarts)
-reports ``stop() == "library finished"``.
+which deep-copies the problem at every tell). pymoo's own termination is never used:
+the budget is the run loop's; an algorithm that stops by itself (CMA-ES converged
+without restarts) reports ``stop() == "library finished"``. pymoo's CMA-ES asks a first
+batch of 20 random points to choose its start (with ``x0``, that one point).
 
 pymoo 0.6.2 draws from a seeded ``np.random.Generator`` (the seed here comes from the
 run's generator), but its CMA-ES runs pycma, which seeds and samples the global
