@@ -247,3 +247,27 @@ def test_builtins_are_registered():
     assert {"sphere", "rastrigin", "rosenbrock", "ackley", "griewank", "schwefel", "styblinski_tang"} <= set(
         metaopt.list_problems()
     )
+
+
+# -- libraries that own their loop ----------------------------------------------------------------
+def test_library_loop_runs_a_library_behind_ask_tell_and_propagates_its_errors():
+    from metaopt.library_loop import LibraryLoopOptimizer
+
+    class TwoThenFail(LibraryLoopOptimizer):
+        def __init__(self, fail: bool = False) -> None:
+            self.fail = fail
+
+        def _run_library(self, evaluate):
+            seen = [float(evaluate(np.full(3, 0.25))[0]), float(evaluate(np.full((2, 3), 0.75))[1])]
+            type(self).seen = seen
+            if self.fail:
+                raise ValueError("library blew up")
+
+    res = minimize(sphere_problem(lo=0, hi=1, centre=0), TwoThenFail(), budget=100, seed=0, space="native")
+    assert res.n_evals == 3 and res.stop_reason == "optimizer"
+    assert TwoThenFail.seen == [pytest.approx(3 * 0.25**2), pytest.approx(3 * 0.75**2)]
+    with pytest.raises(ValueError, match="library blew up"):
+        minimize(sphere_problem(), TwoThenFail(fail=True), budget=100, seed=0)
+    # stopped by the budget in the middle of the library's loop: unwound, nothing left running
+    res = minimize(sphere_problem(), TwoThenFail(), budget=2, seed=0)
+    assert res.n_evals == 2 and res.stop_reason == "budget"
