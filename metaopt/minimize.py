@@ -165,14 +165,15 @@ def _run(
             f = prob.evaluate(X)
         eval_time += time.perf_counter() - te
         finite = np.where(np.isfinite(f), f, np.inf)
-        i_min = int(np.argmin(finite))
-        improved = finite[i_min] < best_f - stagnation_tol
-        if finite[i_min] < best_f:
-            best_f, best_x = float(finite[i_min]), X[i_min].copy()
-        # best-so-far per evaluation; the running minimum of this batch, floored by the old best
-        history[n_evals : n_evals + k] = np.minimum.accumulate(
-            np.minimum(finite, history[n_evals - 1] if n_evals else np.inf)
-        )
+        i_min = int(finite.argmin())
+        f_min = float(finite[i_min])
+        improved = f_min < best_f - stagnation_tol
+        # best-so-far per evaluation: the running minimum of this batch, floored by the old best
+        h = history[n_evals : n_evals + k]
+        np.minimum.accumulate(finite, out=h)
+        np.minimum(h, best_f, out=h)
+        if f_min < best_f:
+            best_f, best_x = f_min, X[i_min].copy()
         n_evals += k
         if k < U.shape[0]:
             reason = "budget"

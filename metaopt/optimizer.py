@@ -101,7 +101,6 @@ class Optimizer:
         X = np.asarray(self._ask(), dtype=float)
         if X.ndim != 2 or X.shape[1] != self.dim or X.shape[0] == 0:
             raise TypeError(f"{type(self).__name__}._ask returned shape {X.shape}, expected (k, {self.dim})")
-        self._last_asked = X
         return X
 
     def tell(self, X: ArrayLike, f: ArrayLike, residuals: ArrayLike | None = None) -> None:

@@ -7,7 +7,7 @@ does not favour scale-invariant optimisers.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -50,14 +50,18 @@ class UnitCubeMap:
 
     lower: FloatArray
     upper: FloatArray
+    width: FloatArray = field(init=False, repr=False)
 
-    @property
-    def width(self) -> FloatArray:
-        return self.upper - self.lower
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "width", self.upper - self.lower)
 
     def to_native(self, U: FloatArray) -> FloatArray:
-        # Clip guards against round-off putting a point a few ulps outside the box.
-        return np.clip(self.lower + U * self.width, self.lower, self.upper)
+        X = U * self.width
+        X += self.lower
+        # Clip guards against round-off putting a point a few ulps outside the box
+        # (two ufuncs: np.clip's Python wrapper costs more than the work on small batches).
+        np.maximum(X, self.lower, out=X)
+        return np.minimum(X, self.upper, out=X)
 
     def to_unit(self, X: FloatArray) -> FloatArray:
         return (np.asarray(X, dtype=float) - self.lower) / self.width
