@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from metaopt.errors import MetaoptError
 from metaopt.minimize import minimize
@@ -35,7 +36,7 @@ _MAX_PARAMS_SHOWN = 12
 
 def job_identity(config: dict[str, Any]) -> dict[str, Any]:
     """The part of a config that decides a job's outcome (output options excluded)."""
-    return {k: v for k, v in config.items() if k not in ("progress", "job_timeout")}
+    return {k: v for k, v in config.items() if k not in ("progress", "job_timeout", "blas_threads")}
 
 
 def already_done(outdir: Path, config: dict[str, Any]) -> bool:
@@ -52,6 +53,12 @@ def run_job(config: dict[str, Any], outdir: Path, *, brief: bool = False) -> dic
 
     Raises :class:`MetaoptError` for bad input, before anything is written.
     """
+    threads = config.get("blas_threads")
+    with threadpool_limits(limits=None if threads is None else int(threads)):
+        return _run_job(config, outdir, brief)
+
+
+def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> dict[str, Any]:
     prob_cfg = dict(config["problem"])
     opt_cfg = dict(config["optimizer"])
     problem = get_problem(prob_cfg.pop("name"), **prob_cfg)

@@ -23,7 +23,8 @@ class Problem:
 
     Subclasses call ``super().__init__(lower, upper, ...)`` and implement
     ``_evaluate(X: (n, d)) -> (n,)``. Problems that are sums of squares may also
-    implement ``_residuals(X: (n, d)) -> (n, m)`` so least-squares solvers can use them.
+    implement ``_residuals(X: (n, d)) -> (n, m)`` so least-squares solvers can use them;
+    the objective must then equal ``sum(r**2)`` (scale the residuals to make it so).
 
     Attributes
     ----------
@@ -80,16 +81,16 @@ class Problem:
         return type(self)._residuals is not Problem._residuals
 
     def residuals(self, X: ArrayLike) -> FloatArray:
-        """Residual vectors ``(n, m)``; the objective is ``sum(r**2)`` up to a constant factor."""
+        """Residual vectors ``(n, m)`` whose squares sum to the objective."""
         if not self.has_residuals:
             raise MetaoptError(f"problem {self.name or type(self).__name__!r} has no residual form")
         X2 = self._check_points(X)
         return np.asarray(self._residuals(X2), dtype=float)
 
     def evaluate_residuals(self, X: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """Objective values ``(n,)`` and residuals ``(n, m)`` of the same points."""
-        X2 = self._check_points(X)
-        return self.evaluate(X2), self.residuals(X2)
+        """Objective values ``(n,)`` and residuals ``(n, m)`` of the same points, in one pass."""
+        R = self.residuals(X)
+        return np.einsum("ij,ij->i", R, R), R
 
     def solution_report(self, x: FloatArray) -> dict[str, Any]:
         """Problem-specific facts about a solution ``x`` (d,), for printing and result.json.

@@ -217,17 +217,16 @@ def check_problem_known_optimum(problem: Problem) -> None:
 
 
 def check_problem_residuals(problem: Problem) -> None:
-    """With a residual form, the objective is a fixed multiple of the sum of squares."""
+    """With a residual form, the objective equals the sum of squared residuals."""
     if not problem.has_residuals:
         return
     X = _sample(problem, n=8, seed=3)
-    f, R = problem.evaluate_residuals(X)
+    R = problem.residuals(X)
     assert R.ndim == 2 and R.shape[0] == len(X)
-    ss = np.sum(R**2, axis=1)
-    ratio = f / np.where(ss > 0, ss, np.nan)
-    ratio = ratio[np.isfinite(ratio)]
-    if ratio.size:
-        np.testing.assert_allclose(ratio, ratio[0], rtol=1e-8, err_msg="f is not proportional to sum(r**2)")
+    np.testing.assert_allclose(problem.evaluate(X), np.sum(R**2, axis=1), rtol=1e-9, err_msg="f != sum(r**2)")
+    f, R_again = problem.evaluate_residuals(X)
+    np.testing.assert_array_equal(R_again, R, err_msg="evaluate_residuals gives other residuals")
+    np.testing.assert_allclose(f, problem.evaluate(X), rtol=1e-9, err_msg="evaluate_residuals disagrees")
 
 
 PROBLEM_CHECKS: tuple[Callable[[Problem], None], ...] = (

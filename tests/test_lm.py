@@ -18,11 +18,11 @@ class Rosenbrock(Problem):
         super().__init__([-2.0, -1.0], [2.0, 3.0], x_opt=[1.0, 1.0], f_opt=0.0)
         self.batches: list[np.ndarray] = []
 
-    def _residuals(self, X):
+    def _residuals(self, X):  # the run loop asks a least-squares optimiser's points here only
+        self.batches.append(X.copy())
         return np.column_stack([10 * (X[:, 1] - X[:, 0] ** 2), 1 - X[:, 0]])
 
     def _evaluate(self, X):
-        self.batches.append(X.copy())
         return np.sum(self._residuals(X) ** 2, axis=1)
 
 
