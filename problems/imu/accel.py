@@ -201,9 +201,11 @@ def paper_bounds(d: int, scale: tuple[float, float]) -> tuple[FloatArray, FloatA
 
 def norm_costs(n2: FloatArray, G: float, cost: str) -> FloatArray:
     """Per-candidate cost (n,) from squared norms ``n2`` (n, N): "paper" mean sqrt fitness, else squared."""
+    e = n2 - G * G  # a new (n, N) array: the in-place steps below touch nothing of the caller's
     if cost == "paper":
-        return np.sqrt(np.abs(n2 - G * G)).mean(axis=1)  # Eq. 9, mean over samples
-    return ((n2 - G * G) ** 2).mean(axis=1)
+        np.abs(e, out=e)
+        return np.sqrt(e, out=e).mean(axis=1)  # Eq. 9, mean over samples
+    return np.einsum("ij,ij->i", e, e) / e.shape[1]
 
 
 @register_problem("imu_accel")
