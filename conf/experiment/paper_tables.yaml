@@ -4,6 +4,8 @@
 # (accelerometer tri9, gyroscope by gravity directions) by pso, hod and lm, several seeds each.
 # When the multirun ends, problems.imu.tables writes <sweep dir>/paper_tables/paper_tables.md
 # (+ one CSV per table); the generic benchmark report is still written to <sweep dir>/report.
+# 10 cells x 5 seeds x 20000 evaluations: about 19 min on 2 cores for the synthetic data (the gyro
+# gravity-direction cells dominate); budget=... and seed=... shrink it.
 #   python -m metaopt -m +experiment=paper_tables                        # built-in synthetic data (with truth)
 #   python -m metaopt -m +experiment=paper_tables data=rec.csv hydra.sweep.dir=multirun/paper_tables_rec
 #   python -m metaopt -m +experiment=paper_tables data=acc.mat gyro_data=gyro.mat gravity=9.81744 \
