@@ -7,7 +7,6 @@ BSD licence, Copyright (c) 2014 Alberto Pretto) is read from ``$METAOPT_XSENS_DI
 
 from __future__ import annotations
 
-import datetime as _dt
 import os
 import platform
 import shlex
@@ -19,6 +18,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 import scipy
+from _machine import cpu_model, utc_now
 
 REPO = Path(__file__).resolve().parents[1]
 GRAVITY = 9.81744  # m/s^2, local gravity used with the shared recording by its authors
@@ -43,17 +43,12 @@ def xsens_files() -> dict[str, str]:
 
 def machine_line() -> str:
     """One Markdown line: CPU model, cores, load, Python/numpy/scipy versions, date (UTC)."""
-    cpu = platform.processor() or "unknown"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next((ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), cpu)
-    except OSError:
-        pass
+    cpu = cpu_model()
     try:
         load = "load average {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
     except OSError:
         load = "load unknown"
-    date = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    date = utc_now()
     return (
         f"Machine: {cpu}, {os.cpu_count()} cores ({load}, shared with other jobs: compare ratios side by side); "
         f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}; {date}."

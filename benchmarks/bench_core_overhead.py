@@ -18,7 +18,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import logging
 import os
 import platform
@@ -28,6 +27,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from _machine import cpu_model, utc_now
 
 import metaopt
 from metaopt import FunctionProblem, minimize
@@ -95,21 +95,13 @@ def run_pyswarms(popsize: int, budget: int, seed: int) -> tuple[float, float, in
 
 
 def machine_info() -> dict[str, Any]:
-    cpu = platform.processor() or "unknown"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
+    cpu = cpu_model()
     return {
         "cpu": cpu,
         "cores": os.cpu_count(),
         "python": platform.python_version(),
         "numpy": np.__version__,
-        "date": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "date": utc_now(),
     }
 
 

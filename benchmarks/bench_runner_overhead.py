@@ -20,23 +20,16 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _machine import cpu_model, utc_now
 
 import metaopt
 from metaopt.job import run_job
 
 
 def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     return (
-        f"{cpu}, {os.cpu_count()} cores; Python {platform.python_version()}, numpy {np.__version__}, "
-        f"metaopt {metaopt.__version__}; {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
+        f"{cpu_model()}, {os.cpu_count()} cores; Python {platform.python_version()}, numpy {np.__version__}, "
+        f"metaopt {metaopt.__version__}; {utc_now()}"
     )
 
 
