@@ -1,21 +1,14 @@
 """``imu_accel``: the paper's cost, the identifiable model, LM recovery of the synthetic truth, real data."""
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from conftest import xsens_dir
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
 from problems.imu.accel import ImuAccel
 from problems.imu.model import gram, gram_to_tri9, paper_K
-
-
-def xsens_dir() -> Path:
-    env = os.environ.get("METAOPT_XSENS_DIR")
-    return Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared" / "data" / "xsens"
 
 
 @pytest.fixture(scope="module")

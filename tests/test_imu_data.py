@@ -6,7 +6,6 @@ knows the exact values the loader must return.
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
@@ -14,15 +13,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from conftest import xsens_dir
 from metaopt.errors import MetaoptError
 from problems.imu.data import ImuRecording, load_recording, saturated_axes
 from problems.imu.formats import detect_format, guess_role
 from problems.imu.synthetic import make_synthetic
-
-
-def xsens_dir() -> Path:
-    env = os.environ.get("METAOPT_XSENS_DIR")
-    return Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared" / "data" / "xsens"
 
 
 @pytest.fixture(scope="module")

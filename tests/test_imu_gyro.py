@@ -1,12 +1,10 @@
 """``imu_gyro``: quaternion RK4 kernels, the gravity method's recovery, the paper fitness' degeneracy, real data."""
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from conftest import xsens_dir
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
@@ -21,11 +19,6 @@ from problems.imu.gyro import (
     truth_in_accelerometer_frame,
 )
 from problems.imu.model import paper_K
-
-
-def xsens_dir() -> Path:
-    env = os.environ.get("METAOPT_XSENS_DIR")
-    return Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared" / "data" / "xsens"
 
 
 @pytest.fixture(scope="module")

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 from numpy.lib.stride_tricks import sliding_window_view
 
+from conftest import xsens_dir
 from metaopt.errors import MetaoptError
 from problems.imu.data import load_recording
 from problems.imu.static import (
@@ -20,11 +18,6 @@ from problems.imu.static import (
     runs,
 )
 from problems.imu.synthetic import make_synthetic
-
-
-def xsens_dir() -> Path:
-    env = os.environ.get("METAOPT_XSENS_DIR")
-    return Path(env) if env else Path(__file__).resolve().parents[1].parent / "shared" / "data" / "xsens"
 
 
 @pytest.fixture(scope="module")
