@@ -4,6 +4,7 @@ directory, and a third-party plugin package found through its entry points."""
 import json
 import subprocess
 import sys
+import sysconfig
 import venv
 from pathlib import Path
 
@@ -20,6 +21,16 @@ def installed(tmp_path_factory):
     root = tmp_path_factory.mktemp("venv")
     venv.EnvBuilder(system_site_packages=True, with_pip=True).create(root / "env")
     python = str(root / "env" / "bin" / "python")
+    # see the dependencies of the environment running the tests (itself maybe a venv, whose packages
+    # system_site_packages would not show); the new venv's own site-packages still come first
+    own = subprocess.run(
+        [python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    parents = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    Path(own, "_metaopt_test_parent_env.pth").write_text("\n".join(sorted(parents)) + "\n")
     for src in (REPO, REPO / "tests" / "plugin_example"):
         subprocess.run(
             [python, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation", str(src)],
