@@ -183,3 +183,20 @@ def test_plugin_without_yaml_is_composable_with_its_defaults():
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
         cfg = compose("config", overrides=["problem=test_noyaml", "problem.offset=0.25"])
     assert dict(cfg.problem) == {"name": "test_noyaml", "dim": 2, "offset": 0.25}
+
+
+@pytest.mark.parametrize(
+    ("launcher", "target"),
+    [
+        ("local", "hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher"),
+        ("slurm", "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher"),
+    ],
+)
+def test_launcher_presets_compose(launcher, target):
+    """The sweep launchers: joblib by default, SLURM (submitit) by one override."""
+    GlobalHydra.instance().clear()
+    overrides = [] if launcher == "local" else [f"hydra/launcher={launcher}"]
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        cfg = compose("config", overrides=overrides, return_hydra_config=True)
+    assert cfg.hydra.launcher._target_ == target
+    assert "report" in cfg.hydra.callbacks
