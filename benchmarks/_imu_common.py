@@ -93,3 +93,11 @@ __all__ = [
     "verdict",
     "xsens_files",
 ]
+
+
+def write_output(parts: Sequence[str], out: str | None) -> None:
+    """Write the benchmark's Markdown to ``out`` (if given) and say so on stderr."""
+    if out:
+        with open(out, "w", encoding="utf-8") as fh:
+            fh.write("\n".join(parts))
+        print(f"written to {out}", file=sys.stderr)

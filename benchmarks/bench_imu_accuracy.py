@@ -23,12 +23,21 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 from functools import partial
 from typing import Any
 
 import numpy as np
-from _imu_common import GRAVITY, GYRO_REFERENCE_DEG, NOISE_FLOOR, header, table, timed, verdict, xsens_files
+from _imu_common import (
+    GRAVITY,
+    GYRO_REFERENCE_DEG,
+    NOISE_FLOOR,
+    header,
+    table,
+    timed,
+    verdict,
+    write_output,
+    xsens_files,
+)
 
 import metaopt
 from metaopt.polish import polish
@@ -270,10 +279,7 @@ def main(argv: list[str] | None = None) -> None:
         "Data: IMU-TK sample recording (Tedaldi, Pretto, Menegatti, ICRA 2014; BSD licence, Copyright (c) 2014 "
         "Alberto Pretto), read from the shared folder.\n"
     )
-    if args.out:
-        with open(args.out, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(parts))
-        print(f"written to {args.out}", file=sys.stderr)
+    write_output(parts, args.out)
 
 
 if __name__ == "__main__":

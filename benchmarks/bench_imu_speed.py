@@ -28,14 +28,13 @@ from __future__ import annotations
 import argparse
 import contextlib
 import statistics
-import sys
 import time
 from collections.abc import Callable
 from functools import partial
 from typing import Any
 
 import numpy as np
-from _imu_common import GRAVITY, NOISE_FLOOR, header, table, timed, verdict, xsens_files
+from _imu_common import GRAVITY, NOISE_FLOOR, header, table, timed, verdict, write_output, xsens_files
 
 import metaopt
 from problems.imu.data import load_recording
@@ -329,10 +328,7 @@ def main(argv: list[str] | None = None) -> None:
     print(parts[-1], flush=True)
     parts.append(metaheuristic_runs(problems, args.budget, args.repeats))
     print(parts[-1], flush=True)
-    if args.out:
-        with open(args.out, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(parts))
-        print(f"written to {args.out}", file=sys.stderr)
+    write_output(parts, args.out)
 
 
 if __name__ == "__main__":

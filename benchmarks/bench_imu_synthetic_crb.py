@@ -23,11 +23,10 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import sys
 from typing import Any
 
 import numpy as np
-from _imu_common import header, table, verdict
+from _imu_common import header, table, verdict, write_output
 
 import metaopt
 from metaopt.errors import MetaoptError
@@ -179,10 +178,7 @@ def main(argv: list[str] | None = None) -> None:
         "weight the fit gives every transition (the bound weighs them by their noise).\n"
     )
     print("\n".join(parts[1:]), flush=True)
-    if args.out:
-        with open(args.out, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(parts))
-        print(f"written to {args.out}", file=sys.stderr)
+    write_output(parts, args.out)
 
 
 if __name__ == "__main__":
