@@ -19,7 +19,8 @@ polish: null          # a local solver run after the optimizer from its best poi
 polish_budget: 2000   # evaluations for the polish, on top of budget
 progress: true        # a progress bar on stderr (only on a terminal, after about a second)
 blas_threads: 1       # BLAS threads per job (small products on many threads are slower; null: library default)
-job_timeout: null     # seconds: run the job in a child process cut after this long (null: in-process)
+job_timeout: auto     # seconds: the job runs in a child process cut after this long; null: in-process;
+                      # auto: in-process for a single run, 3600 s for each job of a sweep
 
 hydra:
   run:

@@ -21,6 +21,7 @@ from metaopt.errors import MetaoptError
 from metaopt.registry import optimizers, problems
 
 GROUPS = {"problem": problems, "optimizer": optimizers}
+SWEEP_JOB_TIMEOUT = 3600.0  # seconds, for job_timeout=auto in a multirun
 
 
 def config_dir() -> Path:
@@ -196,6 +197,8 @@ def _task(cfg: Any) -> None:
     config = OmegaConf.to_container(cfg, resolve=True)
     assert isinstance(config, dict)
     multirun = hc.mode == RunMode.MULTIRUN
+    if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run need not fork
+        config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
     if already_done(outdir, config):  # type: ignore[arg-type]
         print(f"skipped: {outdir} already holds this job's result")
         return

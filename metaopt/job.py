@@ -102,6 +102,7 @@ def run_job_guarded(
     ``result.json`` with the message, and returned.
     """
     timeout = config.get("job_timeout")
+    timeout = None if timeout == "auto" else timeout  # the command line resolves auto; direct callers run in-process
     try:
         if timeout is None or "fork" not in multiprocessing.get_all_start_methods():
             return run_job(config, outdir, brief=brief)

@@ -40,6 +40,7 @@ def test_single_run_prints_summary_and_writes_result_and_history(tmp_path):
         "upper": None,
     }
     assert record["budget"] == 777 and record["problem_info"]["dim"] == 4
+    assert record["config"]["job_timeout"] is None  # a single run stays in-process
     history = np.loadtxt(out / "history.csv", delimiter=",", skiprows=1)
     assert history.shape == (777, 2) and history[-1, 1] == pytest.approx(record["f"])
     assert "Traceback" not in p.stderr and "eval/s" not in p.stderr  # no progress bar off a terminal
@@ -96,6 +97,7 @@ def test_multirun_sweep_writes_every_job_and_resumes(tmp_path):
         ("random_search", 1),
     }
     assert all(r["status"] == "ok" and r["n_evals"] == 300 for r in records)
+    assert all(r["config"]["job_timeout"] == 3600 for r in records)  # sweep jobs run isolated, with a timeout
     # delete one job: a re-run does exactly that one and skips the rest
     (results[0]).unlink()
     p = run_cli(*args, cwd=tmp_path)
