@@ -62,14 +62,14 @@ def accel_rows(files: dict[str, str]) -> tuple[str, Any]:
             )
             res, wall, _ = timed(partial(metaopt.minimize, prob, lm_local(), budget=5000, seed=0))
             rep = prob.solution_report(res.x)
-            rms = rep["static_norm_rms_m_s2"]
+            rms = rep.static_norm_rms_m_s2
             rows.append(
                 [
                     "lm (trf, box centre)",
                     cost,
                     static_k if static_k != "sweep" else f"sweep (k = {rep['static_k']:g})",
-                    rep["static_intervals"],
-                    rep["n_samples_used"],
+                    rep.static_intervals,
+                    rep.n_samples_used,
                     res.n_evals,
                     f"{wall:.3f}",
                     f"{rms:.6f}",

@@ -186,7 +186,7 @@ def per_candidate(problems: dict[tuple[str, str], Any], repeats: int) -> str:
         sq, mo = problems[model, "squared"], problems[model, "moments"]
         X_box = sq.lower + rng.random((BATCH, sq.dim)) * (sq.upper - sq.lower)
         x_lm = metaopt.minimize(mo, lm_local(), budget=5000, seed=0).x
-        n_samples[model] = sq.solution_report(x_lm)["n_samples_used"]
+        n_samples[model] = sq.solution_report(x_lm).n_samples_used
         X_near = x_lm + 1e-3 * (sq.upper - sq.lower) * rng.standard_normal((BATCH, sq.dim))
         diffs = {}
         for label, X in (("random in the box", X_box), ("near the optimum", X_near)):

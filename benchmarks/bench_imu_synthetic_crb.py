@@ -12,7 +12,7 @@ Target (docs/IMU.md section 7): every estimate within 3 standard deviations of t
 The truth is put in the estimate's gauge: the tri9 body frame is the (orthogonalised)
 accelerometer frame, so the accelerometer truth is the unique tri9 vector with the same
 ``K^T K`` (:func:`problems.imu.model.gram_to_tri9`, checked here on the samples) and the gyro
-truth is ``R0 K_g`` (:func:`problems.imu.gyro.truth_in_accelerometer_frame`). If the bound
+truth is ``R0 K_g`` (:func:`problems.imu.synthetic.truth_in_accelerometer_frame`). If the bound
 is attained, the z-scores are standard normal: RMS about 1, 99.7 % within 3.
 
 Usage::
@@ -31,8 +31,8 @@ from _imu_common import header, table, verdict, write_output
 import metaopt
 from metaopt.errors import MetaoptError
 from problems.imu.crb import CramerRao, accel_crb, gyro_crb
-from problems.imu.gyro import truth_in_accelerometer_frame
 from problems.imu.model import gram, gram_to_tri9, params_to_Kb, squared_norms
+from problems.imu.synthetic import truth_in_accelerometer_frame
 
 Z_LIMIT = 3.0
 

@@ -10,6 +10,7 @@ from metaopt.errors import MetaoptError, UnknownNameError
 from metaopt.minimize import RunState, make_rng, minimize
 from metaopt.optimizer import Optimizer
 from metaopt.problem import FunctionProblem, Problem
+from metaopt.record import RunRecord, SolutionReport
 from metaopt.registry import (
     get_optimizer,
     get_problem,
@@ -28,7 +29,9 @@ __all__ = [
     "Optimizer",
     "Problem",
     "Result",
+    "RunRecord",
     "RunState",
+    "SolutionReport",
     "UnknownNameError",
     "get_optimizer",
     "get_problem",

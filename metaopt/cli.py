@@ -208,7 +208,7 @@ def _task(cfg: Any) -> None:
         _remove_if_only_hydra_files(outdir)
         _fail(str(exc))
         return
-    if not multirun and record.get("status") != "ok":
+    if not multirun and not record.ok:
         raise SystemExit(1)
 
 

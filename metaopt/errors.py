@@ -16,3 +16,10 @@ class UnknownNameError(MetaoptError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
+
+
+def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
+    """``value`` if it is one of ``choices``, else a :class:`MetaoptError` naming the option and the choices."""
+    if value not in choices:
+        raise MetaoptError(f"option {name}={value!r} is not valid; choose one of {', '.join(map(repr, choices))}")
+    return str(value)

@@ -11,7 +11,6 @@ skipped, so an interrupted sweep re-runs only what is missing.
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
 import sys
@@ -19,17 +18,16 @@ import traceback
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from threadpoolctl import threadpool_limits
 
 from metaopt.errors import MetaoptError
 from metaopt.minimize import minimize
+from metaopt.plain import to_plain
 from metaopt.progress import progress_bar
+from metaopt.record import HISTORY_FILE, RESULT_FILE, RunRecord
 from metaopt.registry import get_optimizer, get_problem, optimizers, problems
-from metaopt.result import Result, write_atomic
+from metaopt.result import Result
 
-RESULT_FILE = "result.json"
-HISTORY_FILE = "history.csv"
 _RUN_KEYS = ("space", "target", "max_iterations", "stagnation", "time_limit")
 _MAX_PARAMS_SHOWN = 12
 
@@ -39,17 +37,24 @@ def job_identity(config: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in config.items() if k not in ("progress", "job_timeout", "blas_threads")}
 
 
+def previous_record(outdir: Path) -> RunRecord | None:
+    """The record in ``outdir/result.json``, or None when there is none or it cannot be read."""
+    if not (outdir / RESULT_FILE).is_file():
+        return None
+    try:
+        return RunRecord.load(outdir / RESULT_FILE)
+    except MetaoptError:
+        return None
+
+
 def already_done(outdir: Path, config: dict[str, Any]) -> bool:
     """True when ``outdir`` holds a successful result of the same job."""
-    try:
-        old = json.loads((outdir / RESULT_FILE).read_text())
-    except (OSError, ValueError):
-        return False
-    return old.get("status") == "ok" and job_identity(old.get("config", {})) == job_identity(config)
+    old = previous_record(outdir)
+    return old is not None and old.ok and job_identity(old.config) == job_identity(config)
 
 
-def run_job(config: dict[str, Any], outdir: Path, *, brief: bool = False) -> dict[str, Any]:
-    """Run one job in this process; return what was written to ``result.json``.
+def run_job(config: dict[str, Any], outdir: Path, *, brief: bool = False) -> RunRecord:
+    """Run one job in this process; return the record written to ``result.json``.
 
     Raises :class:`MetaoptError` for bad input, before anything is written.
     """
@@ -58,7 +63,7 @@ def run_job(config: dict[str, Any], outdir: Path, *, brief: bool = False) -> dic
         return _run_job(config, outdir, brief)
 
 
-def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> dict[str, Any]:
+def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
     prob_cfg = dict(config["problem"])
     opt_cfg = dict(config["optimizer"])
     problem = get_problem(prob_cfg.pop("name"), **prob_cfg)
@@ -72,30 +77,20 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> dict[str, Any
         from metaopt.polish import polish
 
         result = polish(problem, result, method=config["polish"], budget=config.get("polish_budget", 2000), seed=seed)
-    record = {
-        **result.to_dict(),
-        "status": "ok",
-        "message": None,
-        "problem_info": problem.info(),
-        "optimizer_params": _jsonable(optimizer.get_params()),
-        "solution": _jsonable(problem.solution_report(result.x)),
-        "config": config,
-    }
+    record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config)
     result.save_history_csv(outdir / HISTORY_FILE)
-    artifacts = problem.save_artifacts(result.x, outdir)
-    record["artifacts"] = [p.name for p in artifacts]
-    write_atomic(outdir / RESULT_FILE, json.dumps(record, indent=2, allow_nan=False))
+    artifacts = problem.save_artifacts(record, outdir)
+    record = record.replace(artifacts=tuple(p.name for p in artifacts))
+    record.save(outdir)  # last: a result.json marks the job done
     if brief:
         print(brief_line(result))
     else:
-        print(summary(result, record))
-        print(f"written    {', '.join(str(outdir / n) for n in (RESULT_FILE, HISTORY_FILE, *record['artifacts']))}")
+        print(summary(record))
+        print(f"written    {', '.join(str(outdir / n) for n in (RESULT_FILE, HISTORY_FILE, *record.artifacts))}")
     return record
 
 
-def run_job_guarded(
-    config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False
-) -> dict[str, Any]:
+def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False) -> RunRecord:
     """Run a job, isolated in a child process when ``job_timeout`` is set; never lose a failure.
 
     Failures (and, unless ``raise_user_errors``, bad input) are written as a failed
@@ -115,23 +110,14 @@ def run_job_guarded(
         return write_failure(config, outdir, f"{type(exc).__name__}: {exc}", traceback.format_exc())
 
 
-def write_failure(config: dict[str, Any], outdir: Path, message: str, detail: str | None = None) -> dict[str, Any]:
-    record = {
-        "status": "failed",
-        "message": message,
-        "traceback": detail,
-        "problem": config["problem"]["name"],
-        "optimizer": config["optimizer"]["name"],
-        "seed": config.get("seed"),
-        "budget": config.get("budget"),
-        "config": config,
-    }
-    write_atomic(outdir / RESULT_FILE, json.dumps(record, indent=2, default=str))
-    print(f"failed: {record['problem']}/{record['optimizer']} seed={record['seed']}: {message}", file=sys.stderr)
+def write_failure(config: dict[str, Any], outdir: Path, message: str, detail: str | None = None) -> RunRecord:
+    record = RunRecord(status="failed", config=config, message=message, traceback=detail)
+    record.save(outdir)
+    print(f"failed: {record.problem}/{record.optimizer} seed={record.seed}: {message}", file=sys.stderr)
     return record
 
 
-def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: bool) -> dict[str, Any]:
+def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: bool) -> RunRecord:
     # Import every plugin here, once per process: a forked child's imports die with it.
     optimizers.load_plugins()
     problems.load_plugins()
@@ -143,17 +129,19 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: b
     if proc.is_alive():
         proc.kill()
         proc.join()
-        if already_done(outdir, config):  # finished, then hung at exit: the result stands
-            return json.loads((outdir / RESULT_FILE).read_text())
+        done = previous_record(outdir)
+        if done is not None and already_done(outdir, config):  # finished, then hung at exit: the result stands
+            return done
         return write_failure(config, outdir, f"timed out after {timeout:g} s (job_timeout)")
     if not errors.empty():
         kind, message, detail = errors.get()
         if kind == "user":
             raise MetaoptError(message)
         return write_failure(config, outdir, message, detail)
-    if proc.exitcode != 0 or not (outdir / RESULT_FILE).exists():
+    written = previous_record(outdir) if proc.exitcode == 0 else None
+    if written is None:
         return write_failure(config, outdir, f"the job's process died with exit code {proc.exitcode}")
-    return json.loads((outdir / RESULT_FILE).read_text())
+    return written
 
 
 def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool) -> None:
@@ -181,11 +169,13 @@ def brief_line(result: Result) -> str:
     )
 
 
-def summary(result: Result, record: dict[str, Any]) -> str:
-    """A short human-readable account of a run."""
-    info = record["problem_info"]
+def summary(record: RunRecord) -> str:
+    """A short human-readable account of a successful run."""
+    result = record.result
+    assert result is not None
+    info = record.problem_info or {}
     lines = [
-        f"problem    {result.problem} (dim {info['dim']})",
+        f"problem    {result.problem} (dim {info.get('dim', result.x.size)})",
         f"optimizer  {result.optimizer}",
         f"seed       {result.seed}    budget {result.budget}",
         f"best f     {result.f:.10g}",
@@ -202,7 +192,7 @@ def summary(result: Result, record: dict[str, Any]) -> str:
     lines += [f"  {n:<{width}} = {result.params[n]: .8g}" for n in names[:_MAX_PARAMS_SHOWN]]
     if len(names) > _MAX_PARAMS_SHOWN:
         lines.append(f"  ... {len(names) - _MAX_PARAMS_SHOWN} more in {RESULT_FILE}")
-    solution = record.get("solution") or {}
+    solution = to_plain(record.solution) or {}
     if solution:
         lines.append("solution")
         lines += _format_mapping(solution, indent=2)
@@ -232,21 +222,6 @@ def _format_scalar(v: Any) -> str:
     if isinstance(v, list) and v and all(isinstance(x, int | float) for x in v):
         return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"
     return str(v)
-
-
-def _jsonable(obj: Any) -> Any:
-    """Numpy scalars and arrays to plain Python, recursively."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 __all__ = ["already_done", "run_job", "run_job_guarded", "summary", "write_failure"]

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray, validate_bounds
+
+if TYPE_CHECKING:
+    from metaopt.record import RunRecord, SolutionReport
 
 
 class Problem:
@@ -92,19 +95,23 @@ class Problem:
         R = self.residuals(X)
         return np.einsum("ij,ij->i", R, R), R
 
-    def solution_report(self, x: FloatArray) -> dict[str, Any]:
+    def solution_report(self, x: FloatArray) -> SolutionReport | dict[str, Any]:
         """Problem-specific facts about a solution ``x`` (d,), for printing and result.json.
 
-        Keys are short labels, values JSON-friendly. The default says nothing; the IMU
-        problems report invariants, truth and warnings here.
+        A typed report (a dataclass deriving from :class:`metaopt.record.SolutionReport`) or a
+        dict of short labels to plain values. The default says nothing; the IMU problems
+        report invariants, truth and warnings here.
         """
         return {}
 
-    def save_artifacts(self, x: FloatArray, outdir: Path) -> list[Path]:
-        """Write problem-specific files for a solution ``x`` into ``outdir``; return their paths.
+    def save_artifacts(self, record: RunRecord, outdir: Path) -> list[Path]:
+        """Write problem-specific files for a finished run into ``outdir``; return their paths.
 
-        The command line calls this after ``result.json`` is written (the IMU problems
-        write a calibration file a user can apply to a recording). Default: nothing.
+        ``record`` is the job's :class:`~metaopt.record.RunRecord` (result, resolved config,
+        this problem's solution report). The command line calls this once per successful
+        job, before ``result.json`` is written (the IMU problems write a calibration file a
+        user can apply to a recording). From Python: ``problem.save_artifacts(
+        RunRecord.from_run(problem, result), outdir)``. Default: nothing.
         """
         return []
 

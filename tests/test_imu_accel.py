@@ -83,20 +83,20 @@ def test_lm_on_tri9_recovers_the_synthetic_truth_within_crb():
     assert np.all(np.abs(z) < 5), dict(zip(p.param_names, z.round(2), strict=True))
     assert np.all(np.abs(p.initial_guess() - t9) / sd > 50)  # the start was far away in these units
     rep = p.solution_report(x)
-    assert rep["static_norm_rms_m_s2"] <= rep["truth_static_norm_rms_m_s2"] * (1 + 1e-6)
-    assert rep["static_norm_rms_m_s2"] < 0.012  # noise of the synthetic sensor, 0.008 m/s^2 per axis
-    assert set(rep["tri9_error"]) == set(p.param_names)
+    assert rep.static_norm_rms_m_s2 <= rep.truth_static_norm_rms_m_s2 * (1 + 1e-6)
+    assert rep.static_norm_rms_m_s2 < 0.012  # noise of the synthetic sensor, 0.008 m/s^2 per axis
+    assert set(rep.tri9_error) == set(p.param_names)
 
 
 def test_paper12_report_gives_invariants_and_the_flat_note(problems):
     p = problems[("paper12", "paper")]
     truth = p.dataset.truth
     rep = p.solution_report(truth.acc_params12())
-    assert "NOT identifiable" in rep["note"]
-    assert rep["KtK_relative_error"] < 1e-12 and np.allclose(rep["bias_error"], 0)
-    assert max(abs(v) for v in rep["tri9_error"].values()) < 1e-9
-    assert rep["static_intervals"] >= 12 and rep["static_norm_rms_m_s2"] < 0.012
-    assert "truth_paper12" in rep
+    assert "NOT identifiable" in rep.note
+    assert rep.KtK_relative_error < 1e-12 and np.allclose(rep.bias_error, 0)
+    assert max(abs(v) for v in rep.tri9_error.values()) < 1e-9
+    assert rep.static_intervals >= 12 and rep.static_norm_rms_m_s2 < 0.012
+    assert rep.truth_paper12 is not None
 
 
 def test_lm_needs_residuals_and_bad_options_fail(problems):
@@ -123,8 +123,8 @@ def test_shared_recording_lm_reaches_the_noise_floor():
     assert len(p.dataset.static) == 38  # IMU.md section 5, k = 6
     res = minimize(p, LevenbergMarquardt(restarts=False), budget=500, seed=0, x0=p.initial_guess())
     rep = p.solution_report(res.x)
-    assert 0.0078 < rep["static_norm_rms_m_s2"] < 0.0086, rep["static_norm_rms_m_s2"]  # IMU-TK: about 0.0082
-    assert 0.12 < rep["static_mean_abs_sq_residual"] < 0.135  # IMU-TK: about 0.128
+    assert 0.0078 < rep.static_norm_rms_m_s2 < 0.0086, rep.static_norm_rms_m_s2  # IMU-TK: about 0.0082
+    assert 0.12 < rep.static_mean_abs_sq_residual < 0.135  # IMU-TK: about 0.128
     # the O(1) moments cost equals the direct one on the real data too
     sq = ImuAccel(cost="squared", **kw)
     X = np.clip(res.x + np.random.default_rng(0).normal(0, 1e-3, (5, 9)) * (p.upper - p.lower), p.lower, p.upper)
@@ -138,7 +138,7 @@ def test_lm_on_paper12_moments_reaches_the_tri9_minimum_and_its_invariants(probl
     r9 = minimize(p9, LevenbergMarquardt(restarts=False), budget=1000, seed=0, x0=p9.initial_guess())
     assert r12.stop_reason == "optimizer" and r12.n_evals < 300
     assert r12.f == pytest.approx(r9.f, rel=1e-6)
-    tri = np.array(list(p12.solution_report(r12.x)["tri9_equivalent"].values()))
+    tri = np.array(list(p12.solution_report(r12.x).tri9_equivalent.values()))
     np.testing.assert_allclose(tri[:6], r9.x[:6], rtol=1e-5)
     np.testing.assert_allclose(tri[6:], r9.x[6:], atol=1e-5)
 
@@ -149,18 +149,18 @@ def test_all_samples_without_static_intervals_still_works():
     assert p.dataset.static is None and "static" in p.dataset.static_error
     assert p._Y.shape[0] == p.dataset.recording.acc.shape[0]
     rep = p.solution_report(p.initial_guess())
-    assert rep["static_norm_rms_m_s2"] is None and "min_intervals" not in rep
-    assert "static-interval detection found" in rep["static_detection"]
+    assert rep.static_norm_rms_m_s2 is None and "min_intervals" not in rep.to_dict()
+    assert "static-interval detection found" in rep.static_detection
     with pytest.raises(MetaoptError, match="static"):
         ImuAccel(samples="static", min_intervals=1000)
 
 
 def test_static_k_sweep_keeps_the_best_fitting_threshold():
-    from problems.imu.accel import calibrate_accelerometer
+    from problems.imu.moments import calibrate_accelerometer
 
     p = ImuAccel(model="tri9", cost="moments", static_k="sweep")
     k = p.dataset.static.k
-    assert k in range(2, 11) and p.solution_report(p.initial_guess())["static_k"] == k
+    assert k in range(2, 11) and p.solution_report(p.initial_guess()).static_k == k
     acc = p.dataset.recording.acc
     chosen = calibrate_accelerometer(acc[p._static_mask], p.gravity)[1]
     k6 = ImuAccel(model="tri9", cost="moments")

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from metaopt import get_problem, minimize
+from metaopt import RunRecord, get_problem, minimize
 from metaopt.errors import MetaoptError
 from problems.imu.artifacts import save_calibration_artifacts
 from problems.imu.calibration import (
@@ -63,13 +63,10 @@ def fitted(tmp_path_factory):
     ):
         problem = get_problem(name, **kw)
         res = minimize(problem, opt, budget=300, seed=1)
-        job = root / label  # laid out as a command-line job: the hook runs after history.csv and .hydra/
-        res.save_history_csv(job / "history.csv")
-        (job / ".hydra").mkdir()
-        (job / ".hydra" / "config.yaml").write_text(
-            yaml.safe_dump({"optimizer": {"name": opt}, "seed": 1, "budget": 300})
-        )
-        paths = save_calibration_artifacts(problem, res.x, job)
+        job = root / label
+        job.mkdir()
+        # the Python API: the run's record carries the optimiser, seed and budget to the hook
+        paths = problem.save_artifacts(RunRecord.from_run(problem, res), job)
         assert [p.name for p in paths] == ["calibration.yaml"]
         out[label] = (paths[0], problem, res)
     return out
@@ -237,7 +234,7 @@ def test_apply_on_the_shared_xsens_recording(xsens, tmp_path):
     acc, gyro = xsens / "xsens_acc.mat", xsens / "xsens_gyro.mat"
     problem = get_problem("imu_accel", data=str(acc), model="tri9", cost="moments", gravity=9.81744)
     res = minimize(problem, "lm", budget=300, seed=0)
-    (cal,) = save_calibration_artifacts(problem, res.x, tmp_path)
+    (cal,) = save_calibration_artifacts(problem, RunRecord.from_run(problem, res), tmp_path)
     out = tmp_path / "xsens_calibrated.csv"
     p = run_apply(str(cal), str(acc), "--gyro", str(gyro), "--out", str(out), cwd=tmp_path)
     assert p.returncode == 0, p.stderr

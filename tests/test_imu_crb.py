@@ -6,7 +6,6 @@ import pytest
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
-from problems.imu.accel import calibrate_accelerometer
 from problems.imu.crb import (
     accel_crb,
     crb_covariance,
@@ -14,9 +13,11 @@ from problems.imu.crb import (
     gyro_residual_covariance,
     jacobian,
 )
-from problems.imu.gyro import ImuGyro, Motions, gravity_residuals, truth_in_accelerometer_frame
+from problems.imu.gyro import ImuGyro
+from problems.imu.kinematics import Motions, gravity_residuals
 from problems.imu.model import gram, gram_to_tri9, paper_K, params_to_Kb, squared_norms
-from problems.imu.synthetic import make_synthetic
+from problems.imu.moments import calibrate_accelerometer
+from problems.imu.synthetic import make_synthetic, truth_in_accelerometer_frame
 
 
 @pytest.fixture(scope="module")

@@ -8,17 +8,11 @@ from conftest import xsens_dir
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
-from problems.imu.gyro import (
-    EARTH_RATE,
-    ImuGyro,
-    Motions,
-    chain_product,
-    quat_multiply,
-    quat_to_matrix,
-    rk4_step_propagators,
-    truth_in_accelerometer_frame,
-)
+from problems.imu.constants import EARTH_RATE
+from problems.imu.gyro import ImuGyro
+from problems.imu.kinematics import Motions, chain_product, quat_multiply, quat_to_matrix, rk4_step_propagators
 from problems.imu.model import paper_K
+from problems.imu.synthetic import truth_in_accelerometer_frame
 
 
 @pytest.fixture(scope="module")
@@ -102,9 +96,9 @@ def test_gravity_method_recovers_the_synthetic_gyro_truth(gravity_problem):
     assert np.max(np.abs(res.x[3:] - truth[6:])) < 2e-3
     assert np.max(np.abs(p.initial_guess()[3:] - truth[6:])) > 1e-2  # the start was not already there
     rep = p.solution_report(res.x)
-    assert rep["direction_residual_rms_deg"] < 0.15
-    assert rep["direction_residual_rms_deg"] <= rep["truth_direction_residual_rms_deg"] * 1.001
-    assert rep["transitions"] == rep["static_intervals"] - 1 == len(rep["direction_residual_deg"])
+    assert rep.direction_residual_rms_deg < 0.15
+    assert rep.direction_residual_rms_deg <= rep.truth_direction_residual_rms_deg * 1.001
+    assert rep.transitions == rep.static_intervals - 1 == len(rep.direction_residual_deg)
     f, R = p.evaluate_residuals(res.x)
     np.testing.assert_allclose(np.sum(R**2), f[0], rtol=1e-10)
 
@@ -126,9 +120,9 @@ def test_paper_fitness_prefers_a_shrunken_scale(paper_problem):
     assert f_shrunk < 0.05 * f_truth
     assert f_truth > 50 * EARTH_RATE  # at the truth Eq. 14 is about the noise norm, far above the Earth rate
     rep = p.solution_report(shrunk)
-    assert "degenerate" in rep["note"] and rep["mean_static_rate_norm_rad_s"] < 10 * EARTH_RATE
+    assert "degenerate" in rep.note and rep.mean_static_rate_norm_rad_s < 10 * EARTH_RATE
     # and the direction residual exposes the shrunken solution as wrong
-    assert rep["direction_residual_rms_deg"] > 10 * p.solution_report(truth)["direction_residual_rms_deg"]
+    assert rep.direction_residual_rms_deg > 10 * p.solution_report(truth).direction_residual_rms_deg
     assert np.all(p.lower[3:6] < shrunk[3:6]), "the data box must contain the degenerate minimum"
 
 
@@ -145,8 +139,8 @@ def test_shared_recording_gravity_method():
     p = ImuGyro(data=str(d / "xsens_acc.mat"), gyro_data=str(d / "xsens_gyro.mat"), method="gravity", gravity=9.81744)
     res = minimize(p, LevenbergMarquardt(restarts=False), budget=400, seed=0, x0=p.initial_guess())
     rep = p.solution_report(res.x)
-    assert rep["transitions"] == 37
-    assert 0.4 < rep["direction_residual_rms_deg"] < 0.65, rep["direction_residual_rms_deg"]  # IMU-TK: about 0.5
+    assert rep.transitions == 37
+    assert 0.4 < rep.direction_residual_rms_deg < 0.65, rep.direction_residual_rms_deg  # IMU-TK: about 0.5
     assert abs(1 / res.x[0] - 4770) < 100  # about 4770 counts per rad/s (data README)
 
 

@@ -103,4 +103,4 @@ def test_polish_imu_accel_after_a_short_pso():
     first = minimize(p, "pso", budget=500, seed=0)
     res = polish(p, first, budget=500, seed=0)
     assert res.f < 0.1 * first.f and res.n_evals <= 1000
-    assert p.solution_report(res.x)["static_norm_rms_m_s2"] < 0.012
+    assert p.solution_report(res.x).static_norm_rms_m_s2 < 0.012

@@ -1,4 +1,4 @@
-"""Finding the ``result.json`` files of runs and sweeps (standard library only: the command line
+"""Finding the ``result.json`` files of runs and sweeps (no pandas or plotting: the command line
 checks its arguments with it before the plotting and statistics stack is imported)."""
 
 from __future__ import annotations
@@ -8,8 +8,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from metaopt.errors import MetaoptError
-
-RESULT_FILE = "result.json"
+from metaopt.record import RESULT_FILE
 
 
 def find_result_files(dirs: Iterable[str | os.PathLike[str]]) -> list[Path]:

@@ -1,7 +1,7 @@
 """Collect the ``result.json`` files of one or several sweeps into one tidy table.
 
-Every job of a sweep writes ``result.json`` (see :meth:`metaopt.result.Result.save_json`,
-plus ``status``, ``message``, ``problem_info`` and ``config``). This module turns them into a
+Every job of a sweep writes ``result.json`` (a :class:`metaopt.record.RunRecord`, read back
+here through :meth:`RunRecord.load <metaopt.record.RunRecord.load>`). This module turns them into a
 :class:`pandas.DataFrame` with one row per job and the best-so-far *error* history of each
 run kept beside it (``error = f - f_opt``; the raw ``f`` when ``f_opt`` is unknown, so the
 analysis still runs on problems such as the IMU calibrations).
@@ -15,7 +15,6 @@ that name, so a hyperparameter sweep is not mistaken for duplicate jobs.
 from __future__ import annotations
 
 import json
-import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -25,8 +24,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from metaopt.analysis.files import RESULT_FILE, find_result_files
+from metaopt.analysis.files import find_result_files
 from metaopt.errors import MetaoptError
+from metaopt.record import RESULT_FILE, RunRecord
 
 COLUMNS = (
     "setting",
@@ -95,13 +95,11 @@ def load_results(dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
     records: list[dict[str, Any]] = []
     for path in find_result_files(dir_list):
         try:
-            raw = json.loads(path.read_text(encoding="utf-8"))
-            if not isinstance(raw, dict):
-                raise ValueError("top level is not a JSON object")
-        except (OSError, ValueError) as exc:
-            notes.append(f"skipped unreadable {path}: {exc}")
+            run = RunRecord.load(path)
+        except MetaoptError as exc:
+            notes.append(f"skipped unreadable {exc}")
             continue
-        records.append(_record(raw, path))
+        records.append(_record(run, path))
     if not records:
         raise MetaoptError(f"none of the {RESULT_FILE} files under {', '.join(map(str, dir_list))} could be read")
     _label(records)
@@ -115,63 +113,49 @@ def load_results(dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
     return Results(runs=runs, notes=notes)
 
 
-def _record(raw: Mapping[str, Any], path: Path) -> dict[str, Any]:
-    """One job's row (before labelling), tolerant of missing fields in failed jobs."""
-    config = raw.get("config") or {}
+def _record(run: RunRecord, path: Path) -> dict[str, Any]:
+    """One job's row (before labelling); failed jobs carry only what their config says."""
+    config = run.config
     pcfg = dict(config.get("problem") or {}) if isinstance(config.get("problem"), Mapping) else {}
     ocfg = dict(config.get("optimizer") or {}) if isinstance(config.get("optimizer"), Mapping) else {}
-    info = raw.get("problem_info") or {}
-    status = str(raw.get("status") or ("ok" if raw.get("f") is not None or raw.get("history") else "failed"))
-    f_opt = _float(raw.get("f_opt", info.get("f_opt")))
-    f = _float(raw.get("f"))
-    history = _history(raw, path)
-    if status != "ok":
-        history = np.empty(0)
+    info = run.problem_info or {}
+    res = run.result
+    f_opt = _float(res.f_opt if res is not None else info.get("f_opt"))
+    f = None if res is None else float(res.f)  # inf for an ok run that never saw a finite value
+    history = np.asarray(res.history, dtype=float) if res is not None else np.empty(0)
     err_hist = history - f_opt if f_opt is not None else history
-    if status == "ok" and f is None:
-        f = math.inf  # an ok run that never saw a finite value
     error = None if f is None else (f - f_opt if f_opt is not None else f)
-    n_evals = _int(raw.get("n_evals"))
-    wall = _float(raw.get("wall_time"))
+    n_evals = None if res is None else res.n_evals
+    wall = None if res is None else res.wall_time
+    dim = info.get("dim", pcfg.get("dim"))
     return {
-        "problem": str(pcfg.get("name") or raw.get("problem") or info.get("name") or "?"),
-        "dim": _int(info.get("dim", pcfg.get("dim"))) if info.get("dim", pcfg.get("dim")) is not None else None,
+        "problem": str(run.problem or info.get("name") or "?"),
+        "dim": _int(dim),
         "instance": _int(pcfg.get("instance")),
-        "optimizer": str(ocfg.get("name") or raw.get("optimizer") or "?"),
-        "seed": _int(raw.get("seed", config.get("seed"))),
-        "budget": _int(raw.get("budget", config.get("budget"))),
-        "status": status,
-        "message": raw.get("message"),
+        "optimizer": str(run.optimizer or "?"),
+        "seed": run.seed,
+        "budget": run.budget,
+        "status": run.status,
+        "message": run.message,
         "f": f,
         "f_opt": f_opt,
         "error": error,
         "n_evals": n_evals,
-        "n_iterations": _int(raw.get("n_iterations")),
+        "n_iterations": None if res is None else res.n_iterations,
         "wall_time": wall,
-        "eval_time": _float(raw.get("eval_time")),
+        "eval_time": None if res is None else res.eval_time,
         "evals_per_s": n_evals / wall if n_evals and wall else None,
-        "stop_reason": raw.get("stop_reason"),
+        "stop_reason": None if res is None else res.stop_reason,
         "path": str(path),
         "mtime": path.stat().st_mtime,
         "history": err_hist,
         "_problem_cfg": {k: v for k, v in pcfg.items() if k not in _PROBLEM_ID_KEYS and k not in _IGNORED_CONFIG_KEYS},
         # what the user swept: the optimiser's keyword arguments plus run options such as polish or space
         "_optimizer_cfg": (
-            {k: v for k, v in ocfg.items() if k not in _IGNORED_CONFIG_KEYS} or dict(raw.get("optimizer_params") or {})
+            {k: v for k, v in ocfg.items() if k not in _IGNORED_CONFIG_KEYS} or dict(run.optimizer_params or {})
         )
         | {k: v for k, v in config.items() if k not in _NOT_RUN_OPTIONS},
     }
-
-
-def _history(raw: Mapping[str, Any], path: Path) -> np.ndarray:
-    """Best-so-far values ``(n_evals,)`` from the JSON, else from ``history.csv`` beside it."""
-    hist = raw.get("history")
-    if hist is None:
-        csv = path.with_name("history.csv")
-        if not csv.is_file():
-            return np.empty(0)
-        return pd.read_csv(csv)["best_f"].to_numpy(dtype=float, na_value=np.inf)
-    return np.array([np.inf if v is None else float(v) for v in hist], dtype=float)
 
 
 def _fill_dims(records: list[dict[str, Any]]) -> None:

@@ -39,10 +39,10 @@ from problems.imu.calibration import (
     nominal_accelerometer,
     norm_rms,
 )
+from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording, load_recording
 from problems.imu.static import StaticIntervals, detect_static
 
-STANDARD_GRAVITY = 9.80665  # m/s^2, when neither --gravity nor the calibration gives one
 DEFAULT_T_INIT = 50.0  # s, the initial still period assumed by the static detector
 
 
@@ -152,7 +152,7 @@ def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t
 
 def _direction_rms(t: FloatArray, acc: FloatArray, gyro: FloatArray, st: StaticIntervals) -> float:
     """RMS angle (degrees) between integrated and measured gravity directions over the transitions."""
-    from problems.imu.gyro import Motions, direction_residual_degrees, gravity_residuals
+    from problems.imu.kinematics import Motions, direction_residual_degrees, gravity_residuals
 
     u = st.means(acc)
     u = u / np.linalg.norm(u, axis=1, keepdims=True)

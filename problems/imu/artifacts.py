@@ -18,8 +18,9 @@ It builds a :class:`~problems.imu.calibration.Calibration` from the problem's pu
   The gravity methods calibrate the accelerometer first and express the gyro in its frame,
   so the file also holds that accelerometer calibration: apply both together.
 
-The optimiser, seed and evaluation count come from ``run`` when given, else from the job
-directory (``.hydra/config.yaml`` and ``history.csv``, written before the hook is called).
+The optimiser, seed and evaluation count come from the job's :class:`~metaopt.record.RunRecord`
+(built by the command line, or by :meth:`RunRecord.from_run <metaopt.record.RunRecord.from_run>`
+from Python).
 """
 
 from __future__ import annotations
@@ -30,11 +31,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 import metaopt
 from metaopt.errors import MetaoptError
+from metaopt.record import RunRecord
 from metaopt.space import FloatArray
+from problems.imu.accel import ImuAccel
 from problems.imu.calibration import (
     NOMINAL_DESCRIPTION,
     Calibration,
@@ -45,7 +47,9 @@ from problems.imu.calibration import (
     parameter_units,
     save_calibration,
 )
+from problems.imu.gyro import ImuGyro
 from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, params_to_Kb
+from problems.imu.reports import AccelSolution, GyroSolution
 
 CALIBRATION_FILE = "calibration.yaml"
 GYRO_FRAME_NOTE = (
@@ -61,65 +65,31 @@ GYRO_BEFORE_DESCRIPTION = (
 )
 
 
-def run_info(outdir: Path) -> dict[str, Any]:
-    """Optimiser, seed, budget, evaluations and best f of the job in ``outdir`` (what is known; None otherwise)."""
-    info: dict[str, Any] = {"optimizer": None, "optimizer_params": None, "seed": None, "budget": None}
-    cfg_path = outdir / ".hydra" / "config.yaml"
-    if cfg_path.is_file():
-        cfg = _job_config(cfg_path)
-        opt = dict(cfg.get("optimizer") or {})
-        info.update(
-            optimizer=opt.pop("name", None),
-            optimizer_params=opt or None,
-            seed=cfg.get("seed"),
-            budget=cfg.get("budget"),
-            polish=cfg.get("polish"),
-            problem_config=cfg.get("problem"),
-        )
-    hist = outdir / "history.csv"
-    if hist.is_file():
-        lines = hist.read_text().strip().splitlines()[1:]
-        info["evaluations"] = len(lines)
-        if lines:
-            info["best_f"] = float(lines[-1].split(",")[1])
-    return info
+def _now() -> str:
+    return datetime.now(UTC).replace(microsecond=0).isoformat()
 
 
-def _job_config(path: Path) -> dict[str, Any]:
-    """The job's config as Hydra saved it (interpolations resolved where they can be), or {}."""
-    try:
-        raw = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError):
-        return {}
-    try:
-        from omegaconf import OmegaConf
-
-        resolved = OmegaConf.to_container(OmegaConf.create(raw), resolve=True)
-        return resolved if isinstance(resolved, dict) else raw  # type: ignore[return-value]
-    except Exception:  # an interpolation that needs Hydra's resolvers: keep the raw values
-        return raw if isinstance(raw, dict) else {}
-
-
-def _fit_section(run: dict[str, Any], f: float | None) -> dict[str, Any]:
+def _fit_section(record: RunRecord) -> dict[str, Any]:
+    res = record.result
+    opt = record.config.get("optimizer") or {}
     fit = {
-        "optimizer": run.get("optimizer"),
-        "optimizer_params": run.get("optimizer_params"),
-        "polish": run.get("polish"),
-        "seed": run.get("seed"),
-        "budget": run.get("budget"),
-        "evaluations": run.get("evaluations"),
-        "best_f": run.get("best_f", f),
+        "optimizer": record.optimizer,
+        "optimizer_params": record.optimizer_params or ({k: v for k, v in opt.items() if k != "name"} or None),
+        "polish": record.config.get("polish"),
+        "seed": record.seed,
+        "budget": record.budget,
+        "evaluations": None if res is None else res.n_evals,
+        "best_f": None if res is None else res.f,
         "metaopt_version": metaopt.__version__,
-        "date": datetime.now(UTC).replace(microsecond=0).isoformat(),
+        "date": _now(),
     }
     return {k: v for k, v in fit.items() if v is not None or k in ("optimizer", "seed", "evaluations")}
 
 
-def _data_section(problem: Any, sensor: str, run: dict[str, Any]) -> dict[str, Any]:
+def _data_section(problem: ImuAccel | ImuGyro, sensor: str) -> dict[str, Any]:
     ds = problem.dataset
     rec = ds.recording
     st = ds.static
-    pcfg = run.get("problem_config") or {}
     units = rec.acc_units if sensor == "accelerometer" else rec.gyro_units
     d: dict[str, Any] = {"source": rec.source}
     m = re.fullmatch(r"synthetic\(seed=(\d+)\)", str(rec.source))
@@ -133,13 +103,10 @@ def _data_section(problem: Any, sensor: str, run: dict[str, Any]) -> dict[str, A
         gravity_m_s2=float(ds.gravity),
     )
     if st is not None:
+        o = ds.options
         d["static_intervals"] = len(st)
         d["n_static_samples"] = int(st.lengths.sum())
-        detection = {"k": float(st.k)}
-        for key in ("t_init", "window", "min_length"):
-            if key in pcfg:
-                detection[key] = pcfg[key]
-        d["static_detection"] = detection
+        d["static_detection"] = {"k": float(st.k), "t_init": o.t_init, "window": o.window, "min_length": o.min_length}
     if ds.truth is not None:
         truth12 = ds.truth.acc_params12() if sensor == "accelerometer" else ds.truth.gyro_params12()
         d["truth_params12_sensor_frame"] = dict(zip(PAPER12_NAMES, np.asarray(truth12).tolist(), strict=True))
@@ -151,13 +118,27 @@ def _parameters(names: tuple[str, ...], values: FloatArray, sensor: str, units: 
     return {n: {"value": float(v), "unit": unit[n]} for n, v in zip(names, values, strict=True)}
 
 
-def accelerometer_calibration(problem: Any, x: FloatArray, run: dict[str, Any] | None = None) -> SensorCalibration:
-    """The accelerometer section for a solution ``x`` (d,) of an ``imu_accel`` problem."""
-    run = run or {}
-    x = np.asarray(x, dtype=float)
+def _solution(record: RunRecord, problem: ImuAccel | ImuGyro, cls: type[Any]) -> Any:
+    """The record's typed report, or the problem's report on the record's best point."""
+    rep = record.solution_as(cls)
+    if rep is None:
+        assert record.result is not None
+        rep = problem.solution_report(record.result.x)
+    return rep
+
+
+def _best_x(record: RunRecord) -> FloatArray:
+    if record.result is None:
+        raise MetaoptError("a failed run has no solution to write a calibration for")
+    return np.asarray(record.result.x, dtype=float)
+
+
+def accelerometer_calibration(problem: ImuAccel, record: RunRecord) -> SensorCalibration:
+    """The accelerometer section for the solution of an ``imu_accel`` run."""
+    x = _best_x(record)
     K, b = params_to_Kb(x[None, :], problem.model)
     rec, ds = problem.dataset.recording, problem.dataset
-    rep = problem.solution_report(x)
+    rep: AccelSolution = _solution(record, problem, AccelSolution)
     residuals: dict[str, Any] = {"metric": "RMS of ||a|| - g over the static samples, m/s^2"}
     if ds.static is not None:
         Y = ds.static.samples(rec.acc)
@@ -166,16 +147,17 @@ def accelerometer_calibration(problem: Any, x: FloatArray, run: dict[str, Any] |
             before=norm_rms(apply_calibration(K0, b0, Y), ds.gravity),
             before_method=NOMINAL_DESCRIPTION,
             after=problem.static_norm_rms(x),
-            mean_abs_sq_residual_after=rep.get("static_mean_abs_sq_residual"),
+            mean_abs_sq_residual_after=rep.static_mean_abs_sq_residual,
         )
     else:
         residuals["static_detection_failed"] = ds.static_error
-    if "truth_static_norm_rms_m_s2" in rep:
-        residuals["truth"] = rep["truth_static_norm_rms_m_s2"]
+    if rep.truth_static_norm_rms_m_s2 is not None:
+        residuals["truth"] = rep.truth_static_norm_rms_m_s2
     invariants, notes = None, []
     if problem.model == "paper12":
-        invariants = {"biases": rep["biases"], "KtK": rep["KtK"], "tri9_equivalent": rep.get("tri9_equivalent")}
-        notes.append(rep["note"])
+        invariants = {"biases": rep.biases, "KtK": rep.KtK, "tri9_equivalent": rep.tri9_equivalent}
+        if rep.note:
+            notes.append(rep.note)
     names = PAPER12_NAMES if problem.model == "paper12" else TRI9_NAMES
     return SensorCalibration(
         sensor="accelerometer",
@@ -184,24 +166,24 @@ def accelerometer_calibration(problem: Any, x: FloatArray, run: dict[str, Any] |
         b=b[0],
         input_units=rec.acc_units,
         parameters=_parameters(names, x, "accelerometer", rec.acc_units),
-        data={**_data_section(problem, "accelerometer", run), "cost": problem.cost, "samples": problem.samples},
+        data={**_data_section(problem, "accelerometer"), "cost": problem.cost, "samples": problem.samples},
         residuals=residuals,
-        fit=_fit_section(run, None),
+        fit=_fit_section(record),
         invariants=invariants,
         notes=tuple(notes),
     )
 
 
-def gyro_accelerometer_calibration(problem: Any, run: dict[str, Any] | None = None) -> SensorCalibration:
+def gyro_accelerometer_calibration(problem: ImuGyro) -> SensorCalibration:
     """The accelerometer calibration an ``imu_gyro`` gravity method used (its own first step, or ``acc_params``)."""
-    run = run or {}
     p = np.asarray(problem.acc_params, dtype=float)
     model = "tri9" if p.size == 9 else "paper12"
     K, b = params_to_Kb(p[None, :], model)
     rec, ds = problem.dataset.recording, problem.dataset
+    assert ds.static is not None  # imu_gyro requires static intervals
     Y = ds.static.samples(rec.acc)
     K0, b0 = nominal_accelerometer(Y, ds.gravity)
-    given = (run.get("problem_config") or {}).get("acc_params") is not None
+    given = problem.acc_params_given
     return SensorCalibration(
         sensor="accelerometer",
         model=model,
@@ -209,7 +191,7 @@ def gyro_accelerometer_calibration(problem: Any, run: dict[str, Any] | None = No
         b=b[0],
         input_units=rec.acc_units,
         parameters=_parameters(TRI9_NAMES if model == "tri9" else PAPER12_NAMES, p, "accelerometer", rec.acc_units),
-        data={**_data_section(problem, "accelerometer", run), "cost": "squared", "samples": "static"},
+        data={**_data_section(problem, "accelerometer"), "cost": "squared", "samples": "static"},
         residuals={
             "metric": "RMS of ||a|| - g over the static samples, m/s^2",
             "before": norm_rms(apply_calibration(K0, b0, Y), ds.gravity),
@@ -220,20 +202,20 @@ def gyro_accelerometer_calibration(problem: Any, run: dict[str, Any] | None = No
             "optimizer": "given (acc_params)" if given else "lm",
             "method": "given by the user" if given else ACC_STEP_DESCRIPTION,
             "metaopt_version": metaopt.__version__,
-            "date": datetime.now(UTC).replace(microsecond=0).isoformat(),
+            "date": _now(),
         },
         notes=("Written with the gyroscope calibration that was fitted in this accelerometer frame.",),
     )
 
 
-def gyroscope_calibration(problem: Any, x: FloatArray, run: dict[str, Any] | None = None) -> SensorCalibration:
-    """The gyroscope section for a solution ``x`` (d,) of an ``imu_gyro`` problem."""
-    run = run or {}
-    x = np.asarray(x, dtype=float)
-    rep = problem.solution_report(x)
-    P12 = np.array([rep["gyro_params12"][n] for n in PAPER12_NAMES])
+def gyroscope_calibration(problem: ImuGyro, record: RunRecord) -> SensorCalibration:
+    """The gyroscope section for the solution of an ``imu_gyro`` run."""
+    x = _best_x(record)
+    rep: GyroSolution = _solution(record, problem, GyroSolution)
+    P12 = np.array([rep.gyro_params12[n] for n in PAPER12_NAMES])
     K, b = params_to_Kb(P12[None, :], "paper12")
     rec = problem.dataset.recording
+    assert rec.gyro_units is not None  # imu_gyro requires gyroscope samples
     before = np.asarray(problem.direction_residuals_deg(problem.initial_guess()), dtype=float)
     after = np.asarray(problem.direction_residuals_deg(x), dtype=float)
     residuals: dict[str, Any] = {
@@ -246,15 +228,16 @@ def gyroscope_calibration(problem: Any, x: FloatArray, run: dict[str, Any] | Non
         "after_rms_deg": float(np.sqrt(np.mean(after**2))),
         "after_max_deg": float(after.max()),
     }
-    if "truth_direction_residual_rms_deg" in rep:
-        residuals["truth_rms_deg"] = rep["truth_direction_residual_rms_deg"]
+    if rep.truth_direction_residual_rms_deg is not None:
+        residuals["truth_rms_deg"] = rep.truth_direction_residual_rms_deg
     notes: list[str] = []
     if problem.method == "paper":
-        notes.append(rep["note"])
+        if rep.note:
+            notes.append(rep.note)
         residuals.update(
-            mean_static_rate_norm_rad_s=rep["mean_static_rate_norm_rad_s"],
-            earth_rate_rad_s=rep["earth_rate_rad_s"],
-            scale_over_nominal=rep["scale_over_nominal"],
+            mean_static_rate_norm_rad_s=rep.mean_static_rate_norm_rad_s,
+            earth_rate_rad_s=rep.earth_rate_rad_s,
+            scale_over_nominal=rep.scale_over_nominal,
         )
     else:
         notes.append(GYRO_FRAME_NOTE)
@@ -269,32 +252,28 @@ def gyroscope_calibration(problem: Any, x: FloatArray, run: dict[str, Any] | Non
         b=b[0],
         input_units=rec.gyro_units,
         parameters=parameters,
-        data={**_data_section(problem, "gyroscope", run), "method": problem.method},
+        data={**_data_section(problem, "gyroscope"), "method": problem.method},
         residuals=residuals,
-        fit=_fit_section(run, None),
+        fit=_fit_section(record),
         notes=tuple(notes),
     )
 
 
-def calibration_of(problem: Any, x: FloatArray, run: dict[str, Any] | None = None) -> Calibration:
-    """The :class:`Calibration` of a solution ``x`` of ``imu_accel`` or ``imu_gyro``."""
-    kind = getattr(problem, "name", "") or type(problem).__name__
-    if hasattr(problem, "method") and hasattr(problem, "direction_residuals_deg"):
-        gyro = gyroscope_calibration(problem, x, run)
-        acc = None if problem.method == "paper" else gyro_accelerometer_calibration(problem, run)
+def calibration_of(problem: Any, record: RunRecord) -> Calibration:
+    """The :class:`Calibration` of the solution of an ``imu_accel`` or ``imu_gyro`` run."""
+    if isinstance(problem, ImuGyro):
+        gyro = gyroscope_calibration(problem, record)
+        acc = None if problem.method == "paper" else gyro_accelerometer_calibration(problem)
         return Calibration(accelerometer=acc, gyroscope=gyro)
-    if hasattr(problem, "model") and hasattr(problem, "static_norm_rms"):
-        return Calibration(accelerometer=accelerometer_calibration(problem, x, run))
+    if isinstance(problem, ImuAccel):
+        return Calibration(accelerometer=accelerometer_calibration(problem, record))
+    kind = getattr(problem, "name", "") or type(problem).__name__
     raise MetaoptError(f"problem {kind!r} is not an IMU calibration problem (imu_accel or imu_gyro)")
 
 
-def save_calibration_artifacts(
-    problem: Any, x: FloatArray, outdir: Path, run: dict[str, Any] | None = None
-) -> list[Path]:
-    """Write ``outdir/calibration.yaml`` for the solution ``x`` (d,) of ``problem``; return ``[path]``."""
-    outdir = Path(outdir)
-    info = run_info(outdir) if run is None else run
-    return [save_calibration(calibration_of(problem, x, info), outdir / CALIBRATION_FILE)]
+def save_calibration_artifacts(problem: Any, record: RunRecord, outdir: Path) -> list[Path]:
+    """Write ``outdir/calibration.yaml`` for the solution of ``record``; return ``[path]``."""
+    return [save_calibration(calibration_of(problem, record), Path(outdir) / CALIBRATION_FILE)]
 
 
 __all__ = [
@@ -303,6 +282,5 @@ __all__ = [
     "calibration_of",
     "gyro_accelerometer_calibration",
     "gyroscope_calibration",
-    "run_info",
     "save_calibration_artifacts",
 ]

@@ -47,6 +47,7 @@ import numpy as np
 import yaml
 
 from metaopt.errors import MetaoptError
+from metaopt.plain import to_plain
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
 
@@ -153,14 +154,14 @@ class SensorCalibration:
             "output_units": self.output_units,
             "K": self.K.tolist(),
             "b": self.b.tolist(),
-            "parameters": {k: _FlowDict(_plain(v)) for k, v in self.parameters.items()},
+            "parameters": {k: _FlowDict(to_plain(v)) for k, v in self.parameters.items()},
             "parameterisation": PARAMETERISATION[self.model],
-            "data": _plain(self.data),
-            "residuals": _plain(self.residuals),
-            "fit": _plain(self.fit),
+            "data": to_plain(self.data),
+            "residuals": to_plain(self.residuals),
+            "fit": to_plain(self.fit),
         }
         if self.invariants is not None:
-            d["invariants"] = _plain(self.invariants)
+            d["invariants"] = to_plain(self.invariants)
         if self.notes:
             d["notes"] = list(self.notes)
         return d
@@ -331,21 +332,6 @@ def _finite_array(value: Any, shape: tuple[int, ...], what: str) -> FloatArray:
     if not np.all(np.isfinite(arr)):
         raise MetaoptError(f"{what} has non-finite entries")
     return arr
-
-
-def _plain(obj: Any) -> Any:
-    """Numpy scalars/arrays and tuples to plain Python (YAML-safe), recursively; non-finite floats to None."""
-    if isinstance(obj, Mapping):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _plain(obj.tolist())
-    if isinstance(obj, np.generic):
-        return _plain(obj.item())
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 __all__ = [

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
-from problems.imu.gyro import Motions, gravity_residuals, quat_multiply, quat_to_matrix, rk4_step_propagators
+from problems.imu.kinematics import Motions, gravity_residuals, quat_multiply, quat_to_matrix, rk4_step_propagators
 from problems.imu.model import paper_K, param_names, params_to_Kb, squared_norms
 
 QUANTIZATION_VARIANCE = 1.0 / 12.0  # count^2: rounding to integer counts (uniform error of width 1)
@@ -171,8 +171,8 @@ def motion_rotations(
 
     Entry ``[p, c]`` is the orientation of sample ``first_p + c`` relative to the start of
     transition ``p`` (``c = 0`` the identity), by the RK4 steps of
-    :func:`problems.imu.gyro.rk4_step_propagators`; entries past a transition's end repeat
-    its last rotation. Also returns the :class:`~problems.imu.gyro.Motions` used.
+    :func:`problems.imu.kinematics.rk4_step_propagators`; entries past a transition's end repeat
+    its last rotation. Also returns the :class:`~problems.imu.kinematics.Motions` used.
     """
     mot = Motions(t, np.asarray(starts), np.asarray(stops))
     w = (np.asarray(gyro, dtype=float) - b) @ np.asarray(K, dtype=float).T  # rad/s (N, 3)
@@ -200,7 +200,7 @@ def gyro_residual_covariance(
     *,
     acc_K: FloatArray | None = None,
     acc_noise: float = 0.0,
-    gravity: float = 9.81,
+    gravity: float | None = None,
     quantized: bool = True,
 ) -> FloatArray:
     """Covariance (3P, 3P) of the stacked transition residuals ``e_k = R_k^T u_k - u_k+1``.
@@ -209,8 +209,11 @@ def gyro_residual_covariance(
     propagated through the integration (module docstring); ``K`` (3, 3), ``b`` (3,) the
     gyro calibration, ``u`` (P+1, 3) the unit gravity directions of the static intervals.
     With ``acc_K`` (3, 3) and ``acc_noise`` (counts), the noise of the static means behind
-    ``u`` is added (it couples neighbouring transitions).
+    ``u`` is added (it couples neighbouring transitions); ``gravity`` (m/s^2, the local value the
+    accelerometer was calibrated against) is then required.
     """
+    if acc_K is not None and gravity is None:
+        raise MetaoptError("gyro_residual_covariance: pass the local gravity with acc_K")
     q2 = QUANTIZATION_VARIANCE if quantized else 0.0
     starts, stops = np.asarray(starts), np.asarray(stops)
     mot, Rs = motion_rotations(t, gyro, starts, stops, K, b)
@@ -267,7 +270,7 @@ def gyro_crb(
     gyro_noise: float,
     *,
     acc_noise: float = 0.0,
-    gravity: float = 9.81,
+    gravity: float,
     n_init: int | None = None,
     quantized: bool = True,
 ) -> CramerRao:
@@ -276,7 +279,7 @@ def gyro_crb(
     ``t`` (N,) s, ``gyro``/``acc`` (N, 3) raw counts, static intervals ``[starts, stops)``;
     ``acc_params`` the accelerometer calibration (tri9 (9,) or paper12 (12,)) that defines the
     gravity directions ``u_k``, ``gyro_params12`` (12,) the true gyro parameters in that frame
-    (``[b_x, b_y, b_z, s_x, ..., a_yx]``, see :func:`problems.imu.gyro.truth_in_accelerometer_frame`).
+    (``[b_x, b_y, b_z, s_x, ..., a_yx]``, see :func:`problems.imu.synthetic.truth_in_accelerometer_frame`).
     Residuals ``e_k`` as in :mod:`problems.imu.gyro` (same kernels), their covariance from
     :func:`gyro_residual_covariance`, both projected on the tangent planes of ``R_k^T u_k``.
     ``n_init``: samples of the still period whose mean gives the gyro bias (prior information

@@ -21,12 +21,12 @@ from os import PathLike
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
+from metaopt.space import FloatArray
+from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.formats import Columns, read_columns
-
-FloatArray = NDArray[np.float64]
 
 ACC_UNITS = ("counts", "m/s^2")  # stored units; "g" is accepted on input and converted
 GYRO_UNITS = ("counts", "rad/s")  # stored units; "deg/s" is accepted on input and converted
@@ -144,7 +144,7 @@ class ImuRecording:
         *,
         acc_units: str | None = None,
         gyro_units: str | None = None,
-        gravity: float = 9.81,
+        gravity: float = STANDARD_GRAVITY,
         source: str = "arrays",
         check_saturation: bool = True,
         min_samples: int = MIN_SAMPLES,
@@ -220,7 +220,7 @@ def _integer_valued(x: FloatArray) -> bool:
 def resolve_acc_units(acc: FloatArray, stated: str | None, gravity: float, where: str) -> tuple[FloatArray, str]:
     """Accelerometer samples in stored units (``"counts"`` or ``"m/s^2"``) and those units.
 
-    ``stated`` None infers the units; ``"g"`` is converted to m/s^2 with ``gravity``. A
+    ``stated`` None infers the units; ``"g"`` is converted to m/s^2 with the unit g (9.80665). A
     magnitude that does not fit the (stated or inferred) units raises.
     """
     med = _median_norm(acc)
@@ -250,7 +250,7 @@ def resolve_acc_units(acc: FloatArray, stated: str | None, gravity: float, where
                 f"{where}: acc_units={stated!r} but {looks}, far from {g:g} (gravity); these look like {hint} "
                 "or omit acc_units to infer them"
             )
-        return (acc * gravity if stated == "g" else acc), "m/s^2"
+        return (acc * STANDARD_GRAVITY if stated == "g" else acc), "m/s^2"  # the unit g, not the local gravity
     raise MetaoptError(f"acc_units={stated!r} is not known; use 'counts', 'm/s^2' or 'g' (or None to infer)")
 
 
@@ -386,7 +386,7 @@ def load_recording(
     columns: Mapping[str, object] | None = None,
     acc_units: str | None = None,
     gyro_units: str | None = None,
-    gravity: float = 9.81,
+    gravity: float = STANDARD_GRAVITY,
     rate: float | None = None,
     sheet: int | str = 0,
     check_saturation: bool = True,
@@ -411,7 +411,7 @@ def load_recording(
         ``"counts"``, ``"m/s^2"`` or ``"g"``; ``"counts"``, ``"rad/s"`` or ``"deg/s"``. Taken
         from the header when it names them, else inferred. ``g`` and ``deg/s`` are converted.
     gravity : float
-        Local gravity in m/s^2, for the SI plausibility check and the ``g`` conversion.
+        Local gravity in m/s^2, for the SI plausibility check (``g`` data are converted with the unit g, 9.80665).
     rate : float, optional
         Sampling rate in Hz, used only for Xsens files timed by PacketCounter alone.
     sheet : int or str

@@ -34,11 +34,10 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from numpy.typing import NDArray
 
 from metaopt.errors import MetaoptError
+from metaopt.space import FloatArray
 
-FloatArray = NDArray[np.float64]
 FORMATS = ("auto", "txt", "csv", "xsens", "xlsx")
 KEYS = ("t", "ax", "ay", "az", "gx", "gy", "gz")
 ACC_KEYS = ("ax", "ay", "az")

@@ -187,6 +187,15 @@ def squared_norms(K: FloatArray, b: FloatArray, Y: FloatArray, center: FloatArra
     return out
 
 
+def norm_costs(n2: FloatArray, G: float, cost: str) -> FloatArray:
+    """Per-candidate cost (n,) from squared norms ``n2`` (n, N): "paper" mean sqrt fitness (Eq. 9), else squared."""
+    e = n2 - G * G  # a new (n, N) array: the in-place steps below touch nothing of the caller's
+    if cost == "paper":
+        np.abs(e, out=e)
+        return np.sqrt(e, out=e).mean(axis=1)  # Eq. 9, mean over samples
+    return np.einsum("ij,ij->i", e, e) / e.shape[1]
+
+
 __all__ = [
     "MODEL_NAMES",
     "PAPER12_NAMES",
@@ -199,6 +208,7 @@ __all__ = [
     "gram",
     "gram_to_tri9",
     "misalignment_paper",
+    "norm_costs",
     "paper_K",
     "param_names",
     "params_to_Kb",

@@ -24,9 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from metaopt.space import FloatArray
-from problems.imu.model import SYM_INDEX, gram
+from problems.imu.bounds import data_bounds
+from problems.imu.model import SYM_INDEX, gram, params_to_Kb
 
 
 def features(Z: FloatArray) -> FloatArray:
@@ -83,4 +85,24 @@ class NormMoments:
         return np.einsum("ni,ni->n", r, r)
 
 
-__all__ = ["NormMoments", "coefficients", "features"]
+def calibrate_accelerometer(acc_static: FloatArray, gravity: float) -> tuple[FloatArray, float]:
+    """tri9 accelerometer parameters (9,) and their mean squared norm cost, by LM on static samples.
+
+    Solved in the unit cube of :func:`problems.imu.bounds.data_bounds` (``trf``, the box as
+    bounds) from its centre, on the 10 moment residuals (O(1) per evaluation). ``gravity``
+    is the local gravity in m/s^2.
+    """
+    lo, hi = data_bounds(acc_static, gravity, 9)
+    mom = NormMoments.from_samples(acc_static)
+    width = hi - lo
+
+    def fun(u: FloatArray) -> FloatArray:
+        K, b = params_to_Kb((lo + u * width)[None, :], "tri9")
+        return mom.residuals(K, b, gravity)[0]
+
+    sol = least_squares(fun, np.full(9, 0.5), bounds=(0.0, 1.0), xtol=1e-12, ftol=1e-12, gtol=1e-12)
+    x = np.asarray(lo + sol.x * width)
+    return x, float(2.0 * sol.cost)  # scipy's cost is half the sum of squares
+
+
+__all__ = ["NormMoments", "calibrate_accelerometer", "coefficients", "features"]

@@ -34,11 +34,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
 from metaopt.errors import MetaoptError
+from metaopt.space import FloatArray
+from problems.imu.constants import EARTH_RATE
 from problems.imu.data import ImuRecording
+from problems.imu.model import Kb_to_paper12
 
-FloatArray = NDArray[np.float64]
-
-EARTH_RATE = 7.292115e-5  # rad/s, WGS-84
 LATITUDE_DEG = 45.0
 TILT_RANGE_DEG = (30.0, 150.0)  # angle between consecutive body gravity directions
 MAX_TWIST_DEG = 60.0  # rotation about the new gravity direction
@@ -358,3 +358,23 @@ def _raw(
     if noise > 0:
         y = y + rng.normal(0.0, noise, y.shape)
     return np.clip(np.rint(y), 0.0, 65535.0) if quantize else y
+
+
+def truth_in_accelerometer_frame(truth: ImuTruth, K_acc: FloatArray | None = None) -> FloatArray:
+    """The true gyro parameters (12,) expressed in the frame of a calibrated accelerometer.
+
+    Gravity directions, hence the gyro fit, live in the frame of the accelerometer model
+    used. For the tri9 gauge that is the orthogonalised accelerometer frame, which differs
+    from the generator's frame by the rotation ``R0 = U K_a^-1`` (``U`` the upper-triangular
+    factor of ``K_a^T K_a``); this is used when ``K_acc`` is None. With a given ``K_acc``
+    (3, 3), ``R0`` is the rotation nearest to ``K_acc K_a^-1`` (polar factor). The gyro truth
+    to compare with is ``R0 K_g`` (same bias).
+    """
+    Ka = np.asarray(truth.acc_K(), dtype=float)
+    if K_acc is None:
+        R0 = np.linalg.cholesky(Ka.T @ Ka).T @ np.linalg.inv(Ka)
+    else:
+        U, _, Vt = np.linalg.svd(np.asarray(K_acc, dtype=float) @ np.linalg.inv(Ka))
+        R0 = U @ Vt
+    Kg = R0 @ np.asarray(truth.gyro_K(), dtype=float)
+    return Kb_to_paper12(Kg[None], np.asarray(truth.gyro_bias)[None])[0]

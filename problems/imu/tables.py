@@ -26,7 +26,6 @@ the sweep's Hydra callback :class:`PaperTablesCallback` does it when the multiru
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import sys
 from collections.abc import Sequence
@@ -38,9 +37,11 @@ import numpy as np
 from hydra.experimental.callback import Callback
 
 from metaopt.errors import MetaoptError
+from metaopt.record import RESULT_FILE, RunRecord
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
 from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K
+from problems.imu.reports import AccelSolution, GyroSolution
 
 log = logging.getLogger(__name__)
 
@@ -125,58 +126,59 @@ def _tri9_to_paper12(p: Any) -> FloatArray:
     return np.asarray(Kb_to_paper12(K, b)[0])
 
 
-def estimate_of(record: dict[str, Any]) -> Estimate | None:
-    """The :class:`Estimate` of one successful ``result.json`` record, or None if it is not an IMU job."""
-    if record.get("status") != "ok":
+def estimate_of(record: RunRecord) -> Estimate | None:
+    """The :class:`Estimate` of one successful run record, or None if it is not an IMU job."""
+    if not record.ok or record.result is None:
         return None
-    cfg = record.get("config") or {}
-    prob = cfg.get("problem") or {}
-    sol = record.get("solution") or {}
-    name = prob.get("name")
-    x = np.asarray(record.get("x") or [], dtype=float)
+    prob = record.config.get("problem") or {}
+    name = record.problem
+    x = np.asarray(record.result.x, dtype=float)
+    son: float | None = None
     if name == "imu_accel":
-        sensor, model = "accelerometer", prob.get("model", "paper12")
+        acc = record.solution_as(AccelSolution)
+        if acc is None:
+            return None
+        sensor, model = "accelerometer", acc.model
         if model == "paper12":
-            formulation, values, truth = "paper", x, _vector(sol.get("truth_paper12"))
+            formulation, values, truth = "paper", x, _vector(acc.truth_paper12)
         else:
             formulation, values = "identifiable", _tri9_to_paper12(x)
-            truth = None if sol.get("truth_tri9") is None else _tri9_to_paper12(sol["truth_tri9"])
-        residual, son = sol.get("static_norm_rms_m_s2"), None
-        variant = f"imu_accel(model={model}, cost={prob.get('cost', 'paper')})"
+            truth = None if acc.truth_tri9 is None else _tri9_to_paper12(acc.truth_tri9)
+        residual, invariant_error = acc.static_norm_rms_m_s2, acc.KtK_relative_error
+        variant = f"imu_accel(model={model}, cost={acc.cost})"
     elif name == "imu_gyro":
-        sensor, method = "gyroscope", prob.get("method", "paper")
-        gyro12 = _vector(sol.get("gyro_params12"))
-        if gyro12 is None:
+        gyro = record.solution_as(GyroSolution)
+        if gyro is None:
             return None
-        values = gyro12
+        sensor, method = "gyroscope", gyro.method
+        values = np.asarray(_vector(gyro.gyro_params12))
         if method == "paper":
-            formulation, truth = "paper", _vector(sol.get("truth_params12_sensor_frame"))
-            son = sol.get("scale_over_nominal")
-            son = None if son is None else float(np.mean(son))
+            formulation, truth = "paper", _vector(gyro.truth_params12_sensor_frame)
+            son = None if gyro.scale_over_nominal is None else float(np.mean(gyro.scale_over_nominal))
         else:
-            formulation, truth, son = "identifiable", _vector(sol.get("truth_params12")), None
-        residual = sol.get("direction_residual_rms_deg")
+            formulation, truth = "identifiable", _vector(gyro.truth_params12)
+        residual, invariant_error = gyro.direction_residual_rms_deg, None
         variant = f"imu_gyro(method={method})"
     else:
         return None
     if values.shape != (12,):
         return None
-    polish = cfg.get("polish")
-    opt = str(record.get("optimizer") or (cfg.get("optimizer") or {}).get("name"))
+    polish = record.config.get("polish")
+    opt = str(record.optimizer)
     return Estimate(
         sensor=sensor,
         formulation=formulation,
         optimizer=f"{opt}+{polish}" if polish else opt,
-        seed=int(record.get("seed") or cfg.get("seed") or 0),
+        seed=record.seed or 0,
         values=values,
         truth=truth,
-        f=record.get("f"),
+        f=record.result.f,
         residual=None if residual is None else float(residual),
         scale_over_nominal=son,
-        invariant_error=sol.get("KtK_relative_error") if sensor == "accelerometer" else None,
+        invariant_error=invariant_error,
         source=str(prob.get("data", "")),
         problem=variant,
-        evals=int(record.get("n_evals") or 0),
+        evals=record.result.n_evals,
     )
 
 
@@ -186,16 +188,16 @@ def load_estimates(sweep: str | Path) -> tuple[list[Estimate], int]:
     if not root.is_dir():
         raise MetaoptError(f"{root} is not a directory; give the sweep directory of the paper_tables experiment")
     found, failed = [], 0
-    for path in sorted(root.rglob("result.json")):
+    for path in sorted(root.rglob(RESULT_FILE)):
         try:
-            record = json.loads(path.read_text())
-        except (OSError, ValueError):
-            log.warning("skipping unreadable %s", path)
+            record = RunRecord.load(path)
+        except MetaoptError as exc:
+            log.warning("skipping unreadable %s", exc)
             continue
         est = estimate_of(record)
         if est is not None:
             found.append(est)
-        elif record.get("status") != "ok" and str(record.get("problem", "")).startswith("imu_"):
+        elif not record.ok and str(record.problem or "").startswith("imu_"):
             failed += 1
     if not found:
         raise MetaoptError(

@@ -1,0 +1,170 @@
+"""The data pipeline shared by the IMU problems: recording, local gravity, static intervals.
+
+:class:`DataOptions` names every option of that pipeline once (file, format, gravity,
+static-interval detection); the problems take them as keyword arguments through
+:func:`with_data_options`, so the command line sees them as ``problem.<option>=`` and the
+generated configs list them, without each problem repeating them. :func:`load_dataset`
+turns options into a :class:`Dataset`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, TypeVar
+
+import numpy as np
+
+from metaopt.errors import MetaoptError
+from problems.imu.constants import STANDARD_GRAVITY
+from problems.imu.data import ImuRecording, load_recording
+from problems.imu.moments import calibrate_accelerometer
+from problems.imu.static import StaticIntervals, detect_static, detect_static_sweep
+from problems.imu.synthetic import ImuTruth, make_synthetic
+
+SWEEP_KS = tuple(range(2, 11))  # static_k="sweep": the thresholds of Tedaldi et al.
+
+
+@dataclass(frozen=True)
+class DataOptions:
+    """Where the samples come from and how static intervals are found.
+
+    Attributes
+    ----------
+    data : str
+        ``"synthetic"`` (a generated recording with known truth, seed ``data_seed``) or the
+        path of a recording.
+    data_seed : int
+        Seed of the synthetic recording.
+    gyro_data : str or None
+        A separate gyroscope file with the same timestamps.
+    format : str
+        File format (``auto``, ``txt``, ``csv``, ``xsens``, ``xlsx``).
+    gravity : float or None
+        Local gravity in m/s^2; None: the synthetic truth's value, else the standard 9.80665.
+    t_init : float
+        Initial still period in s (static detection, gyro bias; the synthetic still period).
+    static_k : float or str
+        Static threshold factor k, or ``"sweep"`` (the best of 2..10, see :func:`load_dataset`).
+    window, min_length, min_intervals : int
+        Variance window in samples, shortest interval in samples, fewest intervals accepted.
+    """
+
+    data: str = "synthetic"
+    data_seed: int = 0
+    gyro_data: str | None = None
+    format: str = "auto"
+    gravity: float | None = None
+    t_init: float = 50.0
+    static_k: float | str = 6.0
+    window: int = 101
+    min_length: int = 100
+    min_intervals: int = 12
+
+    @classmethod
+    def from_kwargs(cls, kwargs: dict[str, Any], problem: str) -> DataOptions:
+        """Options from a problem's keyword arguments; an unknown name is one clear error with the closest match."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        for key in kwargs:
+            if key not in names:
+                close = difflib.get_close_matches(key, names, n=1)
+                hint = f" Did you mean {close[0]}?" if close else ""
+                raise MetaoptError(
+                    f"problem {problem!r} has no parameter {key!r}.{hint} Data options: {', '.join(names)}"
+                )
+        return cls(**kwargs)
+
+
+@dataclass(frozen=True, eq=False)
+class Dataset:
+    """A loaded recording with its local gravity and static intervals."""
+
+    recording: ImuRecording
+    truth: ImuTruth | None  # known truth of a synthetic recording
+    gravity: float  # local gravity used by the fit, m/s^2
+    static: StaticIntervals | None
+    static_error: str | None  # why detection failed, when it did
+    options: DataOptions
+
+
+_Init = TypeVar("_Init", bound=Callable[..., None])
+
+
+def with_data_options(init: _Init) -> _Init:
+    """Give ``__init__(self, *, own..., **data)`` the signature ``(self, *, <DataOptions fields>, own...)``.
+
+    Signature-driven tools (the command line's generated configs and parameter checks)
+    then see every data option by name and default, defined only in :class:`DataOptions`.
+    """
+    sig = inspect.signature(init)
+    own = [p for p in sig.parameters.values() if p.kind is not inspect.Parameter.VAR_KEYWORD]
+    data = [
+        inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, default=f.default, annotation=f.type)
+        for f in dataclasses.fields(DataOptions)
+    ]
+    init.__signature__ = sig.replace(parameters=[own[0], *data, *own[1:]])  # type: ignore[attr-defined]
+    return init
+
+
+def resolve_gravity(gravity: float | None, truth: ImuTruth | None) -> float:
+    """The local gravity to fit against: the given value, else the synthetic truth's, else standard gravity."""
+    if gravity is None:
+        return float(truth.gravity) if truth is not None else STANDARD_GRAVITY
+    try:
+        g = float(gravity)
+    except (TypeError, ValueError):
+        raise MetaoptError(f"gravity must be a positive number of m/s^2, got {gravity!r}") from None
+    if not (np.isfinite(g) and g > 0):
+        raise MetaoptError(f"gravity must be a positive number of m/s^2, got {gravity!r}")
+    return g
+
+
+def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
+    """Load ``options.data`` ("synthetic" or a file path), resolve gravity, detect static intervals.
+
+    Synthetic data are generated with an initial still period of ``t_init`` seconds. The
+    local gravity is also what the loader's SI plausibility check compares with.
+
+    ``static_k="sweep"`` tries k = 2..10 (:func:`problems.imu.static.detect_static_sweep`),
+    fits the tri9 accelerometer model on each set of static samples and keeps the k with
+    the smallest mean squared cost (a mean over samples, so sets of different sizes compare),
+    as Tedaldi et al. and IMU-TK do (docs/IMU.md section 4). Without ``require_static`` a
+    failed detection is kept in ``static_error`` instead of raised.
+    """
+    o = options
+    truth = None
+    if o.data == "synthetic":
+        # the synthetic initial still period lasts t_init, the period the detector assumes
+        rec, truth = make_synthetic(seed=int(o.data_seed), t_init=float(o.t_init))
+        g = resolve_gravity(o.gravity, truth)
+    else:
+        g = resolve_gravity(o.gravity, None)
+        rec = load_recording(str(o.data), o.gyro_data, format=o.format, gravity=g)
+    static, err = None, None
+    detect: dict[str, Any] = {
+        "t_init": o.t_init,
+        "window": o.window,
+        "min_length": o.min_length,
+        "min_intervals": o.min_intervals,
+    }
+    try:
+        if isinstance(o.static_k, str):
+            if o.static_k != "sweep":
+                raise MetaoptError(f"static_k={o.static_k!r} must be a number (Tedaldi et al. use 2..10) or 'sweep'")
+            acc = np.asarray(rec.acc, dtype=float)
+            found = detect_static_sweep(rec.t, acc, ks=SWEEP_KS, **detect)
+            costs = [calibrate_accelerometer(acc[f.mask(acc.shape[0])], g)[1] for f in found]
+            static = found[int(np.argmin(costs))]
+        else:
+            static = detect_static(rec.t, rec.acc, k=float(o.static_k), **detect)
+    except MetaoptError as exc:
+        if require_static:
+            raise
+        err = str(exc)
+    return Dataset(rec, truth, g, static, err, o)
+
+
+__all__ = ["SWEEP_KS", "DataOptions", "Dataset", "load_dataset", "resolve_gravity", "with_data_options"]

@@ -1,0 +1,76 @@
+"""Typed solution reports of the IMU problems: what ``solution_report`` returns and ``result.json`` holds.
+
+Fields that do not apply to a run (truth on recorded data, invariants of the identifiable
+model) are None and left out of the file. The calibration file writer
+(:mod:`problems.imu.artifacts`) and the paper tables (:mod:`problems.imu.tables`) read these
+by attribute, so a renamed field is a type error, not a silently blank table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from metaopt.record import SolutionReport
+
+
+@dataclass(frozen=True)
+class AccelSolution(SolutionReport):
+    """``imu_accel``: invariants, static residual and, on synthetic data, the truth beside the estimate.
+
+    Units: biases in the recording's raw unit, ``KtK`` in (m/s^2 per raw unit)^2, residuals
+    in m/s^2 (``static_mean_abs_sq_residual`` in (m/s^2)^2).
+    """
+
+    model: str
+    cost: str
+    samples: str
+    gravity_m_s2: float
+    n_samples_used: int
+    static_intervals: int | None
+    static_k: float | None
+    static_norm_rms_m_s2: float | None
+    biases: list[float]
+    KtK: list[list[float]]
+    static_mean_abs_sq_residual: float | None = None
+    static_detection: str | None = None  # why static detection failed, when it did
+    note: str | None = None  # paper12: the identifiability warning
+    tri9_equivalent: dict[str, float] | None = None  # paper12: the identifiable parameters it implies
+    truth_bias: list[float] | None = None
+    bias_error: list[float] | None = None
+    KtK_relative_error: float | None = None
+    truth_tri9: dict[str, float] | None = None
+    tri9_error: dict[str, float] | None = None
+    truth_paper12: dict[str, float] | None = None
+    truth_static_norm_rms_m_s2: float | None = None
+
+
+@dataclass(frozen=True)
+class GyroSolution(SolutionReport):
+    """``imu_gyro``: gravity-direction residuals, the fitted parameters in the paper's layout, warnings, truth.
+
+    ``gyro_params12`` is always the 12-parameter paper layout (the ``gravity`` method's bias
+    is the still-period mean). Angles in degrees, rates in rad/s, scales in rad/s per raw unit.
+    """
+
+    method: str
+    static_intervals: int
+    static_k: float
+    transitions: int
+    direction_residual_rms_deg: float
+    direction_residual_max_deg: float
+    direction_residual_deg: list[float]
+    gyro_params12: dict[str, float]
+    gyro_bias_still_period: list[float]
+    nominal_scale: float
+    acc_params: list[float]
+    note: str | None = None  # method=paper: the degeneracy warning
+    mean_static_rate_norm_rad_s: float | None = None
+    earth_rate_rad_s: float | None = None
+    scale_over_nominal: list[float] | None = None
+    truth_params12_sensor_frame: dict[str, float] | None = None
+    truth_params12: dict[str, float] | None = None
+    params12_error: dict[str, float] | None = None
+    truth_direction_residual_rms_deg: float | None = None
+
+
+__all__ = ["AccelSolution", "GyroSolution"]
