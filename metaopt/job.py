@@ -186,6 +186,7 @@ def summary(record: RunRecord) -> str:
         f"evals      {result.n_evals} in {result.n_iterations} iterations, {result.wall_time:.3g} s "
         f"(stop: {result.stop_reason})"
     )
+    lines += [f"note       {n}" for n in result.notes]
     names = list(result.params)
     width = max((len(n) for n in names[:_MAX_PARAMS_SHOWN]), default=0)
     lines.append("parameters")

@@ -29,27 +29,42 @@ def polish(problem: Problem, result: Result, *, method: str = "lm", budget: int 
     Returns a Result with: ``x, f`` the better of the two runs; ``history`` both histories
     joined (best-so-far continued); ``n_evals``, ``n_iterations``, ``wall_time``,
     ``eval_time`` and ``budget`` summed; ``stop_reason`` the polish's; ``optimizer``
-    ``"<metaheuristic>+<method>"``.
+    ``"<metaheuristic>+<method>"``; ``notes`` what the polish minimised. ``method="lm"`` on a
+    problem without residuals polishes its :meth:`~metaopt.problem.Problem.least_squares_form`
+    (the IMU paper cost: its squared form) and re-evaluates the polished point on this cost
+    (one evaluation more in the books).
     """
+    target, what = problem, "the same cost"
     if method == "lm":
-        if not problem.has_residuals:
+        form = problem.least_squares_form()
+        if form is None:
             raise MetaoptError(
                 f"polish=lm needs a least-squares problem, but {problem.name or type(problem).__name__!r} has no "
                 "residual form; choose a squared or moments cost, or another polish method"
             )
+        target, what = form
         opt: Optimizer = get_optimizer("lm", restarts=False)
     else:
         opt = get_optimizer(method)
-    local = minimize(problem, opt, budget=budget, seed=seed, x0=np.asarray(result.x, dtype=float))
+    local = minimize(target, opt, budget=budget, seed=seed, x0=np.asarray(result.x, dtype=float))
     before = float(result.history[-1]) if result.history.size else np.inf
-    history = np.concatenate([result.history, np.minimum(local.history, before)])
-    better = local.f < result.f
+    if target is problem:
+        local_f, local_history, extra = float(local.f), local.history, 0
+    else:
+        # the polish minimised another cost: its values are not this problem's, so the books
+        # carry the best-so-far of this cost, known again once the polished point is evaluated
+        local_f = float(problem.evaluate(local.x[None, :])[0])
+        local_history = np.append(np.full(local.n_evals, before), min(before, local_f))
+        extra = 1
+    history = np.concatenate([result.history, np.minimum(local_history, before)])
+    better = local_f < result.f
     x = local.x if better else np.asarray(result.x, dtype=float)
+    note = f"polish={method} on {what}" + ("" if better else "; it did not improve this cost, the start was kept")
     return Result(
         x=x,
-        f=float(local.f if better else result.f),
+        f=float(local_f if better else result.f),
         params=named_params(problem, x),
-        n_evals=result.n_evals + local.n_evals,
+        n_evals=result.n_evals + local.n_evals + extra,
         n_iterations=result.n_iterations + local.n_iterations,
         wall_time=result.wall_time + local.wall_time,
         eval_time=result.eval_time + local.eval_time,
@@ -60,6 +75,7 @@ def polish(problem: Problem, result: Result, *, method: str = "lm", budget: int 
         seed=result.seed,
         budget=(result.budget or result.n_evals) + budget,
         f_opt=result.f_opt,
+        notes=(*result.notes, note),
     )
 
 

@@ -83,6 +83,15 @@ class Problem:
         """True when the objective is a sum of squares exposed by :meth:`residuals`."""
         return type(self)._residuals is not Problem._residuals
 
+    def least_squares_form(self) -> tuple[Problem, str] | None:
+        """A least-squares problem to polish this one with, and what it is; None when there is none.
+
+        Default: this problem itself when it has residuals. A problem whose own cost is not
+        a sum of squares may offer a least-squares cost of the same data with the same
+        solution (the IMU problems' paper cost offers its squared form).
+        """
+        return (self, "the same cost") if self.has_residuals else None
+
     def residuals(self, X: ArrayLike) -> FloatArray:
         """Residual vectors ``(n, m)`` whose squares sum to the objective."""
         if not self.has_residuals:

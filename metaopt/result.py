@@ -47,6 +47,8 @@ class Result:
         The evaluation budget the run was given.
     f_opt : float or None
         The problem's known optimum, if any.
+    notes : tuple of str
+        What a user should know about how the result was reached (e.g. what a polish minimised).
     """
 
     x: np.ndarray
@@ -63,6 +65,7 @@ class Result:
     seed: int | None = None
     budget: int | None = None
     f_opt: float | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def error(self) -> float | None:
@@ -86,6 +89,7 @@ class Result:
         kw["x"] = np.asarray(kw["x"], dtype=float)
         kw["history"] = np.array([np.inf if v is None else v for v in kw["history"]], dtype=float)
         kw["f"] = math.inf if kw["f"] is None else float(kw["f"])
+        kw["notes"] = tuple(str(n) for n in kw.get("notes") or ())
         return cls(**kw)
 
     def save_json(self, path: str | os.PathLike[str], **extra: Any) -> None:

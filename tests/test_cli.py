@@ -153,21 +153,22 @@ def _config(problem, **kw):
 
 def test_a_hanging_job_is_cut_by_the_timeout(tmp_path):
     record = run_job_guarded(_config("test_sleepy", job_timeout=1.0), tmp_path, raise_user_errors=False)
-    assert record["status"] == "failed" and "timed out after 1 s" in record["message"]
+    assert record.status == "failed" and "timed out after 1 s" in (record.message or "")
     assert json.loads((tmp_path / "result.json").read_text())["status"] == "failed"
 
 
 @pytest.mark.parametrize("timeout", [None, 30.0])
 def test_a_crashing_job_is_recorded_with_its_error(tmp_path, timeout):
     record = run_job_guarded(_config("test_crashy", job_timeout=timeout), tmp_path, raise_user_errors=False)
-    assert record["status"] == "failed" and "ZeroDivisionError: boom" in record["message"]
-    assert "Traceback" in (record["traceback"] or "")
+    assert record.status == "failed" and "ZeroDivisionError: boom" in (record.message or "")
+    assert "Traceback" in (record.traceback or "")
 
 
 def test_isolated_job_gives_the_same_result_as_in_process(tmp_path):
     a = run_job_guarded(_config("sphere", job_timeout=30.0), tmp_path / "a", raise_user_errors=True)
     b = run_job_guarded(_config("sphere"), tmp_path / "b", raise_user_errors=True)
-    assert a["f"] == b["f"] and a["history"] == b["history"]
+    assert a.result is not None and b.result is not None
+    assert a.result.f == b.result.f and np.array_equal(a.result.history, b.result.history)
 
 
 # -- plugins without YAML get a generated config -------------------------------------------------

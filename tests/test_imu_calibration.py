@@ -98,7 +98,7 @@ def test_file_records_units_data_residuals_and_fit(fitted):
     assert acc["model"] == "tri9" and acc["input_units"] == "counts" and acc["output_units"] == "m/s^2"
     assert acc["parameters"]["b_x"]["unit"] == "counts"
     assert acc["parameters"]["s_y"]["unit"] == "(m/s^2)/count"
-    assert acc["parameters"]["a_zx"]["unit"] == "1"
+    assert acc["parameters"]["alpha_zx"]["unit"] == "1"
     assert acc["data"]["synthetic_seed"] == 0 and acc["data"]["gravity_m_s2"] == problem.gravity
     r = acc["residuals"]
     assert r["after"] == pytest.approx(problem.static_norm_rms(res.x))

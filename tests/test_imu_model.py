@@ -40,7 +40,8 @@ def _counts(rng, N=400):
 
 def test_names_and_orders():
     assert PAPER12_NAMES == ("b_x", "b_y", "b_z", "s_x", "s_y", "s_z", "a_yz", "a_zy", "a_xz", "a_zx", "a_xy", "a_yx")
-    assert TRI9_NAMES == ("b_x", "b_y", "b_z", "s_x", "s_y", "s_z", "a_yz", "a_zy", "a_zx")
+    assert TRI9_NAMES == ("b_x", "b_y", "b_z", "s_x", "s_y", "s_z", "alpha_yz", "alpha_zy", "alpha_zx")
+    assert not set(TRI9_NAMES[6:]) & set(PAPER12_NAMES)  # never mistaken for the paper's misalignments
     assert param_names("tri9") == TRI9_NAMES
     with pytest.raises(MetaoptError, match="paper12"):
         param_names("paper13")
@@ -66,8 +67,8 @@ def test_tri_kernel_is_T_times_S():
     P = _params(rng, 3, 9)
     K, b = tri_K(P)
     for n in range(3):
-        _, _, _, sx, sy, sz, a_yz, a_zy, a_zx = P[n]
-        T = np.array([[1, -a_yz, a_zy], [0, 1, -a_zx], [0, 0, 1]])
+        _, _, _, sx, sy, sz, alpha_yz, alpha_zy, alpha_zx = P[n]
+        T = np.array([[1, -alpha_yz, alpha_zy], [0, 1, -alpha_zx], [0, 0, 1]])
         np.testing.assert_allclose(K[n], T @ np.diag([sx, sy, sz]), rtol=1e-14)
         np.testing.assert_array_equal(b[n], P[n, :3])
 

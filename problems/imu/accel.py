@@ -27,6 +27,7 @@ the calibrated output are in m/s^2; scales are (m/s^2) per raw unit.
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
@@ -126,6 +127,14 @@ class ImuAccel(Problem):
             excess = theta @ self._F[s0 : s0 + step].T
             total += (np.sqrt(np.abs(excess)) if self.cost == "paper" else excess * excess).sum(axis=1)
         return total / self._F.shape[0]  # Eq. 9 (or its square) averaged over samples
+
+    def least_squares_form(self) -> tuple[Problem, str] | None:
+        """The squared cost of the same samples for the paper's sqrt cost (same data, same box); else itself."""
+        if self.cost != "paper":
+            return self, "the same cost"
+        squared = copy.copy(self)  # shares the loaded data and features; only the cost differs
+        squared.cost = "squared"
+        return squared, "the squared cost of the same samples (the paper's sqrt cost is not a sum of squares)"
 
     def _residuals(self, X: FloatArray) -> FloatArray:
         K, b = params_to_Kb(X, self.model)

@@ -41,6 +41,7 @@ from problems.imu.calibration import (
 )
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording, load_recording
+from problems.imu.plausibility import check_static_poses
 from problems.imu.static import StaticIntervals, detect_static
 
 DEFAULT_T_INIT = 50.0  # s, the initial still period assumed by the static detector
@@ -122,7 +123,10 @@ def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t
         notes.append(f"no static statistics: {exc}")
     before = after = direction = None
     method = ""
-    if st is not None:
+    if st is not None:  # a recording of the other sensor (or in mixed units) is refused here
+        check_static_poses(acc_raw, st, "accelerometer", rec.source)
+        if gyro_raw is not None:
+            check_static_poses(gyro_raw, st, "gyroscope", rec.source)
         Y = st.samples(acc_raw)
         if rec.acc_units == "m/s^2":
             K0, b0 = np.eye(3), np.zeros(3)
@@ -198,6 +202,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--t-init", type=float, default=None, help="initial still period in s (default: the calibration's, else 50)"
     )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="write the output even when the calibrated residual is worse than the raw one",
+    )
     return p
 
 
@@ -219,6 +228,13 @@ def run(argv: Sequence[str]) -> str:
     if out.is_dir():
         raise MetaoptError(f"--out {out} is a directory; give a file name such as {out / 'calibrated.csv'}")
     applied = apply_to_recording(cal, rec, gravity=float(gravity), t_init=float(t_init))
+    worse = applied.acc_rms_after is not None and applied.acc_rms_before is not None
+    if worse and applied.acc_rms_after > applied.acc_rms_before and not args.force:  # type: ignore[operator]
+        raise MetaoptError(
+            f"{args.recording}: the calibrated residual ({applied.acc_rms_after:.4g} m/s^2) is worse than the raw one "
+            f"({applied.acc_rms_before:.4g} m/s^2): this calibration does not fit this recording (another sensor, "
+            "another unit, or a failed fit); nothing written. Pass --force to write it anyway"
+        )
     text = calibrated_csv(applied)
     try:
         write_atomic(out, text)

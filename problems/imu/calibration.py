@@ -58,10 +58,11 @@ MODELS = {"accelerometer": ("paper12", "tri9"), "gyroscope": ("paper12", "gravit
 OUTPUT_UNITS = {"accelerometer": "m/s^2", "gyroscope": "rad/s"}
 INPUT_UNITS = {"accelerometer": ("counts", "m/s^2"), "gyroscope": ("counts", "rad/s")}
 EQUATION = "calibrated = K (raw - b)"
+MAX_CONDITION = 1e6  # a real K is near a scaled rotation (condition number about 1)
 PARAMETERISATION = {
     "paper12": "K = S M, S = diag(s_x, s_y, s_z), M = [[1, a_yz, a_zy], [a_xz, 1, a_zx], [a_xy, a_yx, 1]] "
     "(Sinha and Maurya, Eq. 1-5)",
-    "tri9": "K = T S, S = diag(s_x, s_y, s_z), T = [[1, -a_yz, a_zy], [0, 1, -a_zx], [0, 0, 1]] "
+    "tri9": "K = T S, S = diag(s_x, s_y, s_z), T = [[1, -alpha_yz, alpha_zy], [0, 1, -alpha_zx], [0, 0, 1]] "
     "(Tedaldi et al. ICRA 2014: the body frame is the accelerometer frame)",
     "gravity": "K = S M as paper12, in the calibrated accelerometer frame; b = mean raw gyro over the initial "
     "still period (Tedaldi et al. ICRA 2014)",
@@ -132,6 +133,12 @@ class SensorCalibration:
             )
         K = _finite_array(self.K, (3, 3), f"{where}: K")
         b = _finite_array(self.b, (3,), f"{where}: b")
+        cond = float(np.linalg.cond(K))
+        if not cond < MAX_CONDITION:  # also catches K = 0 (cond = inf)
+            raise MetaoptError(
+                f"{where}: K is singular (condition number {cond:.3g}): it would collapse the triad onto fewer "
+                "than 3 axes; this calibration cannot be applied, refit it"
+            )
         object.__setattr__(self, "K", K)
         object.__setattr__(self, "b", b)
         object.__setattr__(self, "notes", tuple(str(n) for n in self.notes))

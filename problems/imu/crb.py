@@ -235,6 +235,7 @@ def gyro_residual_covariance(
     for p in range(P):  # P small blocks
         cov[3 * p : 3 * p + 3, 3 * p : 3 * p + 3] = blocks[p]
     if acc_K is not None and acc_noise > 0:
+        assert gravity is not None  # checked on entry
         n_k = stops - starts
         Ka = np.asarray(acc_K, dtype=float)
         proj = np.eye(3)[None] - np.einsum("ki,kj->kij", u, u)

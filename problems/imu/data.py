@@ -28,7 +28,7 @@ from metaopt.space import FloatArray
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.formats import Columns, read_columns
 
-ACC_UNITS = ("counts", "m/s^2")  # stored units; "g" is accepted on input and converted
+ACC_UNITS = ("counts", "m/s^2")  # stored units; "g" and "mg" are accepted on input and converted
 GYRO_UNITS = ("counts", "rad/s")  # stored units; "deg/s" is accepted on input and converted
 MIN_SAMPLES = 200  # the static detector needs a 101-sample window and 100-sample intervals
 MAX_GYRO_RAD_S = 35.0  # about 2000 deg/s, the largest common MEMS gyro range
@@ -220,7 +220,7 @@ def _integer_valued(x: FloatArray) -> bool:
 def resolve_acc_units(acc: FloatArray, stated: str | None, gravity: float, where: str) -> tuple[FloatArray, str]:
     """Accelerometer samples in stored units (``"counts"`` or ``"m/s^2"``) and those units.
 
-    ``stated`` None infers the units; ``"g"`` is converted to m/s^2 with the unit g (9.80665). A
+    ``stated`` None infers the units; ``"g"`` and ``"mg"`` are converted to m/s^2 with the unit g (9.80665). A
     magnitude that does not fit the (stated or inferred) units raises.
     """
     med = _median_norm(acc)
@@ -242,16 +242,17 @@ def resolve_acc_units(acc: FloatArray, stated: str | None, gravity: float, where
                 f"{where}: acc_units='counts' but {looks}, which looks like m/s^2; pass acc_units='m/s^2' or omit it"
             )
         return acc, "counts"
-    if stated in ("m/s^2", "g"):
-        g = gravity if stated == "m/s^2" else 1.0
+    if stated in ("m/s^2", "g", "mg"):
+        g = {"m/s^2": gravity, "g": 1.0, "mg": 1000.0}[stated]
         if not 0.5 * g <= med <= 2 * g:
             hint = "raw counts; pass acc_units='counts'" if med >= _COUNTS_MIN_NORM else "other units"
             raise MetaoptError(
                 f"{where}: acc_units={stated!r} but {looks}, far from {g:g} (gravity); these look like {hint} "
                 "or omit acc_units to infer them"
             )
-        return (acc * STANDARD_GRAVITY if stated == "g" else acc), "m/s^2"  # the unit g, not the local gravity
-    raise MetaoptError(f"acc_units={stated!r} is not known; use 'counts', 'm/s^2' or 'g' (or None to infer)")
+        to_si = {"m/s^2": 1.0, "g": STANDARD_GRAVITY, "mg": STANDARD_GRAVITY / 1000.0}[stated]
+        return (acc * to_si if to_si != 1.0 else acc), "m/s^2"  # units of standard gravity, not the local value
+    raise MetaoptError(f"acc_units={stated!r} is not known; use 'counts', 'm/s^2', 'g' or 'mg' (or None to infer)")
 
 
 def resolve_gyro_units(gyro: FloatArray, stated: str | None, where: str) -> tuple[FloatArray, str]:
@@ -408,8 +409,8 @@ def load_recording(
         names or 0-based positions; unmapped keys are guessed from the header. With two
         files, ``g*`` keys refer to the gyroscope file and ``t`` to both.
     acc_units, gyro_units : str, optional
-        ``"counts"``, ``"m/s^2"`` or ``"g"``; ``"counts"``, ``"rad/s"`` or ``"deg/s"``. Taken
-        from the header when it names them, else inferred. ``g`` and ``deg/s`` are converted.
+        ``"counts"``, ``"m/s^2"``, ``"g"`` or ``"mg"``; ``"counts"``, ``"rad/s"`` or ``"deg/s"``. Taken
+        from the header when it names them, else inferred. ``g``, ``mg`` and ``deg/s`` are converted.
     gravity : float
         Local gravity in m/s^2, for the SI plausibility check (``g`` data are converted with the unit g, 9.80665).
     rate : float, optional

@@ -22,6 +22,7 @@ from metaopt.errors import MetaoptError
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording, load_recording
 from problems.imu.moments import calibrate_accelerometer
+from problems.imu.plausibility import check_gravity, check_static_poses, normal_gravity
 from problems.imu.static import StaticIntervals, detect_static, detect_static_sweep
 from problems.imu.synthetic import ImuTruth, make_synthetic
 
@@ -51,6 +52,22 @@ class DataOptions:
         Static threshold factor k, or ``"sweep"`` (the best of 2..10, see :func:`load_dataset`).
     window, min_length, min_intervals : int
         Variance window in samples, shortest interval in samples, fewest intervals accepted.
+    acc_units, gyro_units : str or None
+        Units of the file's samples: ``counts``, ``m/s^2``, ``g`` or ``mg`` (g and mg are units
+        of standard gravity, 9.80665 m/s^2); ``counts``, ``rad/s`` or ``deg/s``. None: from
+        the header, else inferred.
+    columns : dict or None
+        Column mapping ``{t: ..., ax: ..., ay: ..., az: ..., gx: ..., gy: ..., gz: ...}`` by
+        header name or 0-based position; unmapped keys are guessed from the header.
+    rate : float or None
+        Sampling rate in Hz, for Xsens exports timed by PacketCounter alone.
+    check_saturation : bool
+        Refuse axes that look clipped at the ends of their range.
+    latitude, height : float or None, float
+        Where the recording was made (degrees, metres above the WGS84 ellipsoid): with
+        ``gravity`` None, local gravity is the normal gravity there.
+    check_gravity : bool
+        Refuse a gravity outside 9.76-9.84 m/s^2 (not a value found on Earth).
     """
 
     data: str = "synthetic"
@@ -63,6 +80,14 @@ class DataOptions:
     window: int = 101
     min_length: int = 100
     min_intervals: int = 12
+    acc_units: str | None = None
+    gyro_units: str | None = None
+    columns: dict[str, str | int] | None = None
+    rate: float | None = None
+    check_saturation: bool = True
+    latitude: float | None = None
+    height: float = 0.0
+    check_gravity: bool = True
 
     @classmethod
     def from_kwargs(cls, kwargs: dict[str, Any], problem: str) -> DataOptions:
@@ -109,17 +134,27 @@ def with_data_options(init: _Init) -> _Init:
     return init
 
 
-def resolve_gravity(gravity: float | None, truth: ImuTruth | None) -> float:
-    """The local gravity to fit against: the given value, else the synthetic truth's, else standard gravity."""
+def resolve_gravity(options: DataOptions, truth: ImuTruth | None) -> float:
+    """The local gravity to fit against: the given value, else normal gravity at the given latitude and
+    height, else the synthetic truth's, else standard gravity; checked to be a value found on Earth."""
+    gravity = options.gravity
+    if gravity is not None and options.latitude is not None:
+        raise MetaoptError("give gravity or latitude (and height), not both: latitude only computes gravity")
     if gravity is None:
+        if options.latitude is not None:
+            return normal_gravity(_number(options.latitude, "latitude"), _number(options.height, "height"))
         return float(truth.gravity) if truth is not None else STANDARD_GRAVITY
-    try:
-        g = float(gravity)
-    except (TypeError, ValueError):
-        raise MetaoptError(f"gravity must be a positive number of m/s^2, got {gravity!r}") from None
+    g = _number(gravity, "gravity")
     if not (np.isfinite(g) and g > 0):
         raise MetaoptError(f"gravity must be a positive number of m/s^2, got {gravity!r}")
-    return g
+    return check_gravity(g) if options.check_gravity else g
+
+
+def _number(value: object, name: str) -> float:
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise MetaoptError(f"{name} must be a number, got {value!r}") from None
 
 
 def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
@@ -139,10 +174,20 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
     if o.data == "synthetic":
         # the synthetic initial still period lasts t_init, the period the detector assumes
         rec, truth = make_synthetic(seed=int(o.data_seed), t_init=float(o.t_init))
-        g = resolve_gravity(o.gravity, truth)
+        g = resolve_gravity(o, truth)
     else:
-        g = resolve_gravity(o.gravity, None)
-        rec = load_recording(str(o.data), o.gyro_data, format=o.format, gravity=g)
+        g = resolve_gravity(o, None)
+        rec = load_recording(
+            str(o.data),
+            o.gyro_data,
+            format=o.format,
+            gravity=g,
+            columns=None if o.columns is None else dict(o.columns),
+            acc_units=o.acc_units,
+            gyro_units=o.gyro_units,
+            rate=o.rate,
+            check_saturation=bool(o.check_saturation),
+        )
     static, err = None, None
     detect: dict[str, Any] = {
         "t_init": o.t_init,
@@ -164,6 +209,10 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
         if require_static:
             raise
         err = str(exc)
+    if static is not None:  # the wrong file in the wrong place is refused before any fit
+        check_static_poses(rec.acc, static, "accelerometer", str(o.data))
+        if rec.gyro is not None:
+            check_static_poses(rec.gyro, static, "gyroscope", str(o.gyro_data or o.data))
     return Dataset(rec, truth, g, static, err, o)
 
 

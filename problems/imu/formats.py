@@ -117,7 +117,7 @@ def normalise_unit(unit: str | None) -> str | None:
     u = unit.lower().replace(" ", "").replace("^", "").replace("²", "2").replace("°", "deg")
     table = {
         "m/s2": "m/s^2", "ms-2": "m/s^2", "m/s/s": "m/s^2", "mps2": "m/s^2", "m/sec2": "m/s^2",
-        "g": "g",
+        "g": "g", "mg": "mg",
         "rad/s": "rad/s", "rads-1": "rad/s", "rad/sec": "rad/s", "rps": "rad/s",
         "deg/s": "deg/s", "degs-1": "deg/s", "dps": "deg/s", "deg/sec": "deg/s",
         "counts": "counts", "count": "counts", "lsb": "counts", "raw": "counts", "adc": "counts",

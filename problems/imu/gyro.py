@@ -37,6 +37,7 @@ Units: gyro raw units (counts or rad/s), scales in rad/s per raw unit, times in 
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 from typing import Any
 
@@ -107,6 +108,7 @@ class ImuGyro(Problem):
         self.method = check_choice("method", method, ("paper", "gravity", "gravity_bias"))
         self.samples = check_choice("samples", samples, ("static", "all"))
         self.bounds = check_choice("bounds", bounds, ("data", "paper"))
+        self._paper_cost = "paper"  # "squared": the least-squares form a polish uses
         options = DataOptions.from_kwargs(data, "imu_gyro")
         ds = load_dataset(options, require_static=True)
         t_init = options.t_init
@@ -208,16 +210,28 @@ class ImuGyro(Problem):
 
     @property
     def has_residuals(self) -> bool:
-        """The gravity methods are least squares; the paper's sqrt fitness is not."""
-        return self.method != "paper"
+        """The gravity methods are least squares; the paper's sqrt fitness is not (its squared form is)."""
+        return self.method != "paper" or self._paper_cost == "squared"
+
+    def least_squares_form(self) -> tuple[Problem, str] | None:
+        """The paper method's squared Earth-rate cost of the same samples (still degenerate); else itself."""
+        if self.has_residuals:
+            return self, "the same cost"
+        squared = copy.copy(self)
+        squared._paper_cost = "squared"
+        return squared, "the squared Earth-rate cost of the same samples (as degenerate as the paper's)"
 
     def _evaluate(self, X: FloatArray) -> FloatArray:
         if self.method == "paper":
             K, b = paper_K(X)
-            return norm_costs(squared_norms(K, b, self._Y, self._center), EARTH_RATE, "paper")
+            return norm_costs(squared_norms(K, b, self._Y, self._center), EARTH_RATE, self._paper_cost)
         return self._gravity_cost(self._params12(X))
 
     def _residuals(self, X: FloatArray) -> FloatArray:
+        if self.method == "paper":
+            K, b = paper_K(X)
+            n2 = squared_norms(K, b, self._Y, self._center)
+            return (n2 - EARTH_RATE**2) / np.sqrt(n2.shape[1])
         e = self._gravity_e(self._params12(X))
         return e.reshape(e.shape[0], -1) / np.sqrt(e.shape[1])
 

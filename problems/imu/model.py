@@ -13,9 +13,13 @@ The norm ``||K (y - b)||`` sees ``K`` only through ``K^T K``: ``R K`` gives the 
 for every rotation ``R``, so 3 of the 12 directions are flat (docs/IMU.md section 2).
 The identifiable model (Tedaldi, Pretto, Menegatti, ICRA 2014; IMU-TK) fixes that gauge
 with an upper-triangular misalignment, 9 parameters
-``[b_x, b_y, b_z, s_x, s_y, s_z, a_yz, a_zy, a_zx]``::
+``[b_x, b_y, b_z, s_x, s_y, s_z, alpha_yz, alpha_zy, alpha_zx]``::
 
-    a = T S (y - b),   T = [[1, -a_yz, a_zy], [0, 1, -a_zx], [0, 0, 1]]
+    a = T S (y - b),   T = [[1, -alpha_yz, alpha_zy], [0, 1, -alpha_zx], [0, 0, 1]]
+
+The three angles are Tedaldi et al.'s axis-misalignment angles, with their signs and places
+in ``T``; they are named ``alpha_*`` so that they cannot be read as the paper's ``a_*``,
+which sit at other places in another matrix (``M``) with other signs.
 
 Shapes: a population of parameter vectors ``P`` is ``(n, 12)`` or ``(n, 9)``, matrices
 ``K`` are ``(n, 3, 3)``, biases ``(n, 3)``, samples ``Y`` are ``(N, 3)`` in raw units
@@ -35,7 +39,7 @@ from metaopt.space import FloatArray
 Model = Literal["paper12", "tri9"]
 
 PAPER12_NAMES = ("b_x", "b_y", "b_z", "s_x", "s_y", "s_z", "a_yz", "a_zy", "a_xz", "a_zx", "a_xy", "a_yx")
-TRI9_NAMES = ("b_x", "b_y", "b_z", "s_x", "s_y", "s_z", "a_yz", "a_zy", "a_zx")
+TRI9_NAMES = ("b_x", "b_y", "b_z", "s_x", "s_y", "s_z", "alpha_yz", "alpha_zy", "alpha_zx")
 MODEL_NAMES: dict[str, tuple[str, ...]] = {"paper12": PAPER12_NAMES, "tri9": TRI9_NAMES}
 
 # Positions of the paper's six misalignments in M (row, column), in parameter order.
