@@ -15,6 +15,7 @@ import pytest
 
 from conftest import xsens_dir
 from metaopt.errors import MetaoptError
+from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording, load_recording, saturated_axes
 from problems.imu.formats import detect_format, guess_role
 from problems.imu.synthetic import make_synthetic
@@ -61,9 +62,9 @@ def test_csv_default_guesses_and_header_units(tmp_path, synth):
     frame = pd.DataFrame(
         {
             "time (ms)": rec.t * 1e3,
-            "Accel X [g]": acc_si[:, 0] / truth.gravity,
-            "Accel Y [g]": acc_si[:, 1] / truth.gravity,
-            "Accel Z [g]": acc_si[:, 2] / truth.gravity,
+            "Accel X [g]": acc_si[:, 0] / STANDARD_GRAVITY,  # g is the unit, not the local gravity
+            "Accel Y [g]": acc_si[:, 1] / STANDARD_GRAVITY,  # g is the unit, not the local gravity
+            "Accel Z [g]": acc_si[:, 2] / STANDARD_GRAVITY,  # g is the unit, not the local gravity
             "gyro_x (deg/s)": np.degrees(gyro_si[:, 0]),
             "gyro_y (deg/s)": np.degrees(gyro_si[:, 1]),
             "gyro_z (deg/s)": np.degrees(gyro_si[:, 2]),

@@ -201,3 +201,45 @@ def test_polish_lm_after_the_paper_cost_polishes_its_squared_form(tmp_path):
     assert rec["solution"]["static_norm_rms_m_s2"] < 0.012  # the noise floor of the synthetic sensor
     # the books hold the polish's evaluations and the re-evaluation of its point on the paper's cost
     assert 2000 < rec["n_evals"] <= 2000 + 300 + 1 and len(rec["history"]) == rec["n_evals"]
+
+
+# -- apply -----------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def acc_calibration(tmp_path_factory):
+    from metaopt import RunRecord, get_problem, minimize
+
+    d = tmp_path_factory.mktemp("cal")
+    p = get_problem("imu_accel", model="tri9", cost="moments")
+    res = minimize(p, "lm", budget=300, seed=0)
+    (cal,) = p.save_artifacts(RunRecord.from_run(p, res), d)
+    return cal
+
+
+def test_apply_refuses_a_gyroscope_recording_for_an_accelerometer_calibration(
+    acc_calibration, synthetic_files, tmp_path
+):
+    from problems.imu.apply import run
+
+    out = tmp_path / "out.csv"
+    with pytest.raises(MetaoptError, match="looks like a gyroscope recording"):
+        run([str(acc_calibration), str(synthetic_files["gyro"]), "--out", str(out)])
+    assert not out.exists()
+
+
+def test_apply_refuses_a_calibration_that_makes_the_residual_worse_unless_forced(
+    acc_calibration, synthetic_files, tmp_path
+):
+    import yaml
+
+    from problems.imu.apply import run
+
+    doc = yaml.safe_load(acc_calibration.read_text())
+    doc["accelerometer"]["K"] = (1.3 * np.asarray(doc["accelerometer"]["K"])).tolist()  # a wrong calibration
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "out.csv"
+    with pytest.raises(MetaoptError, match="worse than the raw one"):
+        run([str(bad), str(synthetic_files["acc"]), "--out", str(out)])
+    assert not out.exists()
+    report = run([str(bad), str(synthetic_files["acc"]), "--out", str(out), "--force"])
+    assert out.exists() and "written" in report

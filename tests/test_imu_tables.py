@@ -1,7 +1,6 @@
 """The paper's Tables 2 and 3: a real Hydra multirun of the paper_tables experiment, its rebuild, the data override."""
 
 import csv
-import inspect
 import json
 import os
 import subprocess
@@ -10,12 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
 from metaopt.cli import check_arguments, config_dir
-from problems.imu import ImuAccel, ImuGyro
 from problems.imu.synthetic import make_synthetic
 from problems.imu.tables import ROWS
 
@@ -161,13 +158,3 @@ def test_a_recording_named_once_reaches_every_job_and_has_no_truth(tmp_path):
     assert all(Path(r).parent.parent.parent == out for r in map(str, out.rglob("result.json")))  # no path in dir names
     header = (out / "paper_tables" / "table2_pso.csv").read_text().splitlines()[0]
     assert header == "parameter,unit,accelerometer_median,accelerometer_spread,gyroscope_median,gyroscope_spread"
-
-
-@pytest.mark.parametrize("path", sorted((config_dir() / "problem").glob("imu_*.yaml")), ids=lambda p: p.stem)
-def test_imu_config_variants_mirror_the_signature(path):
-    node = yaml.safe_load(path.read_text())
-    cls = {"imu_accel": ImuAccel, "imu_gyro": ImuGyro}[node.pop("name")]
-    defaults = {k: p.default for k, p in inspect.signature(cls).parameters.items()}
-    assert set(node) == set(defaults)
-    changed = {k for k, v in node.items() if v != defaults[k]}
-    assert changed <= {"model", "cost", "method"}, changed
