@@ -1,4 +1,4 @@
-"""The stochastic error model (problems/imu/noise.py): Allan deviation, white noise, bias instability, rate random walk."""
+"""problems/imu/noise.py: Allan deviation, white noise, bias instability and rate random walk of the still period."""
 
 from __future__ import annotations
 
@@ -201,6 +201,7 @@ def test_still_period_too_short_raises():
 
 def test_nan_samples_raise():
     rec = white_recording(ACC_DENSITY, GYRO_DENSITY, duration=20.0)
+    assert rec.gyro is not None
     gyro = rec.gyro.copy()
     gyro[123, 1] = np.nan
     bad = ImuRecording(t=rec.t, acc=rec.acc, gyro=gyro, acc_units="m/s^2", gyro_units="rad/s", source="nan")
@@ -213,7 +214,7 @@ def test_nan_samples_raise():
 
 def test_other_bad_input_raises():
     rec, truth = make_synthetic(seed=0, t_init=40.0)
-    with pytest.raises(MetaoptError, match="in counts.*pass its calibration matrix K"):
+    with pytest.raises(MetaoptError, match=r"in counts.*pass its calibration matrix K"):
         noise_model(rec, 40.0, acc_K=truth.acc_K())  # the gyro is in counts and has no K
     assert noise_model(rec, 40.0, acc_K=truth.acc_K(), sensors=("accelerometer",)).gyroscope is None
     with pytest.raises(MetaoptError, match="longer than the recording"):
@@ -226,5 +227,5 @@ def test_other_bad_input_raises():
         noise_model(rec, 40.0, sensors=("magnetometer",))
     t = np.r_[np.arange(1000), np.arange(1010, 2000)] / 100.0  # 0.1 s of dropped samples
     gap = ImuRecording(t=t, acc=np.ones((t.size, 3)), gyro=None, acc_units="m/s^2", gyro_units=None, source="gap")
-    with pytest.raises(MetaoptError, match="gap of 0.11 s"):
+    with pytest.raises(MetaoptError, match=r"gap of 0\.11 s"):
         noise_model(gap, None)

@@ -231,7 +231,10 @@ class SensorNoise:
         for a in self.axes:
             white: dict[str, Any] = {"value": _plain(a.white_density), "unit": u["white"]}
             if a.white_density is not None:
-                white["datasheet"] = {"value": _white_datasheet(self.sensor, a.white_density), "unit": u["white_datasheet"]}
+                white["datasheet"] = {
+                    "value": _white_datasheet(self.sensor, a.white_density),
+                    "unit": u["white_datasheet"],
+                }
                 white["fit_tau_s"] = [float(v) for v in a.white_fit_tau or ()]
             if a.white_note:
                 white["note"] = a.white_note
@@ -313,7 +316,7 @@ def octave_taus(n_samples: int, rate: float) -> FloatArray:
     """Octave averaging times ``2^k / rate`` (s) from ``1/rate`` up to ``n_samples / rate / 9``."""
     m_max = n_samples * TAU_MAX_FRACTION
     k = np.arange(int(np.floor(np.log2(m_max))) + 1) if m_max >= 1 else np.arange(0)
-    return (2.0**k) / rate
+    return np.asarray((2.0**k) / rate, dtype=float)
 
 
 def allan_deviation(series: ArrayLike, rate: float) -> tuple[FloatArray, FloatArray]:
@@ -620,22 +623,24 @@ def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 
             if a.rate_random_walk is not None:
                 ax.loglog(t_line, a.rate_random_walk * np.sqrt(t_line / 3.0), ":", color=c, lw=1.2)
                 ax.plot([RRW_READ_TAU], [a.rate_random_walk], "D", color=c, ms=6, mfc="none", mew=1.5)
+        _label_slopes(ax, s, t_line)
         ax.axvline(WHITE_READ_TAU, color="0.6", lw=0.6, zorder=0)
-        ax.set_xlabel("averaging time tau [s]")
-        ax.set_ylabel(f"Allan deviation sigma(tau) [{s.units}]")
-        ax.set_title(f"{s.sensor}: {s.n_samples} still samples, {s.duration:.3g} s at {s.rate:.4g} Hz", fontsize=10)
+        ax.set_xlabel(r"averaging time $\tau$ [s]")
+        ax.set_ylabel(rf"Allan deviation $\sigma(\tau)$ [{_tex_unit(s.units)}]")
+        ax.set_title(f"{s.sensor}: {s.n_samples} still samples, {s.duration:.4g} s at {s.rate:.4g} Hz", fontsize=10)
         ax.grid(True, which="both", lw=0.3, alpha=0.6)
         ax.legend(
             fontsize=7.5,
             loc="best",
             title=(
-                f"N {u['white_name']} [{u['white']}] (square at 1 s, dashed -1/2)\n"
-                f"B bias instability [{u['bias']}] (triangle: min = 0.664 B)\n"
-                f"K {u['rrw_name']} [{u['rrw']}] (diamond at 3 s, dotted +1/2)"
+                f"N {u['white_name']} [{_tex_unit(u['white'])}] (square at 1 s, dashed -1/2)\n"
+                f"B bias instability [{_tex_unit(u['bias'])}] (triangle: min = 0.664 B)\n"
+                f"K {u['rrw_name']} [{_tex_unit(u['rrw'])}] (diamond at 3 s, dotted +1/2)"
             ),
             title_fontsize=7,
         )
-    fig.suptitle(f"Allan deviation of the still period: {Path(model.source).name if model.source else ''}", fontsize=10)
+    names = " + ".join(Path(p).name for p in model.source.split(" + "))
+    fig.suptitle(f"Allan deviation of the initial still period of {names}", fontsize=10)
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
     try:
@@ -647,6 +652,37 @@ def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 
         Path(tmp).unlink(missing_ok=True)
         raise
     return out
+
+
+def _label_slopes(ax: Any, s: SensorNoise, t_line: FloatArray) -> None:
+    """Write "slope -1/2" and "slope +1/2" beside the first fitted line of each kind."""
+    white = [a.white_density for a in s.axes if a.white_density is not None]
+    rrw = [a.rate_random_walk for a in s.axes if a.rate_random_walk is not None]
+    if white:
+        t0 = float(t_line[0]) * 1.3
+        ax.annotate(
+            "slope -1/2",
+            (t0, max(white) / math.sqrt(t0)),
+            xytext=(6, 6),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.25",
+        )
+    if rrw:
+        t1 = float(t_line[-1])
+        ax.annotate(
+            "slope +1/2",
+            (t1, max(rrw) * math.sqrt(t1 / 3.0)),
+            xytext=(-58, 6),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.25",
+        )
+
+
+def _tex_unit(unit: str) -> str:
+    """``m/s^2`` as mathtext (``m/s$^2$``), ``sqrt(s)`` as a root sign, for the plot's labels."""
+    return unit.replace("^2", "$^2$").replace("sqrt(s)", r"$\sqrt{\mathrm{s}}$")
 
 
 # -- helpers -------------------------------------------------------------------------------
