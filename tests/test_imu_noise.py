@@ -223,6 +223,8 @@ def test_other_bad_input_raises():
         noise_model(rec, -1.0, acc_K=truth.acc_K(), gyro_K=truth.gyro_K())
     with pytest.raises(MetaoptError, match=r"finite \(3, 3\) matrix"):
         sensor_noise(rec.acc[:4000], 100.0, sensor="accelerometer", units="counts", K=np.eye(2))
+    with pytest.raises(MetaoptError, match="constant"):
+        axis_noise(np.full(1000, 3.0), 100.0)
     with pytest.raises(MetaoptError, match="not one of"):
         noise_model(rec, 40.0, sensors=("magnetometer",))
     t = np.r_[np.arange(1000), np.arange(1010, 2000)] / 100.0  # 0.1 s of dropped samples

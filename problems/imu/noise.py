@@ -336,6 +336,11 @@ def allan_deviation(series: ArrayLike, rate: float) -> tuple[FloatArray, FloatAr
             f"the still-period series has {bad.size} NaN or infinite sample(s), the first at sample {int(bad[0])}; "
             "the Allan deviation needs finite samples: remove or fill them"
         )
+    if x.size and np.ptp(x) == 0:
+        raise MetaoptError(
+            f"the still-period series is constant ({x[0]:.9g} in all {x.size} samples): a dead channel, or noise "
+            "below one count; its Allan deviation is zero and no noise figure can be read"
+        )
     taus = octave_taus(x.size, rate)
     if taus.size < MIN_TAUS:
         need = int(2 ** (MIN_TAUS - 1) / TAU_MAX_FRACTION)
