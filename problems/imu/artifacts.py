@@ -25,6 +25,7 @@ from Python).
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from datetime import UTC, datetime
 from pathlib import Path
@@ -49,9 +50,11 @@ from problems.imu.calibration import (
 )
 from problems.imu.gyro import ImuGyro
 from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, params_to_Kb
+from problems.imu.noise import NoiseModel, noise_model, save_allan_plot
 from problems.imu.reports import AccelSolution, GyroSolution
 
 CALIBRATION_FILE = "calibration.yaml"
+ALLAN_PLOT_FILE = "allan.png"
 GYRO_FRAME_NOTE = (
     "The gravity method expresses the gyroscope in the calibrated accelerometer frame (the accelerometer section "
     "of this file, tri9 gauge): apply both sections together."
@@ -271,16 +274,48 @@ def calibration_of(problem: Any, record: RunRecord) -> Calibration:
     raise MetaoptError(f"problem {kind!r} is not an IMU calibration problem (imu_accel or imu_gyro)")
 
 
+def with_noise_model(problem: ImuAccel | ImuGyro, cal: Calibration) -> tuple[Calibration, NoiseModel | None]:
+    """``cal`` with each sensor's stochastic error model from the initial still period (or why there is none)."""
+    ds = problem.dataset
+    try:
+        noise = noise_model(
+            ds.recording,
+            ds.options.t_init,
+            acc_K=None if cal.accelerometer is None else cal.accelerometer.K,
+            gyro_K=None if cal.gyroscope is None else cal.gyroscope.K,
+            sensors=tuple(s.sensor for s in cal.sensors),
+        )
+    except MetaoptError as exc:  # a short or disturbed still period must not cost the calibration
+        failed = {"error": str(exc)}
+        sections = {s.sensor: dataclasses.replace(s, noise=failed) for s in cal.sensors}
+        return Calibration(**sections), None
+    common = {k: v for k, v in noise.to_dict(curve=False).items() if k not in ("accelerometer", "gyroscope")}
+    sections = {}
+    for sec in cal.sensors:
+        part = getattr(noise, sec.sensor)
+        sections[sec.sensor] = (
+            sec if part is None else dataclasses.replace(sec, noise={**common, **part.to_dict(False)})
+        )
+    return Calibration(**sections), noise
+
+
 def save_calibration_artifacts(problem: Any, record: RunRecord, outdir: Path) -> list[Path]:
-    """Write ``outdir/calibration.yaml`` for the solution of ``record``; return ``[path]``."""
-    return [save_calibration(calibration_of(problem, record), Path(outdir) / CALIBRATION_FILE)]
+    """Write ``outdir/calibration.yaml`` and ``allan.png`` (the noise model's plot) for ``record``; return the paths."""
+    outdir = Path(outdir)
+    cal, noise = with_noise_model(problem, calibration_of(problem, record))
+    paths = [save_calibration(cal, outdir / CALIBRATION_FILE)]
+    if noise is not None:
+        paths.append(save_allan_plot(noise, outdir / ALLAN_PLOT_FILE))
+    return paths
 
 
 __all__ = [
+    "ALLAN_PLOT_FILE",
     "CALIBRATION_FILE",
     "accelerometer_calibration",
     "calibration_of",
     "gyro_accelerometer_calibration",
     "gyroscope_calibration",
     "save_calibration_artifacts",
+    "with_noise_model",
 ]

@@ -105,6 +105,9 @@ class SensorCalibration:
         Where the fit came from, how well it fits (before and after), how it was found.
     invariants : dict or None
         For the 12-parameter norm model: the quantities the data do determine.
+    noise : dict or None
+        The stochastic error model of the triad from the initial still period (Allan
+        deviation figures, :mod:`problems.imu.noise`), or why it could not be made.
     notes : tuple of str
         Warnings a user must read (identifiability, degeneracy, frames).
     """
@@ -120,6 +123,7 @@ class SensorCalibration:
     fit: dict[str, Any] = field(default_factory=dict)
     invariants: dict[str, Any] | None = None
     notes: tuple[str, ...] = ()
+    noise: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         where = f"{self.sensor} calibration"
@@ -169,6 +173,8 @@ class SensorCalibration:
         }
         if self.invariants is not None:
             d["invariants"] = to_plain(self.invariants)
+        if self.noise is not None:
+            d["noise"] = to_plain(self.noise)
         if self.notes:
             d["notes"] = list(self.notes)
         return d
@@ -189,8 +195,9 @@ class SensorCalibration:
         for key in ("parameters", "data", "residuals", "fit"):
             if not isinstance(d.get(key, {}), Mapping):
                 raise MetaoptError(f"{where}: {key} must be a mapping")
-        if d.get("invariants") is not None and not isinstance(d["invariants"], Mapping):
-            raise MetaoptError(f"{where}: invariants must be a mapping")
+        for key in ("invariants", "noise"):
+            if d.get(key) is not None and not isinstance(d[key], Mapping):
+                raise MetaoptError(f"{where}: {key} must be a mapping")
         notes = d.get("notes") or []
         if not isinstance(notes, list):
             raise MetaoptError(f"{where}: notes must be a list of strings")
@@ -207,6 +214,7 @@ class SensorCalibration:
                 fit=dict(d.get("fit", {})),
                 invariants=None if d.get("invariants") is None else dict(d["invariants"]),
                 notes=tuple(notes),
+                noise=None if d.get("noise") is None else dict(d["noise"]),
             )
         except MetaoptError as exc:
             raise MetaoptError(f"{where}: {exc}") from None
