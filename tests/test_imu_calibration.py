@@ -67,7 +67,7 @@ def fitted(tmp_path_factory):
         job.mkdir()
         # the Python API: the run's record carries the optimiser, seed and budget to the hook
         paths = problem.save_artifacts(RunRecord.from_run(problem, res), job)
-        assert [p.name for p in paths] == ["calibration.yaml"]
+        assert [p.name for p in paths] == ["calibration.yaml", "allan.png"]
         out[label] = (paths[0], problem, res)
     return out
 
@@ -234,7 +234,7 @@ def test_apply_on_the_shared_xsens_recording(xsens, tmp_path):
     acc, gyro = xsens / "xsens_acc.mat", xsens / "xsens_gyro.mat"
     problem = get_problem("imu_accel", data=str(acc), model="tri9", cost="moments", gravity=9.81744)
     res = minimize(problem, "lm", budget=300, seed=0)
-    (cal,) = save_calibration_artifacts(problem, RunRecord.from_run(problem, res), tmp_path)
+    cal, _ = save_calibration_artifacts(problem, RunRecord.from_run(problem, res), tmp_path)
     out = tmp_path / "xsens_calibrated.csv"
     p = run_apply(str(cal), str(acc), "--gyro", str(gyro), "--out", str(out), cwd=tmp_path)
     assert p.returncode == 0, p.stderr

@@ -211,7 +211,7 @@ def acc_calibration(tmp_path_factory):
     d = tmp_path_factory.mktemp("cal")
     p = get_problem("imu_accel", model="tri9", cost="moments")
     res = minimize(p, "lm", budget=300, seed=0)
-    (cal,) = p.save_artifacts(RunRecord.from_run(p, res), d)
+    cal, _ = p.save_artifacts(RunRecord.from_run(p, res), d)
     return cal
 
 
