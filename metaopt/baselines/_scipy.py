@@ -1,8 +1,8 @@
 """scipy.optimize solvers (Virtanen et al. 2020, "SciPy 1.0", Nature Methods 17) as ask/tell.
 
-scipy owns its loop, so these run in a worker thread through
+scipy owns its loop, so these run in a greenlet (a coroutine, not a thread) through
 :class:`~metaopt.library_loop.LibraryLoopOptimizer`: each objective call of scipy
-becomes one ``ask`` of the run loop. The run's generator is scipy's only randomness
+suspends scipy and becomes one ``ask`` of the run loop. The run's generator is scipy's only randomness
 (``rng=`` for the stochastic solvers, random restart points for the local ones), and the
 first start of a local solver is the run's ``x0`` when given.
 

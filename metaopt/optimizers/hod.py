@@ -44,12 +44,14 @@ Rules of this implementation where neither source gives one:
   when a start point is given.
 
 Defaults: ``popsize = 50`` (``CODO.m`` uses 7 x 7 = 49, which the lattice needs);
-``strength = 0.1``, the value at which this project's reference transcription of
-``CODO.m`` was measured (docs/ALGORITHMS.md), and the best of 1e-3, 0.03, 0.1, 0.3, 1 on
-20 randomly shifted 10-D Rastrigin instances (shift ~ U[-4, 4]^10) at 6000 evaluations in
-the unit cube: median best 41.1, 33.0, 32.2, 43.2, 47.9 (``topology="lattice"``,
-``popsize=49``: 22.5, close to the 22.7 of docs/ALGORITHMS.md). On a smooth bowl a
-smaller S (1e-3) converges further, since near convergence ``sigma_i -> S (n - 1)``.
+``strength = 0.1``, the best of 1e-3, 0.03, 0.1, 0.3, 1 on 100 randomly shifted 10-D
+Rastrigin instances (optimum uniform in the central 80 % of the box) at 6000 evaluations
+in the unit cube: median best 39.2, 34.9, 32.6, 39.3, 46.7 (``topology="lattice"``,
+``popsize=49``: 27.3; ``fitness_scale="normalized"``: 129.4). On a smooth bowl (shifted
+10-D sphere) a smaller S converges further, since near convergence
+``sigma_i -> S (n - 1)``: median best 0.033 at S = 1e-3, 4.3 at S = 0.1. Reproduce with
+``python benchmarks/bench_pso_hod_settings.py`` (about 30 s; table 1 of
+``benchmarks/results/pso_hod_settings.md``).
 
 Topologies: ``"full"`` (the seed paper) lets every individual interact with all others.
 ``"lattice"`` is the authors' code: individuals sit on a ``sqrt(n) x sqrt(n)`` grid

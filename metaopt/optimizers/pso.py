@@ -18,15 +18,17 @@ Choices the paper does not make (each a hyperparameter or stated here):
   The paper gives none (``vmax=None`` reproduces it). Shi and Eberhart (1998) defined
   the inertia-weight PSO with a Vmax; without one, ``w = 0.9`` with ``c1 + c2 = 4`` lies
   outside the second-order stable region ``c1 + c2 < 24 (1 - w^2) / (7 - 5 w)`` (Poli
-  2009, IEEE TEC 13(4)), so the early swarm spreads out instead of searching. Measured:
-  pyswarms with the paper's settings reaches a median of 50 on shifted 10-D Rastrigin at
-  6000 evaluations, 8 with a 0.2-width clamp (docs/ALGORITHMS.md). This class on 20
-  randomly shifted 10-D Rastrigin instances (shift ~ U[-4, 4]^10), 6000 evaluations:
-  median best 10.2 with ``vmax=0.2`` (clip or reflect), 13.1 with ``vmax=0.1``, 18.5
-  with ``vmax=None`` and clip, 24.7 with ``vmax=None`` and reflect. The clamp is
+  2009, IEEE TEC 13(4)), so the early swarm spreads out instead of searching. Measured
+  on 100 randomly shifted 10-D Rastrigin instances (optimum uniform in the central 80 %
+  of the box), 6000 evaluations, median best: this class 11.4 with ``vmax=0.2`` and
+  clip, 10.7 with reflect, 14.6 with ``vmax=0.1``, 18.5 with ``vmax=None`` and clip,
+  24.3 with ``vmax=None`` and reflect; pyswarms' own ``GlobalBestPSO`` with the paper's
+  settings 57.1 without a clamp, 11.7 with a 0.2-width clamp. Reproduce with
+  ``python benchmarks/bench_pso_hod_settings.py`` (about 30 s; table 2 of
+  ``benchmarks/results/pso_hod_settings.md``). The clamp is
   applied componentwise after Eq. 17, before Eq. 18.
-* **Bound rule** ``bound`` (the paper gives none; default ``"clip"``, as good as
-  ``"reflect"`` with the clamp in the measurements above). ``"clip"``: a coordinate
+* **Bound rule** ``bound`` (the paper gives none; default ``"clip"``, within the
+  spread of ``"reflect"`` with the clamp in the measurements above). ``"clip"``: a coordinate
   that leaves the box is set to the bound and that velocity component to zero, the
   "absorbing wall" of Robinson and Rahmat-Samii (2004, IEEE Trans. Antennas Propag.
   52(2)). ``"reflect"``: the coordinate is mirrored back into the box (folded as
