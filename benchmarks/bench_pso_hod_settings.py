@@ -18,12 +18,17 @@ this is the error), with the range min-max in brackets.
    instances in their native box, without and with a 0.2-width velocity clamp. pyswarms
    draws from the global ``np.random``: it is seeded with ``i`` per run and the global
    state is restored afterwards.
+3. Why the instances are shifted: ``hod``, ``pso``, ``random_search`` and nevergrad's
+   ``OnePlusOne`` (which starts at the centre of the box) on the textbook Rastrigin
+   (``shift=False``, optimum at the centre) and on the shifted instances, seeds 1..M
+   (``--shift-instances``, default 5: nevergrad costs about 1 ms per evaluation).
 
 Usage::
 
-    python benchmarks/bench_pso_hod_settings.py [--instances 100] [--budget 6000] [--quick] [--out FILE]
+    python benchmarks/bench_pso_hod_settings.py [--instances 100] [--shift-instances 5] [--budget 6000]
+        [--quick] [--out FILE]
 
-``--quick``: 5 instances (a smoke test of the script, not the published figures).
+``--quick``: 5 instances and 2 for table 3 (a smoke test of the script, not the published figures).
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ import numpy as np
 from _imu_common import header, table, write_output
 
 import metaopt
+import metaopt.baselines  # noqa: F401  (registers ng_oneplusone)
 
 DIM = 10
 HOD_STRENGTHS = (1e-3, 0.03, 0.1, 0.3, 1.0)
@@ -94,11 +100,13 @@ def cell_small(values: list[float]) -> str:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--instances", type=int, default=100)
+    parser.add_argument("--shift-instances", type=int, default=5)
     parser.add_argument("--budget", type=int, default=6000)
     parser.add_argument("--quick", action="store_true", help="5 instances: a smoke test, not the figures")
     parser.add_argument("--out", default=None, help="also write the Markdown to this file")
     args = parser.parse_args(argv)
     n = 5 if args.quick else args.instances
+    n_shift = 2 if args.quick else args.shift_instances
     instances = list(range(1, n + 1))
     budget = args.budget
     t0 = time.perf_counter()
@@ -136,8 +144,23 @@ def main(argv: list[str] | None = None) -> None:
         pso_rows.append([f"pyswarms GlobalBestPSO.optimize, paper settings, velocity clamp {clamp}", cell(ras)])
     parts.append("\n## 2. PSO: velocity clamp and bound rule (paper's w 0.9 -> 0.4, c1 = c2 = 2, popsize 50)\n")
     parts.append(table(["pso setting", "rastrigin: median best (min-max)"], pso_rows, "ll"))
+
+    # 3. textbook (centred) against shifted optimum
+    shift_rows: list[list[Any]] = []
+    for name in ("hod", "pso", "random_search", "ng_oneplusone"):
+        cells = []
+        for shift in (False, True):
+            vals = []
+            for i in range(1, n_shift + 1):
+                prob = metaopt.get_problem("rastrigin", dim=DIM, instance=i, shift=shift)
+                res = metaopt.minimize(prob, name, budget=budget, seed=i)
+                vals.append(float(res.f - (prob.f_opt or 0.0)))
+            cells.append(cell(vals))
+        shift_rows.append([name, *cells])
+    parts.append(f"\n## 3. Textbook (optimum at the centre) against shifted Rastrigin, {n_shift} seeds\n")
+    parts.append(table(["optimizer (defaults)", "shift=False: median best (min-max)", "shift=True"], shift_rows, "lll"))
     parts.append(
-        f"\nRun i: instance i, seed i, i = 1..{n}; best f after exactly {budget} evaluations (f_opt = 0). "
+        f"\nRun i: instance i, seed i, i = 1..{n} (tables 1-2), 1..{n_shift} (table 3); best f after exactly {budget} evaluations (f_opt = 0). "
         f"metaopt runs search the unit cube (the default map); pyswarms runs its own loop in the native box. "
         f"Total time {time.perf_counter() - t0:.0f} s.\n"
     )

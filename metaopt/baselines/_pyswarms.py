@@ -25,7 +25,7 @@ Differences from ``GlobalBestPSO.optimize`` (all forced by the project's rules):
 * positions are clipped into the box after the bound handler (round-off of ``periodic``).
 
 Not offered: the ``shrink`` bound handler and the Pyramid/Random topologies (broken in
-pyswarms 1.3.0, see docs/BENCHMARKING.md), options-handler schedules.
+pyswarms 1.3.0, see docs/BENCHMARKING.md section 5), options-handler schedules.
 """
 
 from __future__ import annotations

@@ -50,7 +50,7 @@ in the unit cube: median best 39.2, 34.9, 32.6, 39.3, 46.7 (``topology="lattice"
 ``popsize=49``: 27.3; ``fitness_scale="normalized"``: 129.4). On a smooth bowl (shifted
 10-D sphere) a smaller S converges further, since near convergence
 ``sigma_i -> S (n - 1)``: median best 0.033 at S = 1e-3, 4.3 at S = 0.1. Reproduce with
-``python benchmarks/bench_pso_hod_settings.py`` (about 30 s; table 1 of
+``python benchmarks/bench_pso_hod_settings.py`` (about 2 minutes; table 1 of
 ``benchmarks/results/pso_hod_settings.md``).
 
 Topologies: ``"full"`` (the seed paper) lets every individual interact with all others.
@@ -59,6 +59,8 @@ Topologies: ``"full"`` (the seed paper) lets every individual interact with all 
 ``radius`` (clipped at the edges, no wrap-around), ``d_ij`` is the Euclidean distance
 between grid cells rather than between opinions, and the sigma sum runs over the
 neighbourhood. Ranks and elitism stay global, as in ``CODO.m``.
+
+The same account is docs/ALGORITHMS.md section 3; the settings study is its section 4.
 """
 
 from __future__ import annotations

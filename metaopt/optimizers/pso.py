@@ -24,7 +24,7 @@ Choices the paper does not make (each a hyperparameter or stated here):
   clip, 10.7 with reflect, 14.6 with ``vmax=0.1``, 18.5 with ``vmax=None`` and clip,
   24.3 with ``vmax=None`` and reflect; pyswarms' own ``GlobalBestPSO`` with the paper's
   settings 57.1 without a clamp, 11.7 with a 0.2-width clamp. Reproduce with
-  ``python benchmarks/bench_pso_hod_settings.py`` (about 30 s; table 2 of
+  ``python benchmarks/bench_pso_hod_settings.py`` (about 2 minutes; table 2 of
   ``benchmarks/results/pso_hod_settings.md``). The clamp is
   applied componentwise after Eq. 17, before Eq. 18.
 * **Bound rule** ``bound`` (the paper gives none; default ``"clip"``, within the
@@ -45,6 +45,9 @@ Choices the paper does not make (each a hyperparameter or stated here):
   one the budget allows, and stays at ``w_min`` afterwards.
 * A non-finite value (told as ``+inf``) never replaces a personal best. Until a particle
   has seen a finite value its personal best is its starting point, valued ``+inf``.
+
+The same account, beside HOD's and the baselines', is docs/ALGORITHMS.md section 2; the
+settings study is its section 4.
 """
 
 from __future__ import annotations
