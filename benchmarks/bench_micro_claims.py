@@ -16,6 +16,11 @@ Each section measures one claim and names the docstring that quotes it:
    tolerances 1e-10, 2-point Jacobian) on the 10 moment residuals of the 12-parameter
    ``imu_accel`` model (synthetic data, seed 0) from the box centre, as they are and padded
    with zeros to 12, with at most 1200 residual evaluations.
+7. :class:`metaopt.baselines._pyswarms.PySwarmsGlobalBest` defaults (Clerc and Kennedy's
+   constriction values) against pyswarms' README example (c1 = 0.5, c2 = 0.3, w = 0.9) and
+   random search on
+   the shifted 4-D ``sphere``, 1000 evaluations, population 50 (the adapter's default),
+   seeds 0..9: median best value.
 
 Timings are the fastest of repeated blocks of calls (``--repeats``), in microseconds per
 operation.
@@ -40,6 +45,7 @@ from _imu_common import header, table, write_output
 from scipy.optimize import least_squares
 
 import metaopt
+import metaopt.baselines  # registers pyswarms_gbest
 from metaopt.baselines._common import GlobalRandomSandbox, clip_to_box
 from metaopt.optimizers.hod import opinion_distances
 
@@ -111,8 +117,8 @@ def pymoo_tells(n: int, repeats: int) -> tuple[float, float, float, float]:
     """us per tell (StaticProblem, told-values problem) and per X extraction (get, list)."""
     from pymoo.algorithms.soo.nonconvex.ga import GA
     from pymoo.core.problem import Problem as PymooProblem
-    from pymoo.problems.static import StaticProblem
     from pymoo.core.termination import NoTermination
+    from pymoo.problems.static import StaticProblem
 
     from metaopt.baselines._pymoo import _told_values_problem
 
@@ -167,6 +173,30 @@ def lm_padding(max_nfev: int) -> list[list[Any]]:
     return rows
 
 
+def pyswarms_presets(seeds: int) -> list[list[Any]]:
+    rows = []
+    presets: tuple[tuple[str, dict[str, float] | None], ...] = (
+        ("adapter defaults: c1 = c2 = 1.49618, w = 0.7298", {}),
+        ("pyswarms README example: c1 = 0.5, c2 = 0.3, w = 0.9", {"c1": 0.5, "c2": 0.3, "w": 0.9}),
+        ("random_search (reference)", None),
+    )
+    for label, params in presets:
+        best = []
+        for seed in range(seeds):
+            prob = metaopt.get_problem("sphere", dim=4, instance=1)
+            opt = (
+                metaopt.get_optimizer("random_search")
+                if params is None
+                else metaopt.get_optimizer("pyswarms_gbest", **params)
+            )
+            res = metaopt.minimize(prob, opt, budget=1000, seed=seed)
+            best.append(res.f)
+        first = metaopt.get_problem("sphere", dim=4, instance=1)
+        start = float(np.median(first.evaluate(np.random.default_rng(0).uniform(first.lower, first.upper, (50, 4)))))
+        rows.append([label, f"{np.median(best):.3g}", f"{min(best):.3g}-{max(best):.3g}", f"{start:.3g}"])
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=7)
@@ -179,7 +209,9 @@ def main(argv: list[str] | None = None) -> None:
 
     g, t = greenlet_round_trip(n, reps), thread_round_trip(n, reps)
     parts.append("\n## 1. Library loop: one ask/tell handoff (metaopt/library_loop.py)\n")
-    parts.append(table(["mechanism", "us per round trip"], [["greenlet switch", f"{g:.2f}"], ["thread + 2 queues", f"{t:.1f}"]]))
+    parts.append(
+        table(["mechanism", "us per round trip"], [["greenlet switch", f"{g:.2f}"], ["thread + 2 queues", f"{t:.1f}"]])
+    )
 
     s_state = per_op_us(get_set_state, n, reps)
     s_sb, s_sb_u = sandbox_cost(True, n, reps), sandbox_cost(False, n, reps)
@@ -196,7 +228,9 @@ def main(argv: list[str] | None = None) -> None:
     c_np = per_op_us(lambda: np.clip(X, lo, hi), n, reps)
     c_box = per_op_us(lambda: clip_to_box(X, lo, hi), n, reps)
     parts.append("\n## 3. Clipping a (50, 10) batch (metaopt/baselines/_common.py)\n")
-    parts.append(table(["function", "us"], [["np.clip", f"{c_np:.2f}"], ["clip_to_box (minimum/maximum)", f"{c_box:.2f}"]]))
+    parts.append(
+        table(["function", "us"], [["np.clip", f"{c_np:.2f}"], ["clip_to_box (minimum/maximum)", f"{c_box:.2f}"]])
+    )
 
     O = np.random.default_rng(1).random((50, 10))
     d_cd = per_op_us(lambda: opinion_distances(O), n, reps)
@@ -224,6 +258,10 @@ def main(argv: list[str] | None = None) -> None:
         f"\nFastest of {reps} blocks of calls (the slower blocks measure the machine's other jobs); "
         "compare rows within a table.\n"
     )
+    parts.append("\n## 7. pyswarms_gbest defaults (metaopt/baselines/_pyswarms.py)\n")
+    cols7 = ["parameters", "median best", "min-max", "median f of a random population (for scale)"]
+    parts.append(table(cols7, pyswarms_presets(3 if args.quick else 10), "lrrr"))
+    parts.append("\nShifted 4-D sphere (instance 1, f_opt = 0), 1000 evaluations, population 50, seeds 0..9.\n")
     print("\n".join(parts))
     write_output(parts, args.out)
 

@@ -43,7 +43,7 @@ import numpy as np
 from _imu_common import header, table, write_output
 
 import metaopt
-import metaopt.baselines  # noqa: F401  (registers ng_oneplusone)
+import metaopt.baselines  # registers ng_oneplusone
 
 DIM = 10
 HOD_STRENGTHS = (1e-3, 0.03, 0.1, 0.3, 1.0)
@@ -160,7 +160,8 @@ def main(argv: list[str] | None = None) -> None:
     parts.append(f"\n## 3. Textbook (optimum at the centre) against shifted Rastrigin, {n_shift} seeds\n")
     parts.append(table(["optimizer (defaults)", "shift=False: median best (min-max)", "shift=True"], shift_rows, "lll"))
     parts.append(
-        f"\nRun i: instance i, seed i, i = 1..{n} (tables 1-2), 1..{n_shift} (table 3); best f after exactly {budget} evaluations (f_opt = 0). "
+        f"\nRun i: instance i, seed i, i = 1..{n} (tables 1-2), 1..{n_shift} (table 3); "
+        f"best f after exactly {budget} evaluations (f_opt = 0). "
         f"metaopt runs search the unit cube (the default map); pyswarms runs its own loop in the native box. "
         f"Total time {time.perf_counter() - t0:.0f} s.\n"
     )

@@ -3,8 +3,10 @@
 The library runs in a greenlet (a coroutine with its own C stack, from the ``greenlet``
 package): each objective call switches back to the run loop with its points as an
 ``ask``, and the matching ``tell`` switches in again with the values. Nothing runs
-concurrently, so runs stay deterministic, and a switch costs about a microsecond (a
-worker thread with queues cost about 25-50 us per handoff). When the run loop stops
+concurrently, so runs stay deterministic, and a round trip costs 0.5 us, against 19 us
+for the same handoff through a worker thread and two queues (the design this replaced;
+``python benchmarks/bench_micro_claims.py``, section 1 of
+``benchmarks/results/micro_claims.md``). When the run loop stops
 (budget, target, ...), :meth:`close` throws a stop signal into the library's call stack,
 which unwinds it.
 """

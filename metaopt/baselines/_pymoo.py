@@ -43,7 +43,8 @@ def _told_values_problem(dim: int, lower: FloatArray, upper: FloatArray) -> Any:
     """A pymoo ``Problem`` on the box whose "evaluation" returns the values just told.
 
     pymoo's documented way is ``StaticProblem(problem, F=...)`` per tell, but that
-    deep-copies the problem and builds a class each time (300 us per generation here).
+    deep-copies the problem and builds a class each time: 441 against 327 us per tell of a
+    GA population of 50 (``python benchmarks/bench_micro_claims.py``, section 5).
     """
     from pymoo.core.problem import Problem as PymooProblem
 
@@ -77,7 +78,7 @@ class _PymooBase(Optimizer):
     def _ask(self) -> FloatArray:
         with self._sandbox:
             pop = self._alg.ask()
-        X = np.array([ind.X for ind in pop], dtype=float)  # Population.get("X") costs 5x more
+        X = np.array([ind.X for ind in pop], dtype=float)  # Population.get("X") costs 1.7x more (bench_micro_claims)
         Xc = clip_to_box(X, self.lower, self.upper)
         if not np.array_equal(X, Xc):
             pop.set("X", Xc)

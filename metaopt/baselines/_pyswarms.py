@@ -154,10 +154,12 @@ class PySwarmsGlobalBest(_PySwarmsBase):
 
     pyswarms has no defaults for ``c1, c2, w``; these are Clerc and Kennedy's (2002, IEEE
     TEC 6(1), constriction chi = 0.7298 with phi = 4.1, written as an inertia weight), the
-    standard PSO values (pyswarms' README example, 0.5/0.3/0.9, barely improves on a 4-D
-    sphere in 1000 evaluations). ``velocity_clamp`` a fraction of the box width
-    (None: no clamp, pyswarms' default); ``bound_handler`` and ``velocity_handler`` are
-    pyswarms' strategy names (defaults: pyswarms' own).
+    standard PSO values (pyswarms' README example, 0.5/0.3/0.9, barely beats random search
+    on a shifted 4-D sphere in 1000 evaluations: median best 0.97 against 1.16, these
+    values 0.20; ``python benchmarks/bench_micro_claims.py``, section 7).
+    ``velocity_clamp`` a fraction of the box width (None: no clamp, pyswarms' default);
+    ``bound_handler`` and ``velocity_handler`` are pyswarms' strategy names (defaults:
+    pyswarms' own).
     """
 
     _topology = "star"

@@ -99,8 +99,9 @@ def opinion_distances(O: FloatArray) -> FloatArray:
     """Euclidean distances ``d_ij`` ``(n, n)`` between the opinions ``O`` ``(n, d)``.
 
     ``scipy.spatial.distance.cdist`` sums squared differences (not the Gram identity
-    ``|a|^2 + |b|^2 - 2ab``), so identical opinions give exactly 0, and it is about 4x
-    faster than the ``(n, n, d)`` broadcast.
+    ``|a|^2 + |b|^2 - 2ab``), so identical opinions give exactly 0, and it is about 9x
+    faster than the ``(n, n, d)`` broadcast for ``n = 50, d = 10``
+    (``python benchmarks/bench_micro_claims.py``, section 4).
     """
     return cdist(O, O)
 

@@ -25,7 +25,9 @@ Choices made here (each a hyperparameter):
 * Non-finite residuals are replaced by ``1e100`` so the solver backs off instead of failing.
 * Fewer residuals than parameters (the 10 moment residuals of the 12-parameter IMU model)
   are padded with zeros: MINPACK refuses ``m < d`` and scipy's ``trf`` converges far
-  slower there (measured: 1200 evaluations unconverged, 7 after padding).
+  slower there (synthetic data, from the box centre: not converged after 1200 residual
+  evaluations; padded, converged after 22 and 6 Jacobians;
+  ``python benchmarks/bench_micro_claims.py``, section 6).
 """
 
 from __future__ import annotations
