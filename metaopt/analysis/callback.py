@@ -1,9 +1,9 @@
 """Hydra callback: build the benchmark report when a multirun sweep ends.
 
-Enable it with ``conf/hydra/callbacks/report.yaml``: add ``- override hydra/callbacks: report``
-to the defaults list of ``conf/config.yaml`` (Hydra already has a ``hydra/callbacks`` default,
-hence ``override``), or pass ``hydra/callbacks=report`` on the command line.
-The report goes to ``<hydra.sweep.dir>/report``. A failure to build it is logged as a warning
+It is configured in ``conf/hydra/callbacks/report.yaml`` and on by default: the defaults list
+of ``conf/config.yaml`` holds ``- override hydra/callbacks: report`` (Hydra already has a
+``hydra/callbacks`` default, hence ``override``); ``~hydra/callbacks`` on the command line turns
+it off. The report goes to ``<hydra.sweep.dir>/report``. A failure to build it is logged as a warning
 and never fails the sweep: the results are already on disk and ``python -m metaopt.report``
 rebuilds the report from them.
 """
