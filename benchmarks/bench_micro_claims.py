@@ -260,8 +260,9 @@ def main(argv: list[str] | None = None) -> None:
     )
     parts.append("\n## 7. pyswarms_gbest defaults (metaopt/baselines/_pyswarms.py)\n")
     cols7 = ["parameters", "median best", "min-max", "median f of a random population (for scale)"]
-    parts.append(table(cols7, pyswarms_presets(3 if args.quick else 10), "lrrr"))
-    parts.append("\nShifted 4-D sphere (instance 1, f_opt = 0), 1000 evaluations, population 50, seeds 0..9.\n")
+    n7 = 3 if args.quick else 10
+    parts.append(table(cols7, pyswarms_presets(n7), "lrrr"))
+    parts.append(f"\nShifted 4-D sphere (instance 1, f_opt = 0), 1000 evaluations, population 50, seeds 0..{n7 - 1}.\n")
     print("\n".join(parts))
     write_output(parts, args.out)
 

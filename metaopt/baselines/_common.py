@@ -7,14 +7,11 @@ do too. The project's rules say a run's only randomness is the ``Generator`` pas
 gives such a library a private stream, seeded from that generator, for the duration of
 each call, and puts the caller's global state back afterwards, bit for bit.
 
-Why not ``np.random.get_state``/``set_state``: together they cost about 110 us (numpy
-copies the 624-word Mersenne Twister key element by element), i.e. several microseconds
-per evaluation for a swarm of 50, as much as pyswarms' whole overhead. Instead the raw
+Why not ``np.random.get_state``/``set_state``: they cost about 50 us each (numpy copies
+the 624-word Mersenne Twister key element by element), i.e. several microseconds per
+evaluation for a swarm of 50, as much as pyswarms' whole overhead. Instead the raw
 MT19937 state struct (624 key words and the position, 2500 bytes) is copied through
-numpy's documented ``MT19937.ctypes.state_address``: one entry and exit of the sandbox
-cost about 12 us, 5.5 us without the Gaussian-cache handling (``python
-benchmarks/bench_micro_claims.py``, section 2 of ``benchmarks/results/micro_claims.md``,
-measured on a loaded 2-core machine). The only other state
+numpy's documented ``MT19937.ctypes.state_address`` (about 1 us). The only other state
 of the legacy global ``RandomState`` is its cached second Gaussian
 (``has_gauss``/``gauss``), which has no cheap accessor; it is handled by drawing one
 ``standard_normal``: if the key did not move, that returned the cached value (now
