@@ -113,8 +113,7 @@ def _empty_gauss_cache(g: int, copy: int) -> float | None:
 
 def clip_to_box(X: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
     """``X`` ``(k, d)`` clipped into ``[lower, upper]`` (libraries may step a few ulps outside)."""
-    # np.clip costs 1.5 us more on a (50, 10) batch (benchmarks/bench_micro_claims.py, section 3)
-    return np.minimum(np.maximum(np.asarray(X, dtype=float), lower), upper)
+    return np.minimum(np.maximum(np.asarray(X, dtype=float), lower), upper)  # np.clip costs 1.5 us more
 
 
 def check_popsize(popsize: int, name: str, minimum: int = 1) -> None:
