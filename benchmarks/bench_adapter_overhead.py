@@ -35,8 +35,7 @@ import os
 
 # One BLAS thread unless the caller says otherwise (set before numpy loads OpenBLAS). On a
 # small shared machine OpenBLAS' threads make tiny linear algebra (L-BFGS-B's setulb, pycma's
-# eigendecompositions) 10-15x slower and the timings erratic: measured here, 6000 evaluations
-# of L-BFGS-B with restarts took 3.6 s with the default threads, 0.2 s with one.
+# eigendecompositions) many times slower and the timings erratic.
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 

@@ -198,7 +198,7 @@ def metaheuristic_rows(files: dict[str, str], seeds: int, budget: int, quick: bo
         "(LM without restarts, stops at convergence); for the paper's sqrt cost (no residual form) the LM "
         "runs on the squared cost of the same samples from the metaheuristic's point. paper12 is the paper's "
         "12-parameter model (3 flat directions; its residual is still well defined). Direct costs "
-        "(`squared`, `paper`) run once (seed 0): they cost ~0.3-1 ms per candidate, see imu_speed.md.\n"
+        "(`squared`, `paper`) run once (seed 0): they cost ~0.12-0.17 ms per candidate, see imu_speed.md.\n"
     )
     best = min(medians)
     text += (

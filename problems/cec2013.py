@@ -14,14 +14,13 @@ published CEC-2013 tables. In every function each term is non-negative (up to ro
 zero at ``o_1``, so ``f_opt`` is the minimum; ``f(x_opt) == f_opt`` to 1e-8 for all 28
 functions at all 12 dimensions (measured).
 
-Evaluation: opfunu evaluates one point at a time (4 us for F1 to 2-5 ms for F16 per point,
-d = 10-30). With ``vectorised=True`` (the default) each function is recomputed here on the
+Evaluation: opfunu evaluates one point at a time. With ``vectorised=True`` (the default) each function is recomputed here on the
 whole batch ``X (n, d)`` from opfunu's own data (shift, matrices, lambdas, sigmas), step by
 step in opfunu's order, so values agree with opfunu's to 3e-12 relative (most bit for bit;
-tested at random points for every function); a batch of 1000 costs 0.05-30 us per point.
+tested at random points for every function), orders of magnitude faster per point.
 ``vectorised=False`` loops over rows calling opfunu itself.
 
-opfunu is imported on first use (it takes about 1.3 s, through ``pkg_resources``), with
+opfunu is imported on first use (it is slow to import, through ``pkg_resources``), with
 its warnings silenced; importing this module does not load it.
 
 .. [1] J. J. Liang, B. Y. Qu, P. N. Suganthan, A. G. Hernandez-Diaz, "Problem definitions and

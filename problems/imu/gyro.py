@@ -6,10 +6,10 @@
 ``Omega_E = 7.292115e-5 rad/s``, mean over samples (the paper does not say how samples
 are combined), 12 parameters in the paper's order. Reproduced faithfully, and
 **degenerate for MEMS gyros**: their noise is far above the Earth rate (about 0.0056 rad/s
-per sample on the shared Xsens recording, 76 times Omega_E), and during motion
+per sample on the shared Xsens recording, 76 times Omega_E; docs/IMU.md section 3), and during motion
 ``||omega||`` is not the Earth rate at all, so the fitness is minimised by shrinking the
-scale until the noise norm matches Omega_E (about 170-fold on that recording), not by the
-true calibration (docs/IMU.md section 3).
+scale until the noise norm matches Omega_E (with pso at 20,000 evaluations the scales fall to
+the lower edge of the data box, 1e-3 of nominal), not by the true calibration (docs/IMU.md section 3).
 
 ``method="gravity"`` / ``"gravity_bias"``: Tedaldi, Pretto, Menegatti (ICRA 2014), as in
 IMU-TK. The accelerometer is calibrated first (tri9 model, squared cost, solved here by

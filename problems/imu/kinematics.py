@@ -18,7 +18,7 @@ import numpy as np
 
 from metaopt.space import FloatArray
 
-_CHUNK_STEPS = 100_000  # candidates x steps per chunk: cache-sized arrays (faster and ~20x less memory than one block)
+_CHUNK_STEPS = 100_000  # candidates x steps per chunk: cache-sized arrays bound the memory of a batch
 
 
 # -- quaternion kernels (Hamilton convention, q = (w, x, y, z), component-first arrays (4, ...)) ----
