@@ -154,3 +154,31 @@ def iterations_for_budget(budget: int | None, popsize: int, default: int = 1000)
     if budget is None:
         return default
     return max(1, -(-int(budget) // int(popsize)))
+
+
+def check_popsize(opt: Optimizer, minimum: int = 1) -> int:
+    """``opt.popsize`` as an ``int``; a :class:`~metaopt.errors.MetaoptError` unless it is an integer >= ``minimum``.
+
+    The one population-size rule of the project's optimisers and library adapters.
+    """
+    popsize = getattr(opt, "popsize", None)
+    if isinstance(popsize, bool) or not isinstance(popsize, int | np.integer) or popsize < minimum:
+        name = opt.name or type(opt).__name__
+        raise MetaoptError(f"optimizer {name!r}: popsize must be an integer >= {minimum}, got {popsize!r}")
+    return int(popsize)
+
+
+def forward_difference_stencil(
+    x: FloatArray, lower: FloatArray, upper: FloatArray, step: float
+) -> tuple[FloatArray, FloatArray]:
+    """The ``(d + 1, d)`` points ``x, x + h_1 e_1, ..., x + h_d e_d`` and the signed steps ``h`` ``(d,)``.
+
+    ``h_i = step * max(1, |x_i|)`` (scipy's ``approx_derivative`` 2-point rule), negated
+    where ``x_i + h_i`` would leave ``[lower, upper]``; the points are clipped into the box.
+    Shared by the finite-difference gradient of ``lbfgsb`` and the Jacobian of ``lm``.
+    """
+    h = step * np.maximum(1.0, np.abs(x))
+    h = np.where(x + h > upper, -h, h)
+    X = np.tile(x, (x.size + 1, 1))
+    X[1:] += np.diag(h)
+    return np.clip(X, lower, upper), h

@@ -19,8 +19,9 @@ import metaopt.baselines
 from metaopt import FunctionProblem, MetaoptError, minimize
 from metaopt.baselines._common import GlobalRandomSandbox, library_seed
 from metaopt.baselines._pyswarms import pyswarms_logging_untouched
-from metaopt.baselines._scipy import forward_difference_gradient, forward_difference_stencil
+from metaopt.baselines._scipy import forward_difference_gradient
 from metaopt.minimize import make_rng
+from metaopt.optimizer import forward_difference_stencil
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -321,6 +322,17 @@ def test_forward_difference_stencil_and_gradient():
     F[2] = np.inf
     g = forward_difference_gradient(F, h)
     assert g[1] == 0.0 and np.isfinite(g).all()
+
+
+POPSIZE_MINIMUM = [("pyswarms_gbest", 2), ("pyswarms_lbest", 2), ("ng_de", 1), ("pymoo_de", 4), ("pymoo_cmaes", 2)]
+
+
+@pytest.mark.parametrize(("name", "minimum"), POPSIZE_MINIMUM)
+@pytest.mark.parametrize("bad", [0, 2.5, "10", True])
+def test_bad_popsize_is_refused_by_the_one_validator(name, minimum, bad):
+    opt = metaopt.get_optimizer(name, popsize=minimum - 1 if bad == 0 else bad)
+    with pytest.raises(MetaoptError, match=rf"optimizer '{name}': popsize must be an integer >= {minimum}, got"):
+        minimize(CountingSphere(), opt, budget=50, seed=0)
 
 
 @pytest.mark.parametrize("name", BASELINES)

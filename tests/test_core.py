@@ -158,6 +158,29 @@ def test_bad_seed_is_a_clear_error(bad):
         minimize(sphere_problem(), "random_search", budget=10, seed=bad)
 
 
+@pytest.mark.parametrize(("name", "minimum"), [("random_search", 1), ("pso", 1), ("hod", 2)])
+@pytest.mark.parametrize("bad", [0, 2.5, "10", True, None])
+def test_bad_popsize_is_refused_by_the_one_validator(name, minimum, bad):
+    opt = metaopt.get_optimizer(name, popsize=minimum - 1 if bad == 0 else bad)
+    with pytest.raises(MetaoptError, match=rf"optimizer '{name}': popsize must be an integer >= {minimum}, got"):
+        minimize(sphere_problem(), opt, budget=50, seed=0)
+
+
+def test_float_array_is_defined_once_in_metaopt():
+    """``FloatArray`` lives in metaopt/space.py; no other module under metaopt/ defines its own."""
+    import ast
+    from pathlib import Path
+
+    root = Path(metaopt.__file__).parent
+    defined = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            targets = node.targets if isinstance(node, ast.Assign) else [getattr(node, "target", None)]
+            if any(isinstance(t, ast.Name) and t.id == "FloatArray" for t in targets):
+                defined.append(path.relative_to(root).as_posix())
+    assert defined == ["space.py"]
+
+
 def test_optimizer_instance_is_not_mutated_by_a_run():
     opt = metaopt.get_optimizer("random_search", popsize=7)
     minimize(sphere_problem(), opt, budget=20, seed=0)

@@ -5,7 +5,8 @@ import pytest
 
 from metaopt import minimize
 from metaopt.errors import MetaoptError
-from metaopt.optimizers.lm import LevenbergMarquardt, forward_stencil
+from metaopt.optimizer import forward_difference_stencil
+from metaopt.optimizers.lm import LevenbergMarquardt
 from metaopt.polish import polish
 from metaopt.problem import FunctionProblem, Problem
 from metaopt.testing import OPTIMIZER_CHECKS, check_optimizer, check_other_seed_other_result
@@ -64,8 +65,9 @@ def test_restarts_spend_the_whole_budget_and_keep_the_best():
 
 
 def test_forward_stencil_steps_backwards_at_the_upper_bound():
-    h = forward_stencil(np.array([0.0, 1.0]), np.zeros(2), np.ones(2), 1e-7)
+    X, h = forward_difference_stencil(np.array([0.0, 1.0]), np.zeros(2), np.ones(2), 1e-7)
     assert h[0] > 0 and h[1] < 0
+    np.testing.assert_array_equal(X, [[0.0, 1.0], [1e-7, 1.0], [0.0, 1.0 - 1e-7]])
 
 
 def test_bad_hyperparameters_and_problems_without_residuals():

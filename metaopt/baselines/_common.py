@@ -114,11 +114,3 @@ def _empty_gauss_cache(g: int, copy: int) -> float | None:
 def clip_to_box(X: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
     """``X`` ``(k, d)`` clipped into ``[lower, upper]`` (libraries may step a few ulps outside)."""
     return np.minimum(np.maximum(np.asarray(X, dtype=float), lower), upper)  # np.clip costs 1.5 us more
-
-
-def check_popsize(popsize: int, name: str, minimum: int = 1) -> None:
-    """Raise a :class:`~metaopt.errors.MetaoptError` for a population size below ``minimum``."""
-    from metaopt.errors import MetaoptError
-
-    if isinstance(popsize, bool) or not isinstance(popsize, int | np.integer) or popsize < minimum:
-        raise MetaoptError(f"optimizer {name!r}: popsize must be an integer >= {minimum}, got {popsize!r}")

@@ -34,9 +34,9 @@ from typing import Any
 
 import numpy as np
 
-from metaopt.baselines._common import GlobalRandomSandbox, check_popsize, clip_to_box, legacy_random_state
+from metaopt.baselines._common import GlobalRandomSandbox, clip_to_box, legacy_random_state
 from metaopt.errors import MetaoptError
-from metaopt.optimizer import Optimizer
+from metaopt.optimizer import Optimizer, check_popsize
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -84,7 +84,7 @@ class Nevergrad(Optimizer):
         self.popsize = popsize
 
     def _setup(self) -> None:
-        check_popsize(self.popsize, self.name)
+        check_popsize(self)
         self._sandbox = GlobalRandomSandbox(self.rng)
         ng = import_nevergrad()
         registry = ng.optimizers.registry

@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from metaopt.baselines._common import GlobalRandomSandbox, check_popsize, clip_to_box, library_seed
-from metaopt.optimizer import Optimizer
+from metaopt.baselines._common import GlobalRandomSandbox, clip_to_box, library_seed
+from metaopt.optimizer import Optimizer, check_popsize
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -108,7 +108,7 @@ class PymooGA(_PymooBase):
     def _algorithm(self) -> Any:
         from pymoo.algorithms.soo.nonconvex.ga import GA
 
-        check_popsize(self.popsize, self.name, minimum=2)
+        check_popsize(self, minimum=2)
         return GA(pop_size=self.popsize, n_offsprings=self.n_offsprings, eliminate_duplicates=self.eliminate_duplicates)
 
 
@@ -135,7 +135,7 @@ class PymooDE(_PymooBase):
     def _algorithm(self) -> Any:
         from pymoo.algorithms.soo.nonconvex.de import DE
 
-        check_popsize(self.popsize, self.name, minimum=4)
+        check_popsize(self, minimum=4)
         return DE(
             pop_size=self.popsize, variant=self.variant, F=self.F, CR=self.CR, dither=self.dither, jitter=self.jitter
         )
@@ -166,7 +166,7 @@ class PymooPSO(_PymooBase):
     def _algorithm(self) -> Any:
         from pymoo.algorithms.soo.nonconvex.pso import PSO
 
-        check_popsize(self.popsize, self.name, minimum=2)
+        check_popsize(self, minimum=2)
         return PSO(
             pop_size=self.popsize,
             w=self.w,
@@ -209,7 +209,7 @@ class PymooCMAES(_PymooBase):
         from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
 
         if self.popsize is not None:
-            check_popsize(self.popsize, self.name, minimum=2)
+            check_popsize(self, minimum=2)
         return CMAES(
             x0=None if self.x0 is None else self.x0.copy(),
             sigma=self.sigma,

@@ -37,9 +37,9 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-from metaopt.baselines._common import GlobalRandomSandbox, check_popsize, clip_to_box
+from metaopt.baselines._common import GlobalRandomSandbox, clip_to_box
 from metaopt.errors import MetaoptError
-from metaopt.optimizer import Optimizer
+from metaopt.optimizer import Optimizer, check_popsize
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -94,7 +94,7 @@ class _PySwarmsBase(Optimizer):
             from pyswarms.backend.handlers import VelocityHandler as PsVelocityHandler
             from pyswarms.backend.topology import Ring, Star
 
-        check_popsize(self.popsize, self.name, minimum=2)
+        check_popsize(self, minimum=2)
         if self.bound_handler not in _BOUND_HANDLERS:
             raise MetaoptError(
                 f"optimizer {self.name!r}: bound_handler must be one of {', '.join(_BOUND_HANDLERS)} "
@@ -216,6 +216,7 @@ class PySwarmsLocalBest(_PySwarmsBase):
         return {"k": self.k, "p": self.p}
 
     def _setup(self) -> None:
+        check_popsize(self, minimum=2)
         if not 1 <= self.k <= self.popsize:
             raise MetaoptError(f"optimizer {self.name!r}: k must be between 1 and popsize={self.popsize}, got {self.k}")
         if self.p not in (1, 2):

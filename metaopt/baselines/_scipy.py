@@ -32,25 +32,11 @@ import scipy.optimize as so
 
 from metaopt.errors import MetaoptError
 from metaopt.library_loop import LibraryLoopOptimizer
+from metaopt.optimizer import forward_difference_stencil
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
 Evaluate = Callable[[FloatArray], FloatArray]
-
-
-def forward_difference_stencil(
-    x: FloatArray, lower: FloatArray, upper: FloatArray, fd_step: float
-) -> tuple[FloatArray, FloatArray]:
-    """The ``(d + 1, d)`` points ``x, x + h_1 e_1, ..., x + h_d e_d`` and the steps ``h`` ``(d,)``.
-
-    ``h_i = fd_step * max(1, |x_i|)`` (scipy's ``approx_derivative`` 2-point rule), negated
-    where ``x_i + h_i`` would leave ``[lower, upper]``.
-    """
-    h = fd_step * np.maximum(1.0, np.abs(x))
-    h = np.where(x + h > upper, -h, h)
-    X = np.tile(x, (x.size + 1, 1))
-    X[1:] += np.diag(h)
-    return np.clip(X, lower, upper), h
 
 
 def forward_difference_gradient(F: FloatArray, h: FloatArray) -> FloatArray:

@@ -69,7 +69,7 @@ from numpy.typing import NDArray
 from scipy.spatial.distance import cdist
 
 from metaopt.errors import MetaoptError
-from metaopt.optimizer import Optimizer
+from metaopt.optimizer import Optimizer, check_popsize
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -220,14 +220,11 @@ class HOD(Optimizer):
         self.fitness_scale = fitness_scale
 
     def _setup(self) -> None:
-        n = self.popsize
-        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
-            raise MetaoptError(f"hod: popsize must be an integer of at least 2, got {n!r}")
+        n = check_popsize(self, minimum=2)
         if not self.strength >= 0:
             raise MetaoptError(f"hod: strength S must be a non-negative number, got {self.strength!r}")
         if self.fitness_scale not in ("raw", "normalized"):
             raise MetaoptError(f"hod: fitness_scale must be 'raw' or 'normalized', got {self.fitness_scale!r}")
-        n = int(n)
         if self.topology == "full":
             self._neighbours = ~np.eye(n, dtype=bool)
             self._grid_d: FloatArray | None = None

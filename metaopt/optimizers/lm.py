@@ -38,16 +38,11 @@ from scipy.optimize import least_squares
 
 from metaopt.errors import MetaoptError
 from metaopt.library_loop import LibraryLoopOptimizer
+from metaopt.optimizer import forward_difference_stencil
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
 _HUGE = 1e100
-
-
-def forward_stencil(x: FloatArray, lower: FloatArray, upper: FloatArray, diff_step: float) -> FloatArray:
-    """Signed steps ``h`` (d,) for forward differences at ``x``; backward where ``x + h`` leaves the box."""
-    h = diff_step * np.maximum(1.0, np.abs(x))
-    return np.where(x + h > upper, -h, h)
 
 
 @register_optimizer("lm")
@@ -116,12 +111,11 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
             return r
 
         def jac(x: FloatArray, *_: Any) -> FloatArray:
-            h = forward_stencil(np.clip(x, lo, hi), lo, hi, self.diff_step)
-            stencil = np.clip(x, lo, hi)[None, :] + np.diag(h)
+            X, h = forward_difference_stencil(np.clip(x, lo, hi), lo, hi, self.diff_step)
             if cache["x"] is not None and np.array_equal(cache["x"], x):
-                r0, Rs = cache["r"], residuals_of(stencil)
+                r0, Rs = cache["r"], residuals_of(X[1:])
             else:  # the current point was not just evaluated: ask it with the stencil
-                R = residuals_of(np.vstack([x[None, :], stencil]))
+                R = residuals_of(X)
                 r0, Rs = R[0], R[1:]
             return np.asarray((Rs - r0[None, :]).T / h[None, :])
 
@@ -148,4 +142,4 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
             x = self.rng.uniform(lo, hi)
 
 
-__all__ = ["LevenbergMarquardt", "forward_stencil"]
+__all__ = ["LevenbergMarquardt"]

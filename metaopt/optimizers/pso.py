@@ -52,7 +52,7 @@ from typing import Literal
 import numpy as np
 
 from metaopt.errors import MetaoptError
-from metaopt.optimizer import Optimizer, iterations_for_budget
+from metaopt.optimizer import Optimizer, check_popsize, iterations_for_budget
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -176,8 +176,7 @@ class PSO(Optimizer):
         self.bound = bound
 
     def _setup(self) -> None:
-        if isinstance(self.popsize, bool) or not isinstance(self.popsize, int | np.integer) or self.popsize < 1:
-            raise MetaoptError(f"pso: popsize must be a positive integer, got {self.popsize!r}")
+        check_popsize(self)
         if self.bound not in ("clip", "reflect"):
             raise MetaoptError(f"pso: bound must be 'clip' or 'reflect', got {self.bound!r}")
         if self.vmax is not None and not self.vmax > 0:

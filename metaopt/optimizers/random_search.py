@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from metaopt.optimizer import Optimizer
+from metaopt.optimizer import Optimizer, check_popsize
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -15,8 +15,7 @@ class RandomSearch(Optimizer):
         self.popsize = popsize
 
     def _setup(self) -> None:
-        if self.popsize < 1:
-            raise ValueError(f"popsize must be at least 1, got {self.popsize}")
+        check_popsize(self)
 
     def _ask(self) -> FloatArray:
         return self.rng.uniform(self.lower, self.upper, size=(self.popsize, self.dim))
