@@ -4,10 +4,16 @@ Pattern of pycma and pymoo: ``while not stop: X = opt.ask(); opt.tell(X, f(X))``
 with the books kept here rather than trusted to the optimiser. The budget is exact:
 when a population would overshoot it, only the first rows are evaluated and the run
 ends there (that last partial population is not told).
+
+Every setting is validated before anything runs (:class:`RunSettings`); during the run
+each asked batch is checked to lie in the optimiser's box (one vectorised test per ask)
+and the best-so-far history grows geometrically, so memory follows the evaluations made,
+not the budget.
 """
 
 from __future__ import annotations
 
+import numbers
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -49,12 +55,76 @@ def make_rng(seed: int | np.random.SeedSequence) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(seed))))
 
 
+@dataclass(frozen=True)
+class RunSettings:
+    """The budget and stop rules of one run, validated when built (a :class:`MetaoptError` says what is wrong).
+
+    ``seed`` is what the :class:`Result` reports (None when the run was seeded with a
+    ``SeedSequence``). Integers are stored as ``int``, numbers as ``float``.
+    """
+
+    budget: int
+    seed: int | None
+    target: float | None = None
+    max_iterations: int | None = None
+    stagnation: int | None = None
+    stagnation_tol: float = 0.0
+    time_limit: float | None = None
+    callbacks: tuple[Callback, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not _is_int(self.budget) or self.budget < 1:
+            raise MetaoptError(f"budget must be a positive integer number of evaluations, got {self.budget!r}")
+        set_ = object.__setattr__
+        set_(self, "budget", int(self.budget))
+        for name, what in (("max_iterations", "ask/tell rounds"), ("stagnation", "rounds without improvement")):
+            value = getattr(self, name)
+            if value is not None:
+                if not _is_int(value) or value < 1:
+                    raise MetaoptError(
+                        f"{name} must be a positive integer number of {what}, or None for no limit; got {value!r}"
+                    )
+                set_(self, name, int(value))
+        if self.target is not None:
+            if not _is_number(self.target) or np.isnan(self.target):
+                raise MetaoptError(
+                    "target must be a number other than NaN (the run stops once a value <= target is seen), "
+                    f"or None; got {self.target!r}"
+                )
+            set_(self, "target", float(self.target))
+        if self.time_limit is not None:
+            if not _is_number(self.time_limit) or not 0 < self.time_limit < np.inf:
+                raise MetaoptError(
+                    f"time_limit must be a positive, finite number of seconds, or None for no limit; "
+                    f"got {self.time_limit!r}"
+                )
+            set_(self, "time_limit", float(self.time_limit))
+        if not _is_number(self.stagnation_tol) or not 0 <= self.stagnation_tol < np.inf:
+            raise MetaoptError(
+                f"stagnation_tol must be a finite number >= 0 (the improvement that resets the stagnation count); "
+                f"got {self.stagnation_tol!r}"
+            )
+        set_(self, "stagnation_tol", float(self.stagnation_tol))
+        set_(self, "callbacks", tuple(self.callbacks))
+        for cb in self.callbacks:
+            if not callable(cb):
+                raise MetaoptError(f"callbacks must be functions of a RunState, got {cb!r}")
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int | np.integer) and not isinstance(value, bool)
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def minimize(
     problem: Problem | str,
     optimizer: Optimizer | str,
     *,
     budget: int,
-    seed: int,
+    seed: int | np.random.SeedSequence,
     space: Literal["unit", "native"] = "unit",
     target: float | None = None,
     max_iterations: int | None = None,
@@ -66,86 +136,96 @@ def minimize(
 ) -> Result:
     """Minimise ``problem`` with ``optimizer`` for exactly at most ``budget`` evaluations.
 
+    Every argument is checked before anything runs; a bad one raises
+    :class:`~metaopt.errors.MetaoptError` saying what was wrong.
+
     Parameters
     ----------
     problem, optimizer
         Instances, or registry names (created with default parameters).
     budget
-        Maximum number of objective evaluations (exact: the last batch is trimmed).
+        Maximum number of objective evaluations (exact: the last batch is trimmed). Memory
+        grows with the evaluations actually made, not with the budget.
     seed
         Non-negative integer; the optimiser's only source of randomness.
     space
         ``"unit"`` (default): the optimiser searches ``[0, 1]^d``, mapped affinely onto the
-        problem's box. ``"native"``: it searches the box itself.
+        problem's box. ``"native"``: it searches the box itself. Either way an optimiser
+        that asks a point outside its box is refused (a bug in that optimiser).
     target
-        Stop once a value ``<= target`` is seen.
+        Stop once a value ``<= target`` is seen (not NaN).
     max_iterations
-        Stop after this many ask/tell rounds.
+        Stop after this many ask/tell rounds (a positive integer).
     stagnation
-        Stop after this many rounds without an improvement larger than ``stagnation_tol``.
+        Stop after this many rounds without an improvement larger than ``stagnation_tol`` (>= 0).
     time_limit
-        Stop once this many seconds have passed (checked between rounds).
+        Stop once this many seconds have passed (positive and finite; checked between rounds).
     callbacks
         Functions of a :class:`RunState`, called after every round.
     x0
-        Optional start point in the problem's coordinates (local solvers start there).
+        Optional start point in the problem's coordinates (local solvers start there):
+        ``d`` finite numbers.
     """
-    prob = get_problem(problem) if isinstance(problem, str) else problem
-    opt = (get_optimizer(optimizer) if isinstance(optimizer, str) else optimizer).clone()
-    if isinstance(budget, bool) or not isinstance(budget, int | np.integer) or budget < 1:
-        raise MetaoptError(f"budget must be a positive integer number of evaluations, got {budget!r}")
-    budget = int(budget)
+    rng = make_rng(seed)
+    settings = RunSettings(
+        budget=budget,
+        seed=None if isinstance(seed, np.random.SeedSequence) else int(seed),
+        target=target,
+        max_iterations=max_iterations,
+        stagnation=stagnation,
+        stagnation_tol=stagnation_tol,
+        time_limit=time_limit,
+        callbacks=tuple(callbacks),
+    )
     if space not in ("unit", "native"):
         raise MetaoptError(f"space must be 'unit' or 'native', got {space!r}")
-    rng = make_rng(seed)
-    cube = UnitCubeMap(prob.lower, prob.upper)
+    prob = get_problem(problem) if isinstance(problem, str) else problem
+    opt = (get_optimizer(optimizer) if isinstance(optimizer, str) else optimizer).clone()
     if opt.wants_residuals and not prob.has_residuals:
         raise MetaoptError(
             f"optimizer {opt.name!r} needs a least-squares problem, but {prob.name!r} has no residual form; "
             "choose a problem option with a squared cost or another optimizer"
         )
-    if x0 is not None and np.shape(x0) != (prob.dim,):
-        raise MetaoptError(f"x0 must have {prob.dim} entries, got shape {np.shape(x0)}")
+    x0_native = None if x0 is None else _check_x0(x0, prob)
+    cube = UnitCubeMap(prob.lower, prob.upper)
     if space == "unit":
-        x0_opt = None if x0 is None else cube.to_unit(np.asarray(x0, dtype=float))
-        opt.setup(np.zeros(prob.dim), np.ones(prob.dim), rng, budget, x0=x0_opt)
+        x0_opt = None if x0_native is None else cube.to_unit(x0_native)
+        opt.setup(np.zeros(prob.dim), np.ones(prob.dim), rng, settings.budget, x0=x0_opt)
         to_native: Callable[[FloatArray], FloatArray] = cube.to_native
     else:
-        opt.setup(prob.lower, prob.upper, rng, budget, x0=x0)
+        opt.setup(prob.lower, prob.upper, rng, settings.budget, x0=x0_native)
         to_native = _identity
     try:
-        return _run(
-            prob,
-            opt,
-            to_native,
-            budget,
-            seed,
-            target,
-            max_iterations,
-            stagnation,
-            stagnation_tol,
-            time_limit,
-            list(callbacks),
-        )
+        return _run(prob, opt, to_native, settings)
     finally:
         opt.close()
 
 
-def _run(
-    prob: Problem,
-    opt: Optimizer,
-    to_native: Callable[[FloatArray], FloatArray],
-    budget: int,
-    seed: int | np.random.SeedSequence,
-    target: float | None,
-    max_iterations: int | None,
-    stagnation: int | None,
-    stagnation_tol: float,
-    time_limit: float | None,
-    callbacks: list[Callback],
-) -> Result:
+def _check_x0(x0: ArrayLike, prob: Problem) -> FloatArray:
+    """``x0`` as ``d`` finite floats, or a :class:`MetaoptError`."""
+    name = prob.name or type(prob).__name__
+    try:
+        arr = None if np.iscomplexobj(x0) else np.asarray(x0, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None:
+        raise MetaoptError(f"x0 must be {prob.dim} real numbers (a start point for {name!r}), got {x0!r}")
+    if arr.shape != (prob.dim,):
+        raise MetaoptError(f"x0 must have {prob.dim} entries (the dimension of {name!r}), got shape {arr.shape}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise MetaoptError(f"x0 must be finite; entries {bad.tolist()} are {arr[bad].tolist()}")
+    return arr
+
+
+_INITIAL_HISTORY = 4096  # entries of the best-so-far history before it first grows (doubling, capped at the budget)
+
+
+def _run(prob: Problem, opt: Optimizer, to_native: Callable[[FloatArray], FloatArray], s: RunSettings) -> Result:
+    budget, target, stagnation_tol, callbacks = s.budget, s.target, s.stagnation_tol, s.callbacks
+    inside = _box_test(opt.lower, opt.upper)
     R = None
-    history = np.empty(budget)
+    history = np.empty(min(budget, _INITIAL_HISTORY))
     n_evals = iteration = since_improvement = 0
     best_f, best_x = np.inf, None
     eval_time = 0.0
@@ -156,6 +236,8 @@ def _run(
             reason = "budget"
             break
         U = opt.ask()
+        if not inside(U):
+            raise _outside_box(opt, U)
         k = min(U.shape[0], budget - n_evals)
         X = to_native(U[:k])
         te = time.perf_counter()
@@ -168,6 +250,10 @@ def _run(
         i_min = int(finite.argmin())
         f_min = float(finite[i_min])
         improved = f_min < best_f - stagnation_tol
+        if n_evals + k > history.size:  # grow geometrically: amortised O(1) per evaluation
+            grown = np.empty(min(budget, max(2 * history.size, n_evals + k)))
+            grown[:n_evals] = history[:n_evals]
+            history = grown
         # best-so-far per evaluation: the running minimum of this batch, floored by the old best
         h = history[n_evals : n_evals + k]
         np.minimum.accumulate(finite, out=h)
@@ -188,11 +274,11 @@ def _run(
             stop_by_callback = any([bool(cb(state)) for cb in callbacks])
         if target is not None and best_f <= target:
             reason = "target"
-        elif max_iterations is not None and iteration >= max_iterations:
+        elif s.max_iterations is not None and iteration >= s.max_iterations:
             reason = "max_iterations"
-        elif stagnation is not None and since_improvement >= stagnation:
+        elif s.stagnation is not None and since_improvement >= s.stagnation:
             reason = "stagnation"
-        elif time_limit is not None and elapsed >= time_limit:
+        elif s.time_limit is not None and elapsed >= s.time_limit:
             reason = "time_limit"
         elif stop_by_callback:
             reason = "callback"
@@ -216,9 +302,43 @@ def _run(
         history=history[:n_evals].copy(),
         problem=prob.name or type(prob).__name__,
         optimizer=opt.name or type(opt).__name__,
-        seed=int(seed) if not isinstance(seed, np.random.SeedSequence) else None,
+        seed=s.seed,
         budget=budget,
         f_opt=prob.f_opt,
+    )
+
+
+def _box_test(lower: FloatArray, upper: FloatArray) -> Callable[[FloatArray], bool]:
+    """A test of "every point of ``U`` ``(k, d)`` lies in the box (and none is NaN)", a few us per batch.
+
+    Two whole-array reductions when the bounds are the same in every dimension (the unit cube),
+    two comparisons otherwise; NaN fails either (it propagates through min/max and compares False).
+    """
+    if np.all(lower == lower[0]) and np.all(upper == upper[0]):
+        lo, hi = float(lower[0]), float(upper[0])
+        low, high = np.minimum.reduce, np.maximum.reduce
+
+        def inside_cube(U: FloatArray) -> bool:
+            return bool(low(U, axis=None) >= lo and high(U, axis=None) <= hi)
+
+        return inside_cube
+    all_ = np.logical_and.reduce
+
+    def inside_box(U: FloatArray) -> bool:
+        return bool(all_(U >= lower, axis=None) and all_(U <= upper, axis=None))
+
+    return inside_box
+
+
+def _outside_box(opt: Optimizer, U: FloatArray) -> MetaoptError:
+    """The error for an ask outside the optimiser's box (a bug in that optimiser: refused, not clipped)."""
+    bad = ~((U >= opt.lower) & (U <= opt.upper))
+    i, j = (int(v[0]) for v in np.nonzero(bad))
+    lo, hi = float(opt.lower[j]), float(opt.upper[j])
+    return MetaoptError(
+        f"optimizer {opt.name or type(opt).__name__!r} asked {int(bad.sum())} coordinate(s) outside its search box "
+        f"or NaN (first: point {i}, coordinate {j} = {float(U[i, j])!r}, box [{lo!r}, {hi!r}]); "
+        "ask() must return points inside the bounds given to setup(): this is a bug in that optimiser"
     )
 
 
@@ -231,4 +351,4 @@ def _identity(X: FloatArray) -> FloatArray:
     return X
 
 
-__all__ = ["Callback", "RunState", "make_rng", "minimize", "named_params"]
+__all__ = ["Callback", "RunSettings", "RunState", "make_rng", "minimize", "named_params"]

@@ -67,7 +67,7 @@ class Problem:
     def evaluate(self, X: ArrayLike) -> FloatArray:
         """Objective values of the points in ``X`` ((n, d) or (d,)), shape ``(n,)``."""
         X2 = self._check_points(X)
-        f = np.asarray(self._evaluate(X2), dtype=float)
+        f = self._real_array(self._evaluate(X2), "objective values")
         if f.shape != (X2.shape[0],):
             raise TypeError(f"{type(self).__name__}._evaluate returned shape {f.shape}, expected ({X2.shape[0]},)")
         return f
@@ -85,7 +85,7 @@ class Problem:
         if not self.has_residuals:
             raise MetaoptError(f"problem {self.name or type(self).__name__!r} has no residual form")
         X2 = self._check_points(X)
-        return np.asarray(self._residuals(X2), dtype=float)
+        return self._real_array(self._residuals(X2), "residuals")
 
     def evaluate_residuals(self, X: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Objective values ``(n,)`` and residuals ``(n, m)`` of the same points, in one pass."""
@@ -132,6 +132,23 @@ class Problem:
         raise NotImplementedError
 
     # -- helpers -----------------------------------------------------------------------
+    def _real_array(self, values: Any, what: str) -> FloatArray:
+        """``values`` as a float array; complex or non-numeric values are refused, not cast."""
+        arr = np.asarray(values)
+        if arr.dtype.kind == "c":  # np.asarray(..., dtype=float) would drop the imaginary part
+            raise MetaoptError(
+                f"problem {self.name or type(self).__name__!r} returned complex {what}; "
+                "it must return real numbers (take the real part or the modulus in the problem if that is meant)"
+            )
+        if arr.dtype == np.float64:
+            return arr
+        try:
+            return arr.astype(float)
+        except (TypeError, ValueError) as err:
+            raise MetaoptError(
+                f"problem {self.name or type(self).__name__!r} returned {what} that are not numbers ({err})"
+            ) from None
+
     def _check_points(self, X: ArrayLike) -> FloatArray:
         arr = np.asarray(X, dtype=float)
         if arr.ndim == 1:
@@ -151,4 +168,4 @@ class FunctionProblem(Problem):
         self._func = func
 
     def _evaluate(self, X: FloatArray) -> FloatArray:
-        return np.asarray(self._func(X), dtype=float)
+        return self._func(X)  # evaluate() checks and converts to float

@@ -20,6 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from metaopt.errors import MetaoptError
 from metaopt.minimize import make_rng, minimize
 from metaopt.optimizer import Optimizer
 from metaopt.problem import Problem
@@ -69,7 +70,10 @@ class RecordingProblem(Problem):
 
 def _run(opt: Optimizer, seed: int = 0, problem: Problem | None = None, budget: int = _BUDGET, space: str = "unit"):
     prob = problem if problem is not None else RecordingProblem()
-    return minimize(prob, opt, budget=budget, seed=seed, space=space)  # type: ignore[arg-type]
+    try:
+        return minimize(prob, opt, budget=budget, seed=seed, space=space)  # type: ignore[arg-type]
+    except MetaoptError as err:  # e.g. the run loop refuses an optimiser that asks points outside its box
+        raise AssertionError(f"space={space}: minimize refused the run: {err}") from err
 
 
 def check_ask_shapes(opt: Optimizer) -> None:
@@ -87,7 +91,7 @@ def check_ask_shapes(opt: Optimizer) -> None:
 
 
 def check_points_inside_bounds(opt: Optimizer) -> None:
-    """Every evaluated point lies in the box, in unit and in native search space."""
+    """Every asked and every evaluated point lies in the box, in unit and in native search space."""
     for space in ("unit", "native"):
         prob = RecordingProblem()
         _run(opt, problem=prob, space=space)

@@ -97,7 +97,7 @@ def test_history_is_best_so_far_per_evaluation():
         ({"target": 10.0}, "target"),
         ({"max_iterations": 3}, "max_iterations"),
         ({"stagnation": 2, "stagnation_tol": 1e9}, "stagnation"),
-        ({"time_limit": 0.0}, "time_limit"),
+        ({"time_limit": 1e-9}, "time_limit"),
         ({"callbacks": [lambda s: s.iteration >= 2]}, "callback"),
     ],
 )
