@@ -310,6 +310,25 @@ def test_sandbox_is_exact_and_private():
     assert first == streams[0][0]
 
 
+def test_sandbox_follows_a_replaced_global_bit_generator():
+    """The sandbox finds the global generator through the public np.random.get_bit_generator each time."""
+    saved = np.random.get_bit_generator()
+    try:
+        np.random.set_bit_generator(np.random.MT19937(3))
+        state0 = np.random.get_state()  # noqa: NPY002
+        box = GlobalRandomSandbox(make_rng(9), gaussian=False)
+        with box:
+            inside = np.random.uniform()  # noqa: NPY002
+        assert same_state(np.random.get_state(), state0)  # noqa: NPY002
+        np.random.set_bit_generator(np.random.PCG64(3))
+        with pytest.raises(RuntimeError, match="PCG64, not MT19937"), box:
+            pass
+    finally:
+        np.random.set_bit_generator(saved)
+    with GlobalRandomSandbox(make_rng(9), gaussian=False):
+        assert np.random.uniform() == inside  # noqa: NPY002 (the private stream does not depend on the global)
+
+
 def test_forward_difference_stencil_and_gradient():
     lower, upper = np.zeros(3), np.ones(3)
     x = np.array([0.2, 0.5, 1.0])  # the last coordinate sits on the upper bound: backward step

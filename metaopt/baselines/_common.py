@@ -7,11 +7,19 @@ do too. The project's rules say a run's only randomness is the ``Generator`` pas
 gives such a library a private stream, seeded from that generator, for the duration of
 each call, and puts the caller's global state back afterwards, bit for bit.
 
-Why not ``np.random.get_state``/``set_state``: they cost about 50 us each (numpy copies
-the 624-word Mersenne Twister key element by element), i.e. several microseconds per
-evaluation for a swarm of 50, as much as pyswarms' whole overhead. Instead the raw
-MT19937 state struct (624 key words and the position, 2500 bytes) is copied through
-numpy's documented ``MT19937.ctypes.state_address`` (about 1 us). The only other state
+Why not ``np.random.get_state``/``set_state``: each copies the 624-word Mersenne Twister
+key element by element. Measured on the project's shared 2-core machine (timeit, best of
+9, two load levels), one sandbox enter+exit costs 150-510 us through ``get_state``/
+``set_state``, 37-93 us through the public ``np.random.set_bit_generator`` swap (which
+empties the global Gaussian cache, so the caller's must still be read with
+``get_state``), and 3-9 us through the raw copy below; the ``pyswarms_gbest`` adapter's
+whole overhead (popsize 50, 10-D Rastrigin) is 1.4 / 3.0 / 4.6 us per evaluation with
+the raw copy / the swap / ``get_state``, and 4.7 / 8.3 / 13.2 under load, same results.
+So the raw MT19937 state struct (624 key words and the position, 2500
+bytes) of the global generator (``np.random.get_bit_generator()``) is copied through
+numpy's documented ``MT19937.ctypes.state_address``. That struct's layout is checked
+once against the public ``MT19937.state`` before the first copy, so a numpy that
+changed it fails loudly instead of corrupting the global state. The only other state
 of the legacy global ``RandomState`` is its cached second Gaussian
 (``has_gauss``/``gauss``), which has no cheap accessor; it is handled by drawing one
 ``standard_normal``: if the key did not move, that returned the cached value (now
@@ -24,6 +32,7 @@ value the library leaves in the cache is discarded, deterministically.
 from __future__ import annotations
 
 import ctypes
+import functools
 from types import TracebackType
 
 import numpy as np
@@ -55,6 +64,7 @@ class GlobalRandomSandbox:
     """
 
     def __init__(self, rng: np.random.Generator, *, gaussian: bool = True) -> None:
+        _check_state_layout()
         self.gaussian = gaussian
         self._private_bitgen = np.random.MT19937(library_seed(rng))  # storage for the private state
         self._private_addr = int(self._private_bitgen.ctypes.state_address)
@@ -86,11 +96,30 @@ class GlobalRandomSandbox:
 
 
 def _global_state_address() -> int:
-    # Looked up each time, in case the global RandomState's bit generator is ever replaced.
-    bitgen = np.random.mtrand._rand._bit_generator
-    if not isinstance(bitgen, np.random.MT19937):  # pragma: no cover - numpy's legacy global is MT19937
-        raise RuntimeError("the global numpy RandomState is not backed by MT19937")
+    # Looked up each time: np.random.set_bit_generator may have replaced the global bit generator.
+    bitgen = np.random.get_bit_generator()  # type: ignore[attr-defined]  # public, missing from the stub's __all__
+    if type(bitgen) is not np.random.MT19937:
+        raise RuntimeError(
+            f"the global numpy RandomState is backed by {type(bitgen).__name__}, not MT19937: "
+            "GlobalRandomSandbox cannot give a library a private stream"
+        )
     return int(bitgen.ctypes.state_address)
+
+
+@functools.cache
+def _check_state_layout() -> None:
+    """Verify once that ``MT19937``'s state struct is ``uint32 key[624]; int pos``, as the raw copy assumes."""
+    bitgen = np.random.MT19937(20240607)
+    bitgen.random_raw(3)
+    raw = ctypes.string_at(bitgen.ctypes.state_address, _MT_STATE_BYTES)
+    public = bitgen.state["state"]
+    key = np.frombuffer(raw, dtype=np.uint32, count=624)
+    pos = int(np.frombuffer(raw, dtype=np.int32, count=1, offset=_MT_POS_OFFSET)[0])
+    if not (np.array_equal(key, public["key"]) and pos == public["pos"]):  # pragma: no cover - numpy changed it
+        raise RuntimeError(
+            f"numpy {np.__version__} lays out the MT19937 state differently from "
+            "struct { uint32_t key[624]; int pos; }: GlobalRandomSandbox must be updated"
+        )
 
 
 def _empty_gauss_cache(g: int, copy: int) -> float | None:
