@@ -343,7 +343,14 @@ def test_forward_difference_stencil_and_gradient():
     assert g[1] == 0.0 and np.isfinite(g).all()
 
 
-POPSIZE_MINIMUM = [("pyswarms_gbest", 2), ("pyswarms_lbest", 2), ("ng_de", 1), ("pymoo_de", 4), ("pymoo_cmaes", 2)]
+POPSIZE_MINIMUM = [
+    ("pyswarms_gbest", 2),
+    ("pyswarms_lbest", 2),
+    ("ng_de", 1),
+    ("pymoo_de", 4),
+    ("pymoo_cmaes", 2),
+    ("scipy_de", 1),
+]
 
 
 @pytest.mark.parametrize(("name", "minimum"), POPSIZE_MINIMUM)

@@ -32,7 +32,7 @@ import scipy.optimize as so
 
 from metaopt.errors import MetaoptError
 from metaopt.library_loop import LibraryLoopOptimizer
-from metaopt.optimizer import forward_difference_stencil
+from metaopt.optimizer import check_popsize, forward_difference_stencil
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -156,6 +156,10 @@ class ScipyDE(_ScipyBase):
         self.init = init
         self.polish = polish
         self.restarts = restarts
+
+    def _setup(self) -> None:
+        check_popsize(self)  # scipy's multiplier; scipy itself takes 0 or 2.5 without a word
+        super()._setup()
 
     def _run_library(self, evaluate: Evaluate) -> None:
         def fun(xT: FloatArray) -> FloatArray:  # scipy passes (d, S); a single point as (d,)
