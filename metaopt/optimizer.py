@@ -6,7 +6,8 @@ Rules every optimiser follows (checked by :mod:`metaopt.testing`):
   the same names, no work done there (scikit-learn's rule), so ``get_params`` and the
   Hydra configs mirror the signature one to one;
 * all randomness comes from the ``numpy.random.Generator`` passed to :meth:`setup`;
-* :meth:`ask` returns ``(k, d)`` points inside ``[lower, upper]``;
+* :meth:`ask` returns ``(k, d)`` points inside ``[lower, upper]`` (:func:`metaopt.minimize`
+  refuses a batch with a point outside, or NaN, naming the optimiser);
 * :meth:`tell` receives the values of exactly the points of the last ask; non-finite
   values arrive as ``+inf`` so they can never become a best;
 * :meth:`close` releases whatever a run holds (threads of library-driven adapters);
