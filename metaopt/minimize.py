@@ -224,6 +224,8 @@ _INITIAL_HISTORY = 4096  # entries of the best-so-far history before it first gr
 def _run(prob: Problem, opt: Optimizer, to_native: Callable[[FloatArray], FloatArray], s: RunSettings) -> Result:
     budget, target, stagnation_tol, callbacks = s.budget, s.target, s.stagnation_tol, s.callbacks
     inside = _box_test(opt.lower, opt.upper)
+    # U and f are checked here already; an optimiser that overrides the public tell() still gets it
+    tell = opt.tell if type(opt).tell is not Optimizer.tell else opt._tell_checked
     R = None
     history = np.empty(min(budget, _INITIAL_HISTORY))
     n_evals = iteration = since_improvement = 0
@@ -264,7 +266,7 @@ def _run(prob: Problem, opt: Optimizer, to_native: Callable[[FloatArray], FloatA
         if k < U.shape[0]:
             reason = "budget"
             break
-        opt.tell(U, f, R)
+        tell(U, finite, R)
         iteration += 1
         since_improvement = 0 if improved else since_improvement + 1
         elapsed = time.perf_counter() - t0

@@ -114,7 +114,13 @@ class Optimizer:
         f = np.asarray(f, dtype=float).reshape(-1)
         if X.ndim != 2 or f.shape != (X.shape[0],):
             raise MetaoptError(f"tell() needs X of shape (k, d) and f of shape (k,), got {X.shape} and {f.shape}")
-        f = np.where(np.isfinite(f), f, np.inf)
+        self._tell_checked(X, np.where(np.isfinite(f), f, np.inf), residuals)
+
+    def _tell_checked(self, X: FloatArray, f: FloatArray, residuals: ArrayLike | None = None) -> None:
+        """:meth:`tell` after its checks: ``X`` ``(k, d)``, ``f`` ``(k,)`` floats with non-finite values as ``+inf``.
+
+        :func:`metaopt.minimize` has made ``f`` so already and calls this directly.
+        """
         if self.wants_residuals:
             if residuals is None:
                 raise MetaoptError(f"optimizer {self.name or type(self).__name__!r} needs residuals in tell()")
