@@ -150,20 +150,26 @@ def test_unit_space_box_is_checked_in_unit_coordinates():
         assert res.n_evals == 10
 
 
+def _peak_memory(**kwargs):
+    minimize(Counting(), "random_search", budget=10, seed=0)  # imports and caches outside the measurement
+    tracemalloc.start()
+    try:
+        res = minimize(Counting(), "random_search", seed=0, **kwargs)
+        return res, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
 @pytest.mark.parametrize(
     "stop", [{"max_iterations": 3}, {"time_limit": 0.05}, {"target": 1.0}, {"stagnation": 2, "stagnation_tol": 1e9}]
 )
 def test_huge_budget_costs_no_memory_it_does_not_use(stop):
     """budget=1e12 allocated an 8 TB history up front (MemoryError); now memory follows the evaluations made."""
-    tracemalloc.start()
-    try:
-        res = minimize(Counting(), "random_search", budget=10**12, seed=0, **stop)
-        _, peak = tracemalloc.get_traced_memory()
-    finally:
-        tracemalloc.stop()
+    res, peak = _peak_memory(budget=10**12, **stop)
     assert res.stop_reason == next(iter(stop)) and res.budget == 10**12
     assert len(res.history) == res.n_evals < 10**6
-    assert peak < 50 * 2**20, f"peak {peak / 2**20:.1f} MiB"
+    _, peak_exact = _peak_memory(budget=res.n_evals)  # the same evaluations with a budget that fits them
+    assert peak < 4 * peak_exact + 2**20, f"peak {peak} B with budget 1e12, {peak_exact} B with budget {res.n_evals}"
 
 
 @pytest.mark.parametrize(("budget", "popsize"), [(4096, 64), (4097, 64), (9999, 50), (20000, 7), (3, 50)])
