@@ -6,7 +6,8 @@ Rules every optimiser follows (checked by :mod:`metaopt.testing`):
   the same names, no work done there (scikit-learn's rule), so ``get_params`` and the
   Hydra configs mirror the signature one to one;
 * all randomness comes from the ``numpy.random.Generator`` passed to :meth:`setup`;
-* :meth:`ask` returns ``(k, d)`` points inside ``[lower, upper]``;
+* :meth:`ask` returns ``(k, d)`` points inside ``[lower, upper]`` (:func:`metaopt.minimize`
+  refuses a batch with a point outside, or NaN, naming the optimiser);
 * :meth:`tell` receives the values of exactly the points of the last ask; non-finite
   values arrive as ``+inf`` so they can never become a best;
 * :meth:`close` releases whatever a run holds (threads of library-driven adapters);
@@ -113,7 +114,13 @@ class Optimizer:
         f = np.asarray(f, dtype=float).reshape(-1)
         if X.ndim != 2 or f.shape != (X.shape[0],):
             raise MetaoptError(f"tell() needs X of shape (k, d) and f of shape (k,), got {X.shape} and {f.shape}")
-        f = np.where(np.isfinite(f), f, np.inf)
+        self._tell_checked(X, np.where(np.isfinite(f), f, np.inf), residuals)
+
+    def _tell_checked(self, X: FloatArray, f: FloatArray, residuals: ArrayLike | None = None) -> None:
+        """:meth:`tell` after its checks: ``X`` ``(k, d)``, ``f`` ``(k,)`` floats with non-finite values as ``+inf``.
+
+        :func:`metaopt.minimize` has made ``f`` so already and calls this directly.
+        """
         if self.wants_residuals:
             if residuals is None:
                 raise MetaoptError(f"optimizer {self.name or type(self).__name__!r} needs residuals in tell()")
@@ -154,3 +161,31 @@ def iterations_for_budget(budget: int | None, popsize: int, default: int = 1000)
     if budget is None:
         return default
     return max(1, -(-int(budget) // int(popsize)))
+
+
+def check_popsize(opt: Optimizer, minimum: int = 1) -> int:
+    """``opt.popsize`` as an ``int``; a :class:`~metaopt.errors.MetaoptError` unless it is an integer >= ``minimum``.
+
+    The one population-size rule of the project's optimisers and library adapters.
+    """
+    popsize = getattr(opt, "popsize", None)
+    if isinstance(popsize, bool) or not isinstance(popsize, int | np.integer) or popsize < minimum:
+        name = opt.name or type(opt).__name__
+        raise MetaoptError(f"optimizer {name!r}: popsize must be an integer >= {minimum}, got {popsize!r}")
+    return int(popsize)
+
+
+def forward_difference_stencil(
+    x: FloatArray, lower: FloatArray, upper: FloatArray, step: float
+) -> tuple[FloatArray, FloatArray]:
+    """The ``(d + 1, d)`` points ``x, x + h_1 e_1, ..., x + h_d e_d`` and the signed steps ``h`` ``(d,)``.
+
+    ``h_i = step * max(1, |x_i|)`` (scipy's ``approx_derivative`` 2-point rule), negated
+    where ``x_i + h_i`` would leave ``[lower, upper]``; the points are clipped into the box.
+    Shared by the finite-difference gradient of ``lbfgsb`` and the Jacobian of ``lm``.
+    """
+    h = step * np.maximum(1.0, np.abs(x))
+    h = np.where(x + h > upper, -h, h)
+    X = np.tile(x, (x.size + 1, 1))
+    X[1:] += np.diag(h)
+    return np.clip(X, lower, upper), h

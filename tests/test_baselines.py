@@ -19,8 +19,9 @@ import metaopt.baselines
 from metaopt import FunctionProblem, MetaoptError, minimize
 from metaopt.baselines._common import GlobalRandomSandbox, library_seed
 from metaopt.baselines._pyswarms import pyswarms_logging_untouched
-from metaopt.baselines._scipy import forward_difference_gradient, forward_difference_stencil
+from metaopt.baselines._scipy import forward_difference_gradient
 from metaopt.minimize import make_rng
+from metaopt.optimizer import forward_difference_stencil
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -309,6 +310,25 @@ def test_sandbox_is_exact_and_private():
     assert first == streams[0][0]
 
 
+def test_sandbox_follows_a_replaced_global_bit_generator():
+    """The sandbox finds the global generator through the public np.random.get_bit_generator each time."""
+    saved = np.random.get_bit_generator()
+    try:
+        np.random.set_bit_generator(np.random.MT19937(3))
+        state0 = np.random.get_state()  # noqa: NPY002
+        box = GlobalRandomSandbox(make_rng(9), gaussian=False)
+        with box:
+            inside = np.random.uniform()  # noqa: NPY002
+        assert same_state(np.random.get_state(), state0)  # noqa: NPY002
+        np.random.set_bit_generator(np.random.PCG64(3))
+        with pytest.raises(RuntimeError, match="PCG64, not MT19937"), box:
+            pass
+    finally:
+        np.random.set_bit_generator(saved)
+    with GlobalRandomSandbox(make_rng(9), gaussian=False):
+        assert np.random.uniform() == inside  # noqa: NPY002 (the private stream does not depend on the global)
+
+
 def test_forward_difference_stencil_and_gradient():
     lower, upper = np.zeros(3), np.ones(3)
     x = np.array([0.2, 0.5, 1.0])  # the last coordinate sits on the upper bound: backward step
@@ -321,6 +341,24 @@ def test_forward_difference_stencil_and_gradient():
     F[2] = np.inf
     g = forward_difference_gradient(F, h)
     assert g[1] == 0.0 and np.isfinite(g).all()
+
+
+POPSIZE_MINIMUM = [
+    ("pyswarms_gbest", 2),
+    ("pyswarms_lbest", 2),
+    ("ng_de", 1),
+    ("pymoo_de", 4),
+    ("pymoo_cmaes", 2),
+    ("scipy_de", 1),
+]
+
+
+@pytest.mark.parametrize(("name", "minimum"), POPSIZE_MINIMUM)
+@pytest.mark.parametrize("bad", [0, 2.5, "10", True])
+def test_bad_popsize_is_refused_by_the_one_validator(name, minimum, bad):
+    opt = metaopt.get_optimizer(name, popsize=minimum - 1 if bad == 0 else bad)
+    with pytest.raises(MetaoptError, match=rf"optimizer '{name}': popsize must be an integer >= {minimum}, got"):
+        minimize(CountingSphere(), opt, budget=50, seed=0)
 
 
 @pytest.mark.parametrize("name", BASELINES)
