@@ -190,10 +190,12 @@ def minimize(
     cube = UnitCubeMap(prob.lower, prob.upper)
     if space == "unit":
         x0_opt = None if x0_native is None else cube.to_unit(x0_native)
-        opt.setup(np.zeros(prob.dim), np.ones(prob.dim), rng, settings.budget, x0=x0_opt)
+        opt.setup(
+            np.zeros(prob.dim), np.ones(prob.dim), rng, settings.budget, x0=x0_opt, single_basin=prob.single_basin
+        )
         to_native: Callable[[FloatArray], FloatArray] = cube.to_native
     else:
-        opt.setup(prob.lower, prob.upper, rng, settings.budget, x0=x0_native)
+        opt.setup(prob.lower, prob.upper, rng, settings.budget, x0=x0_native, single_basin=prob.single_basin)
         to_native = _identity
     try:
         return _run(prob, opt, to_native, settings)

@@ -74,12 +74,16 @@ class Optimizer:
         rng: np.random.Generator,
         budget: int | None = None,
         x0: ArrayLike | None = None,
+        single_basin: bool = False,
     ) -> Self:
         """Prepare a run in the box ``[lower, upper]``; resets all run state.
 
         ``x0`` is an optional start point (inside the box) that optimisers may use:
         local solvers start there, population methods may seed one member with it.
+        ``single_basin`` says the problem has one basin (:attr:`Problem.single_basin`), so a
+        local solver's restart cannot change the answer.
         """
+        self.single_basin = bool(single_basin)
         self.lower, self.upper = validate_bounds(lower, upper)
         if not isinstance(rng, np.random.Generator):
             raise TypeError("rng must be a numpy.random.Generator")

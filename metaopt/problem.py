@@ -39,10 +39,15 @@ class Problem:
         The known minimum value, if any.
     param_names : tuple of str or None
         Names of the ``d`` coordinates (the IMU problems name their parameters).
+    single_basin : bool (class attribute)
+        True when a local solver from the box (or the problem's own start) reaches the
+        global minimum, so restarting it cannot change the answer (the IMU calibrations);
+        local solvers then stop at convergence instead of spending the budget on restarts.
     """
 
     name: ClassVar[str] = ""  # set by ``register_problem``
     description: ClassVar[str] = ""
+    single_basin: ClassVar[bool] = False
 
     def __init__(
         self,

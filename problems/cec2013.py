@@ -14,10 +14,11 @@ published CEC-2013 tables. In every function each term is non-negative (up to ro
 zero at ``o_1``, so ``f_opt`` is the minimum; ``f(x_opt) == f_opt`` to 1e-8 for all 28
 functions at all 12 dimensions (measured).
 
-Evaluation: opfunu evaluates one point at a time. With ``vectorised=True`` (the default) each function is recomputed here on the
-whole batch ``X (n, d)`` from opfunu's own data (shift, matrices, lambdas, sigmas), step by
-step in opfunu's order, so values agree with opfunu's to 3e-12 relative (most bit for bit;
-tested at random points for every function), orders of magnitude faster per point.
+Evaluation: opfunu evaluates one point at a time. With ``vectorised=True`` (the default)
+each function is recomputed here on the whole batch ``X (n, d)`` from opfunu's own data
+(shift, matrices, lambdas, sigmas), step by step in opfunu's order, so values agree with
+opfunu's to 3e-12 relative (most bit for bit; tested at random points for every function),
+orders of magnitude faster per point.
 ``vectorised=False`` loops over rows calling opfunu itself.
 
 opfunu is imported on first use (it is slow to import, through ``pkg_resources``), with

@@ -64,6 +64,16 @@ def test_restarts_spend_the_whole_budget_and_keep_the_best():
     assert len(np.concatenate(p.batches)) == 700
 
 
+def test_lm_stops_at_convergence_on_a_single_basin_problem():
+    from problems.imu.accel import ImuAccel
+
+    p = ImuAccel(model="tri9", cost="moments")
+    res = minimize(p, LevenbergMarquardt(), budget=10_000, seed=0)
+    assert res.stop_reason == "optimizer" and res.n_evals < 300  # no restarts spending the budget
+    forced = minimize(p, LevenbergMarquardt(restarts=True), budget=2000, seed=0)
+    assert forced.n_evals == 2000 and forced.f == pytest.approx(res.f, rel=1e-6)  # restarts found nothing better
+
+
 def test_forward_stencil_steps_backwards_at_the_upper_bound():
     X, h = forward_difference_stencil(np.array([0.0, 1.0]), np.zeros(2), np.ones(2), 1e-7)
     assert h[0] > 0 and h[1] < 0

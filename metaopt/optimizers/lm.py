@@ -21,7 +21,10 @@ Choices made here (each a hyperparameter):
   converges, a new start is drawn uniformly in the box (from the run's generator) until
   the budget ends (``restarts=True``); the run loop keeps the best-so-far, so the books
   count every evaluation of every start. With ``restarts=False`` the optimiser stops
-  after the first convergence (``stop() == "library finished"``), as a polish does.
+  after the first convergence (``stop() == "library finished"``), as a polish does. The
+  default ``restarts=None`` restarts only where a restart can change the answer: not on a
+  problem that declares a single basin (``Problem.single_basin``, the IMU calibrations,
+  where the whole budget went to restarts that found the first start's answer again).
 * Non-finite residuals are replaced by ``1e100`` so the solver backs off instead of failing.
 * Fewer residuals than parameters (the 10 moment residuals of the 12-parameter IMU model)
   are padded with zeros: MINPACK refuses ``m < d`` and scipy's ``trf`` converges far
@@ -62,8 +65,9 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
     diff_step : float
         Relative forward-difference step (default 1e-7, in the optimiser's coordinates,
         which are the unit cube under the default run loop).
-    restarts : bool
-        Restart from uniform random points after convergence until the budget ends (default True).
+    restarts : bool or None
+        Restart from uniform random points after convergence until the budget ends; None
+        (default): restart unless the problem has a single basin.
     """
 
     wants_residuals = True
@@ -76,7 +80,7 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
         gtol: float = 1e-10,
         max_nfev: int | None = None,
         diff_step: float = 1e-7,
-        restarts: bool = True,
+        restarts: bool | None = None,
     ) -> None:
         self.method = method
         self.ftol = ftol
@@ -139,7 +143,8 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
                 least_squares(fun, x, **kwargs)
             except ValueError:  # e.g. residuals that are all non-finite at this start
                 pass
-            if not self.restarts or self.budget is None:
+            restarts = not self.single_basin if self.restarts is None else self.restarts
+            if not restarts or self.budget is None:
                 return
             x = self.rng.uniform(lo, hi)
 

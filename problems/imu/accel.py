@@ -72,6 +72,7 @@ class ImuAccel(Problem):
         ``"data"`` (default, :func:`data_bounds`) or ``"paper"`` (the paper's magnitudes).
     """
 
+    single_basin = True  # a least-squares calibration from a data-driven box: restarts find the same answer
     description = "IMU accelerometer calibration against the gravity norm (paper Eq. 6-10; tri9/squared/moments fixes)"
 
     @with_data_options

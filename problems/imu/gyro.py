@@ -93,6 +93,7 @@ class ImuGyro(Problem):
         ``"paper"``: the paper's magnitudes.
     """
 
+    single_basin = True  # a least-squares calibration from a data-driven box: restarts find the same answer
     description = "IMU gyroscope calibration: paper Eq. 11-15 Earth-rate fitness (degenerate) or gravity directions"
 
     @with_data_options
