@@ -6,6 +6,16 @@ JMLR 7 (2006) 1-30: per setting (block) the optimisers are ranked by their media
 the Nemenyi post-hoc test compares all pairs; two optimisers differ significantly when their
 mean ranks differ by more than the critical difference ``CD = q_alpha sqrt(k (k + 1) / (6 N))``
 (eq. after Sec. 3.2.2; ``q_alpha`` is the studentised range quantile divided by ``sqrt 2``).
+Beside Friedman's chi-square the Iman-Davenport statistic is reported, which Demšar
+recommends as less conservative (Sec. 3.2.2):
+``F_F = (N - 1) chi2_F / (N (k - 1) - chi2_F)``, F-distributed with ``k - 1`` and
+``(k - 1)(N - 1)`` degrees of freedom, where ``chi2_F = 12 N / (k (k + 1)) (sum_j R_j^2 - k (k + 1)^2 / 4)``
+for mean ranks ``R_j`` (scipy's ``friedmanchisquare`` adds the correction for ties, which
+vanishes without ties).
+
+Precision floor: final errors below ``TIE_FLOOR = 1e-8`` count as equal (COCO's final
+target: every run below it has solved the problem), applied by
+:func:`metaopt.analysis.tables.final_error_matrix` before ranking.
 
 The pairwise win-rate matrix is nevergrad's "fight" plot: for each setting the optimiser with
 the lower mean error wins; ``win_rate[a, b] = wins / (wins + losses)`` of ``a`` against ``b``.
@@ -19,6 +29,30 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 from scipy import stats
+
+TIE_FLOOR = 1e-8
+"""Errors below this count as equal in rankings, tests and win rates (COCO's final target 1e-8)."""
+
+
+def friedman_chi2(mean_ranks: pd.Series | np.ndarray, n: int) -> float:
+    """Friedman's statistic from the mean ranks ``R_j`` of ``k`` optimisers on ``n`` settings (Demšar eq. 2)."""
+    r = np.asarray(mean_ranks, dtype=float)
+    k = r.size
+    return float(12.0 * n / (k * (k + 1)) * (np.sum(r**2) - k * (k + 1) ** 2 / 4.0))
+
+
+def iman_davenport(chi2: float, n: int, k: int) -> tuple[float, float]:
+    """Iman-Davenport ``(F_F, p)`` from Friedman's ``chi2`` over ``n`` settings and ``k`` optimisers.
+
+    ``F_F = (n - 1) chi2 / (n (k - 1) - chi2)`` with ``(k - 1, (k - 1)(n - 1))`` degrees of
+    freedom (Demšar 2006, Sec. 3.2.2). When every setting ranks the optimisers alike
+    (``chi2 = n (k - 1)``) ``F_F`` is infinite and ``p = 0``.
+    """
+    denom = n * (k - 1) - chi2
+    if denom <= 0:
+        return math.inf, 0.0
+    f = (n - 1) * chi2 / denom
+    return float(f), float(stats.f.sf(f, k - 1, (k - 1) * (n - 1)))
 
 
 def complete_blocks(matrix: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
@@ -94,6 +128,8 @@ class RankingTests:
     alpha: float
     friedman_statistic: float | None = None
     friedman_p: float | None = None
+    iman_davenport_statistic: float | None = None
+    iman_davenport_p: float | None = None
     nemenyi_p: pd.DataFrame | None = None
     cd: float | None = None
     wilcoxon_p: float | None = None
@@ -135,6 +171,7 @@ def rank_tests(matrix: pd.DataFrame, alpha: float = 0.05) -> RankingTests:
         return res
     fr = stats.friedmanchisquare(*ranks.T)
     res.friedman_statistic, res.friedman_p = float(fr.statistic), float(fr.pvalue)
+    res.iman_davenport_statistic, res.iman_davenport_p = iman_davenport(res.friedman_statistic, n, k)
     try:
         import scikit_posthocs as sp  # imported here: slow, and only needed with >= 3 optimisers
     except ImportError:
@@ -153,9 +190,12 @@ def rank_tests(matrix: pd.DataFrame, alpha: float = 0.05) -> RankingTests:
 
 
 __all__ = [
+    "TIE_FLOOR",
     "RankingTests",
     "complete_blocks",
     "critical_difference",
+    "friedman_chi2",
+    "iman_davenport",
     "mean_ranks",
     "rank_matrix",
     "rank_tests",

@@ -119,19 +119,29 @@ def timing_table(runs: pd.DataFrame, by: Sequence[str] = ("setting", "optimizer"
     return out
 
 
-def run_scores(runs: pd.DataFrame) -> pd.Series:
-    """Final error of every job, ``+inf`` for failed jobs (they found nothing), indexed like ``runs``."""
+def run_scores(runs: pd.DataFrame, floor: float | None = None) -> pd.Series:
+    """Final error of every job, ``+inf`` for failed jobs (they found nothing), indexed like ``runs``.
+
+    With ``floor`` (e.g. :data:`~metaopt.analysis.ranking.TIE_FLOOR` = 1e-8) errors below it are
+    raised to it, so they tie: the precision floor. Only where ``f_opt`` is known: a raw
+    objective value ``f`` has no natural zero.
+    """
     err = pd.to_numeric(runs["error"], errors="coerce").astype(float)
+    if floor is not None and floor > 0:
+        known = runs["f_opt"].notna().to_numpy() if "f_opt" in runs else np.ones(len(runs), dtype=bool)
+        err = err.where(~(known & (err < floor).to_numpy()), float(floor))
     return err.where(runs["status"] == "ok", np.inf).fillna(np.inf)
 
 
-def final_error_matrix(runs: pd.DataFrame, stat: Literal["median", "mean"] = "median") -> pd.DataFrame:
+def final_error_matrix(
+    runs: pd.DataFrame, stat: Literal["median", "mean"] = "median", floor: float | None = None
+) -> pd.DataFrame:
     """Settings x optimisers matrix of ``stat`` (``median`` or ``mean``) of the final error over seeds.
 
     Failed jobs count as ``+inf`` error, so an optimiser that fails on a setting ranks last there;
-    ``nan`` means the optimiser was not run on that setting.
+    ``nan`` means the optimiser was not run on that setting. ``floor``: see :func:`run_scores`.
     """
-    scored = runs.assign(score=run_scores(runs))
+    scored = runs.assign(score=run_scores(runs, floor))
     return scored.pivot_table(index="setting", columns="optimizer", values="score", aggfunc=stat, sort=True)
 
 
