@@ -1,6 +1,7 @@
 """Command line: rebuild the benchmark report from sweep directories without re-running.
 
     python -m metaopt.report DIR [DIR ...] [--out OUTDIR] [--latex] [--targets 1e2 1 1e-2 ...]
+        [--formats png,svg,pdf] [--dpi 300] [--tie-floor 1e-8] [--ioh IOHDIR] [--no-tidy]
 
 Bad input (missing directory, no result.json) is one line on stderr and exit code 2.
 """
@@ -43,6 +44,27 @@ def _parser() -> argparse.ArgumentParser:
         help="budget fractions of the fixed-budget tables (default: 0.01 0.1 1)",
     )
     p.add_argument("--alpha", type=float, default=0.05, help="significance level of the rank tests (default 0.05)")
+    p.add_argument(
+        "--formats",
+        default="png,pdf",
+        metavar="LIST",
+        help="figure formats, comma-separated among png, svg, pdf (default: png,pdf)",
+    )
+    p.add_argument("--dpi", type=int, default=150, help="resolution of the PNG figures (default 150; 300 for print)")
+    p.add_argument(
+        "--tie-floor",
+        type=float,
+        default=1e-8,
+        metavar="EPS",
+        help="final errors below EPS count as equal in rankings and tests (default 1e-8, as COCO; 0: exact)",
+    )
+    p.add_argument(
+        "--ioh",
+        default=None,
+        metavar="IOHDIR",
+        help="also export the runs in IOHprofiler's format into IOHDIR (for IOHanalyzer)",
+    )
+    p.add_argument("--no-tidy", action="store_true", help="do not write the tidy table results_tidy.csv (and .parquet)")
     return p
 
 
@@ -58,8 +80,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise MetaoptError(f"--fractions must lie in (0, 1], got {args.fractions}")
         if any(t < 0 for t in args.targets):
             raise MetaoptError(f"--targets are errors f - f_opt and must be >= 0, got {args.targets}")
+        if args.dpi <= 0:
+            raise MetaoptError(f"--dpi must be positive, got {args.dpi}")
+        if args.tie_floor < 0:
+            raise MetaoptError(f"--tie-floor must be >= 0, got {args.tie_floor}")
         rep = build_report(
-            args.dirs, args.out, targets=args.targets, fractions=args.fractions, latex=args.latex, alpha=args.alpha
+            args.dirs,
+            args.out,
+            targets=args.targets,
+            fractions=args.fractions,
+            latex=args.latex,
+            alpha=args.alpha,
+            formats=args.formats.split(","),
+            dpi=args.dpi,
+            tie_floor=args.tie_floor,
+            ioh=args.ioh,
+            tidy=not args.no_tidy,
         )
     except MetaoptError as exc:
         print(f"error: {exc}", file=sys.stderr)

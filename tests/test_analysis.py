@@ -244,7 +244,10 @@ def test_report_command_end_to_end(sweep: Path, tmp_path: Path, capsys: pytest.C
     assert {p.name for p in pngs} >= {
         "convergence_sphere-d3-i1.png",
         "convergence_rastrigin-d3-i1.png",
-        "ecdf_runtimes.png",
+        "ecdf_runtimes_d3.png",
+        "ecdf_runtimes_d3_unimodal.png",
+        "ert_vs_target_sphere-d3-i1.png",
+        "fixed_budget_ecdf_sphere-d3-i1.png",
         "cd_diagram.png",
         "win_rate.png",
     }

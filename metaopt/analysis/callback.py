@@ -32,21 +32,54 @@ class ReportCallback(Callback):
         Also write the main tables as LaTeX.
     targets
         Target errors dF of the fixed-target view (default 1e2 ... 1e-8).
+    formats
+        Figure formats among ``png``, ``svg``, ``pdf`` (a list or a comma-separated string;
+        default ``png`` and ``pdf``).
+    dpi
+        Resolution of the PNG figures (default 150).
+    tie_floor
+        Final errors below it count as equal in rankings and tests (default 1e-8).
+    ioh
+        Also export the runs in IOHprofiler's format into this directory (relative paths
+        inside the sweep directory); ``None``: no export.
     """
 
-    def __init__(self, out: str = "report", latex: bool = False, targets: Sequence[float] | None = None) -> None:
+    def __init__(
+        self,
+        out: str = "report",
+        latex: bool = False,
+        targets: Sequence[float] | None = None,
+        formats: Sequence[str] | str | None = None,
+        dpi: int | None = None,
+        tie_floor: float | None = 1e-8,
+        ioh: str | None = None,
+    ) -> None:
         self.out = out
         self.latex = latex
         self.targets = targets
+        self.formats = formats
+        self.dpi = dpi
+        self.tie_floor = tie_floor
+        self.ioh = ioh
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         try:
             from metaopt.analysis.metrics import DEFAULT_TARGETS
-            from metaopt.analysis.report import build_report  # imported here: Hydra loads this module every run
+            from metaopt.analysis.report import DEFAULT_DPI, DEFAULT_FORMATS, build_report  # not at import: see above
 
             sweep = Path(str(config.hydra.sweep.dir))
             targets = tuple(float(t) for t in self.targets) if self.targets else DEFAULT_TARGETS
-            rep = build_report(sweep, sweep / self.out, targets=targets, latex=bool(self.latex))
+            formats = self.formats.split(",") if isinstance(self.formats, str) else self.formats
+            rep = build_report(
+                sweep,
+                sweep / self.out,
+                targets=targets,
+                latex=bool(self.latex),
+                formats=[str(f) for f in formats] if formats else DEFAULT_FORMATS,
+                dpi=int(self.dpi) if self.dpi else DEFAULT_DPI,
+                tie_floor=float(self.tie_floor) if self.tie_floor is not None else None,
+                ioh=sweep / self.ioh if self.ioh else None,
+            )
             log.info("benchmark report written to %s", rep.markdown)
         except Exception as exc:  # a report must never fail a finished sweep
             log.warning(

@@ -49,6 +49,7 @@ import json
 import os
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -94,10 +95,13 @@ def recorded(history: np.ndarray) -> np.ndarray:
 def tidy_table(runs: pd.DataFrame) -> pd.DataFrame:
     """The runs of :func:`~metaopt.analysis.load.load_results` as one long table (see the module docstring)."""
     info = setting_info(runs) if len(runs) else pd.DataFrame(columns=["title", "function"])
+    titles: dict[Any, Any] = info["title"].to_dict()
+    funcs: dict[Any, Any] = info["function"].to_dict()
     parts = []
-    for job, row in enumerate(runs.itertuples(index=False)):
-        h = np.asarray(row.history, dtype=float)
-        idx = recorded(h) if row.status == "ok" else np.empty(0, dtype=int)
+    records: list[dict[str, Any]] = [{str(k): v for k, v in r.items()} for r in runs.to_dict("records")]
+    for job, row in enumerate(records):
+        h = np.asarray(row["history"], dtype=float)
+        idx = recorded(h) if row["status"] == "ok" else np.empty(0, dtype=int)
         n = max(len(idx), 1)
         part = pd.DataFrame(
             {
@@ -106,12 +110,11 @@ def tidy_table(runs: pd.DataFrame) -> pd.DataFrame:
                 "best_error": h[idx] if len(idx) else [np.nan],
             }
         )
-        meta = info.loc[row.setting] if row.setting in info.index else {"title": row.setting, "function": row.problem}
         for c in ("setting", "problem", "dim", "instance", "optimizer", "seed", "budget", "status", "f_opt", "n_evals"):
-            part[c] = getattr(row, c)
-        part["title"] = meta["title"]
-        part["function"] = meta["function"]
-        part["final_error"] = row.error
+            part[c] = row[c]
+        part["title"] = str(titles.get(row["setting"], row["setting"]))
+        part["function"] = str(funcs.get(row["setting"], row["problem"]))
+        part["final_error"] = row["error"]
         parts.append(part)
     if not parts:
         return pd.DataFrame(columns=list(TIDY_COLUMNS))
@@ -142,6 +145,10 @@ def write_tidy(runs: pd.DataFrame, out: str | os.PathLike[str]) -> tuple[list[Pa
 
 def _slug(s: object) -> str:
     return re.sub(r"[^A-Za-z0-9.=-]+", "_", str(s)).strip("_") or "x"
+
+
+def _int_or(v: Any, default: int) -> int:
+    return default if v is None or v is pd.NA or (isinstance(v, float) and np.isnan(v)) else int(v)
 
 
 def _value(v: float) -> str:
@@ -182,7 +189,7 @@ def write_ioh(runs: pd.DataFrame, out: str | os.PathLike[str]) -> tuple[list[Pat
                 best = int(np.argmin(h)) if np.isfinite(h).any() else h.size - 1
                 meta_runs.append(
                     {
-                        "instance": int(row.instance) if pd.notna(row.instance) else 1,
+                        "instance": _int_or(row.instance, 1),
                         "evals": int(h.size),
                         "best": {"evals": best + 1, "y": float(h[best]) if np.isfinite(h[best]) else None, "x": []},
                     }
@@ -193,7 +200,7 @@ def write_ioh(runs: pd.DataFrame, out: str | os.PathLike[str]) -> tuple[list[Pat
             path.parent.mkdir(parents=True, exist_ok=True)
             write_atomic(path, "\n".join(lines) + "\n")
             files.append(path)
-            scenarios.append({"dimension": int(dim), "path": rel, "runs": meta_runs})
+            scenarios.append({"dimension": _int_or(dim, 0), "path": rel, "runs": meta_runs})
         if not scenarios:
             continue
         meta = {

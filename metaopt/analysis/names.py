@@ -108,7 +108,7 @@ def function_key(problem: str, cfg: Mapping[str, Any]) -> str:
 
 
 def _known(v: object) -> bool:
-    return v is not None and not pd.isna(v)  # type: ignore[call-overload]
+    return v is not None and not pd.isna(v)
 
 
 def setting_info(runs: pd.DataFrame) -> pd.DataFrame:

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -76,7 +77,7 @@ def _style(styles: Mapping[str, Style] | None, name: object) -> Style:
     return styles[str(name)] if styles and str(name) in styles else style_for(str(name))
 
 
-def _line(s: Style, label: str | None = None) -> dict[str, object]:
+def _line(s: Style, label: str | None = None) -> dict[str, Any]:
     kw = s.line_kwargs()
     kw.update(markevery=MARK_EVERY, markersize=5, linewidth=1.4)
     if label is not None:
@@ -96,7 +97,7 @@ def _set_error_scale(ax: Axes, values: np.ndarray, axis: str = "y") -> str:
     return "symlog scale: linear near 0"
 
 
-def target_text(targets: Sequence[float]) -> str:
+def target_text(targets: Iterable[float]) -> str:
     """``"11 targets dF = 1e+02, 1e+01, ..., 1e-08"`` (all of them when few)."""
     tg = sorted({float(t) for t in targets}, reverse=True)
     shown = [f"{t:.0e}" if float(f"{t:.0e}") == t else f"{t:g}" for t in tg]
@@ -306,9 +307,9 @@ def cd_diagram(tests: RankingTests, styles: Mapping[str, Style] | None = None) -
         ax.plot([h, h], [0, 0.03], color="black", linewidth=0.6)
     # the CD scale bar
     y_cd = 0.42
-    ax.plot([lo, lo + cd], [y_cd, y_cd], color="black", linewidth=1.5)
-    for x in (lo, lo + cd):
-        ax.plot([x, x], [y_cd - 0.04, y_cd + 0.04], color="black", linewidth=1.5)
+    ax.plot([lo, lo + cd], [y_cd, y_cd], color="black", linewidth=1.5, gid="cd_bar")
+    for end in (lo, lo + cd):
+        ax.plot([end, end], [y_cd - 0.04, y_cd + 0.04], color="black", linewidth=1.5)
     ax.text(lo + cd / 2, y_cd + 0.06, f"CD = {cd:.2f}", ha="center", va="bottom", fontsize=9)
     # tie brackets just above the axis
     for g in ties:
@@ -324,7 +325,8 @@ def cd_diagram(tests: RankingTests, styles: Mapping[str, Style] | None = None) -
     # non-significance bars below the axis
     for b, (i, j) in enumerate(groups):
         y = -0.15 - bar_gap * b
-        ax.plot([float(mr.iloc[i]) - 0.04, float(mr.iloc[j]) + 0.04], [y, y], color="black", linewidth=3.5)
+        x = [float(mr.iloc[i]) - 0.04, float(mr.iloc[j]) + 0.04]
+        ax.plot(x, [y, y], color="black", linewidth=3.5, solid_capstyle="butt", gid="nonsignificant")
     # elbow lines and labels
     for side, members in (("left", left), ("right", right)):
         for row, name in enumerate(members if side == "left" else members[::-1]):

@@ -27,6 +27,7 @@ import re
 import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 PALETTE: tuple[str, ...] = (
     "#0072B2",  # blue
@@ -41,7 +42,8 @@ PALETTE: tuple[str, ...] = (
 """The Okabe-Ito colour-blind-safe palette."""
 
 MARKERS: tuple[str, ...] = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "*")
-LINESTYLES: tuple[str | tuple[int, tuple[int, ...]], ...] = ("-", "--", "-.", (0, (1, 1.5)))
+LineStyle = str | tuple[float, tuple[float, ...]]
+LINESTYLES: tuple[LineStyle, ...] = ("-", "--", "-.", (0, (1, 1.5)))
 LINESTYLE_NAMES = {"-": "solid", "--": "dashed", "-.": "dashdot"}
 
 DIVERGING_CMAP = "PuOr"
@@ -56,11 +58,11 @@ class Style:
     label: str
     color: str
     marker: str
-    linestyle: str | tuple[int, tuple[int, ...]]
+    linestyle: LineStyle
     known: bool = False
     collided: bool = False
 
-    def line_kwargs(self) -> dict[str, object]:
+    def line_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for ``Axes.plot`` / ``Axes.step``."""
         return {"color": self.color, "marker": self.marker, "linestyle": self.linestyle, "label": self.label}
 
