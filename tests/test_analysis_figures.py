@@ -324,3 +324,51 @@ def test_ioh_export_from_the_command_line(sweep: Path, tmp_path: Path) -> None:
     ]
     dat = (out / "pso" / "data_f2_sphere" / "IOHprofiler_f2_DIM3.dat").read_text().splitlines()
     assert dat[0] == "evaluations raw_y" and dat[1].startswith("1 ")
+
+
+def test_ioh_export_matches_the_ioh_loggers_own_files(tmp_path: Path) -> None:
+    """Replay one run through the ``ioh`` package's Analyzer logger: same files, same records."""
+    ioh = pytest.importorskip("ioh")
+    run_job(_config("sphere", "pso", 0, budget=150), tmp_path / "sweep" / "0", brief=True)
+    runs = load_results(tmp_path / "sweep").runs
+    ours_dir = tmp_path / "ours"
+    export.write_ioh(runs, ours_dir)
+    history = runs["history"].iloc[0]
+    values = iter(history.tolist())
+    prob = ioh.wrap_problem(
+        lambda x: next(values),
+        name="sphere",
+        optimization_type=ioh.OptimizationType.MIN,
+        dimension=3,
+        instance=1,
+        lb=-5,
+        ub=5,
+    )
+    logger = ioh.logger.Analyzer(root=str(tmp_path), folder_name="theirs", algorithm_name="pso", store_positions=False)
+    prob.attach_logger(logger)
+    for _ in range(len(history)):
+        prob(np.zeros(3))
+    prob.reset()
+    logger.close()
+    (theirs_json,) = (tmp_path / "theirs").glob("IOHprofiler_f*_sphere.json")
+    (theirs_dat,) = (tmp_path / "theirs").glob("data_f*_sphere/IOHprofiler_f*_DIM3.dat")
+    ours_json = ours_dir / "pso" / "IOHprofiler_f1_sphere.json"
+    ours_dat = ours_dir / "pso" / "data_f1_sphere" / "IOHprofiler_f1_DIM3.dat"
+    import json
+
+    a, b = json.loads(theirs_json.read_text()), json.loads(ours_json.read_text())
+    assert set(a) == set(b) and set(a["scenarios"][0]) == set(b["scenarios"][0])
+    assert set(a["scenarios"][0]["runs"][0]) == set(b["scenarios"][0]["runs"][0])
+    assert a["attributes"] == b["attributes"] and a["maximization"] == b["maximization"] is False
+
+    def records(path: Path) -> list[tuple[int, float]]:
+        lines = path.read_text().splitlines()
+        return [(int(e), float(v)) for e, v in (ln.split() for ln in lines if not ln.startswith("evaluations"))]
+
+    theirs, ours = records(theirs_dat), records(ours_dat)
+    assert theirs_dat.read_text().splitlines()[0] == ours_dat.read_text().splitlines()[0] == "evaluations raw_y"
+    # the same improvements (ioh writes 10 decimals, we write 10 significant digits, which keeps
+    # errors below 1e-10); ours adds the last evaluation when it was no improvement
+    t_evals, o_evals = [e for e, _ in theirs], [e for e, _ in ours]
+    assert o_evals in (t_evals, [*t_evals, len(history)]) and o_evals[-1] == len(history)
+    assert np.allclose([v for _, v in theirs], [v for _, v in ours[: len(theirs)]], rtol=1e-9, atol=1e-10)

@@ -40,7 +40,8 @@ header line ``evaluations raw_y`` and then one line per recorded evaluation (as 
 first at evaluation 1. ``raw_y`` is the best-so-far *error* ``f - f_opt`` (the raw ``f`` where
 ``f_opt`` is unknown), minimised (``maximization: false``). Function ids are 1, 2, ... in the
 sorted order of the function names of the export; the instance is metaopt's problem instance
-(1 where the problem has none). Failed jobs are left out (the return value counts them).
+(1 where the problem has none); ``best.x`` is the best point from the job's ``result.json``. Failed jobs
+are left out (the return value counts them).
 """
 
 from __future__ import annotations
@@ -77,8 +78,8 @@ TIDY_COLUMNS = (
 )
 """Columns of :func:`tidy_table`, documented in the module docstring."""
 
-IOH_VERSION = "0.3.22"
-"""The ``version`` written into the IOHprofiler meta files (the ioh logger format it follows)."""
+IOH_VERSION = "0.4.2"
+"""The ``version`` written into the IOHprofiler meta files: the ioh release whose logger layout this follows."""
 
 
 def recorded(history: np.ndarray) -> np.ndarray:
@@ -147,6 +148,15 @@ def _slug(s: object) -> str:
     return re.sub(r"[^A-Za-z0-9.=-]+", "_", str(s)).strip("_") or "x"
 
 
+def _best_x(path: object) -> list[float]:
+    """The best point ``x`` from the job's ``result.json`` (``[]`` when it cannot be read)."""
+    try:
+        x = json.loads(Path(str(path)).read_text(encoding="utf-8")).get("x")
+        return [float(v) for v in x] if isinstance(x, list) else []
+    except (OSError, ValueError, TypeError, AttributeError):
+        return []
+
+
 def _int_or(v: Any, default: int) -> int:
     return default if v is None or v is pd.NA or (isinstance(v, float) and np.isnan(v)) else int(v)
 
@@ -191,7 +201,11 @@ def write_ioh(runs: pd.DataFrame, out: str | os.PathLike[str]) -> tuple[list[Pat
                     {
                         "instance": _int_or(row.instance, 1),
                         "evals": int(h.size),
-                        "best": {"evals": best + 1, "y": float(h[best]) if np.isfinite(h[best]) else None, "x": []},
+                        "best": {
+                            "evals": best + 1,
+                            "y": float(h[best]) if np.isfinite(h[best]) else None,
+                            "x": _best_x(row.path),
+                        },
                     }
                 )
             if not meta_runs:

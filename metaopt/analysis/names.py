@@ -61,12 +61,21 @@ def cec2013_group(function: int) -> str:
     return "unimodal" if function <= 5 else "multimodal" if function <= 20 else "composition"
 
 
+_INSTANCE_KEYS = ("shift", "rotate", "function")
+"""Keys of ``problem_info`` that say which instance was run, when the config leaves them at defaults."""
+
+
 def read_problem_config(path: object) -> dict[str, Any]:
-    """``config.problem`` of the ``result.json`` at ``path`` (``{}`` when it cannot be read)."""
+    """``config.problem`` of the ``result.json`` at ``path`` over its ``problem_info``'s instance keys.
+
+    ``{}`` when the file cannot be read.
+    """
     try:
         raw = json.loads(Path(str(path)).read_text(encoding="utf-8"))
-        cfg = raw.get("config", {}).get("problem", {})
-        return dict(cfg) if isinstance(cfg, Mapping) else {}
+        info = raw.get("problem_info") or {}
+        cfg = (raw.get("config") or {}).get("problem") or {}
+        base = {k: info[k] for k in _INSTANCE_KEYS if isinstance(info, Mapping) and k in info}
+        return base | dict(cfg) if isinstance(cfg, Mapping) else base
     except (OSError, ValueError, AttributeError, TypeError):
         return {}
 
@@ -122,8 +131,12 @@ def setting_info(runs: pd.DataFrame) -> pd.DataFrame:
             if cfg:
                 break
         problem = str(first["problem"])
+        title = setting_title(problem, first["dim"], first["instance"], cfg)
+        budgets = pd.to_numeric(g["budget"], errors="coerce").dropna().unique()
+        if len(budgets) == 1 and f"-b{int(budgets[0])}" in str(setting):  # a budget sweep: say which
+            title += f", budget {int(budgets[0])}"
         rows[str(setting)] = {
-            "title": setting_title(problem, first["dim"], first["instance"], cfg),
+            "title": title,
             "group": function_group(problem, cfg),
             "function": function_key(problem, cfg),
             "problem": problem,
