@@ -79,6 +79,8 @@ def test_every_figure_exists_in_every_requested_format(report) -> None:  # type:
         for p in paths:
             assert p.read_bytes().startswith(MAGIC[p.suffix]), p
             assert p.stat().st_size > 2000, p
+            if p.suffix == ".pdf":
+                assert b"/Type3" not in p.read_bytes(), p  # TrueType fonts: publishers reject Type 3
     md = report.markdown.read_text()
     assert "](figures/cd_diagram.png)" in md  # the Markdown links the PNG
 

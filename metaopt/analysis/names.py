@@ -126,7 +126,7 @@ def setting_info(runs: pd.DataFrame) -> pd.DataFrame:
     for setting, g in runs.groupby("setting", sort=True):
         first = g.iloc[0]
         cfg: dict[str, Any] = {}
-        for p in g["path"]:  # the first readable result.json of the setting
+        for p in g["path"] if "path" in g else ():  # the first readable result.json of the setting
             cfg = read_problem_config(p)
             if cfg:
                 break

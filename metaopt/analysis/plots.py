@@ -29,6 +29,9 @@ from metaopt.analysis.style import DIVERGING_CMAP, Style, style_for
 FORMATS = ("png", "svg", "pdf")
 """Figure formats :func:`save` writes."""
 
+PAPER_RC: dict[Any, Any] = {"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "none"}
+"""Settings for vector output: TrueType (Type 42) fonts in PDF, editable text in SVG."""
+
 MARK_EVERY = 0.1
 """Spacing of the markers on lines, as a fraction of the axes diagonal (log axes included)."""
 
@@ -50,8 +53,12 @@ def save(
 
     ``path`` is the file name with or without a suffix (the suffix is replaced per format);
     ``dpi`` sets the PNG's resolution (vector formats keep it only for embedded images);
-    ``tight`` crops to all artists (the CD diagram's labels sit outside its axes).
+    ``tight`` crops to all artists (the CD diagram's labels sit outside its axes). Fonts are
+    embedded as TrueType in PDF (:data:`PAPER_RC`; publishers reject Type 3 fonts) and kept
+    as text in SVG.
     """
+    import matplotlib
+
     stem = Path(path)
     if stem.suffix.lstrip(".").lower() in FORMATS:
         stem = stem.with_suffix("")
@@ -63,7 +70,8 @@ def save(
         p = stem.with_name(f"{stem.name}.{f}")
         # fixed metadata: the same figure gives the same file bytes (no creation date)
         meta = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None}}[f]
-        fig.savefig(p, dpi=dpi, format=f, bbox_inches="tight" if tight else None, metadata=meta)
+        with matplotlib.rc_context(PAPER_RC):
+            fig.savefig(p, dpi=dpi, format=f, bbox_inches="tight" if tight else None, metadata=meta)
         out.append(p)
     return out
 

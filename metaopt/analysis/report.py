@@ -476,9 +476,10 @@ def _md_statistics(d: _Data, links: _Links) -> list[str]:
         )
         if t.iman_davenport_p is not None:
             iv = "differ significantly" if t.iman_davenport_p < t.alpha else "do not differ significantly"
+            alike = " (every setting ranks the optimisers alike)" if t.iman_davenport_statistic == np.inf else ""
             L.append(
                 f"Iman-Davenport test (Demšar 2006 recommends it over Friedman's chi2): "
-                f"F = {t.iman_davenport_statistic:.3g} with ({k - 1}, {(k - 1) * (t.n_settings - 1)}) "
+                f"F = {t.iman_davenport_statistic:.3g}{alike} with ({k - 1}, {(k - 1) * (t.n_settings - 1)}) "
                 f"degrees of freedom, p = {t.iman_davenport_p:.3g}: the mean ranks {iv}."
             )
         if t.cd is not None:
