@@ -22,7 +22,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from metaopt.analysis import metrics
+from metaopt.analysis import metrics, tables
 from metaopt.analysis.ranking import RankingTests
 from metaopt.analysis.style import DIVERGING_CMAP, Style, style_for
 
@@ -217,10 +217,8 @@ def fixed_budget_ecdf(
     ``runs`` are the successful jobs of one setting; the budgets are ``fractions`` of each
     run's budget (stated in the title). Errors below ``floor`` are drawn at ``floor`` on a log axis.
     """
-    from metaopt.analysis.tables import errors_at_fractions
-
     fig, ax = _figure(7.0, 4.5)
-    errs = errors_at_fractions(runs, fractions)  # (n_runs, k)
+    errs = tables.errors_at_fractions(runs, fractions)  # (n_runs, k)
     finite = errs[np.isfinite(errs)]
     positive = finite.size == 0 or bool(runs["f_opt"].notna().all()) or bool(np.all(finite > 0))
     if positive:

@@ -234,7 +234,7 @@ def _title(d: _Data, setting: object) -> str:
 
 def _draw_figures(w: _Writer, d: _Data) -> _Links:
     links = _Links()
-    runs, ok = d.results.runs, d.results.ok
+    ok = d.results.ok
     for setting, g in ok.groupby("setting", sort=True):
         s, title = str(setting), _title(d, setting)
         budget = pd.to_numeric(g["budget"], errors="coerce").max()
@@ -249,41 +249,36 @@ def _draw_figures(w: _Writer, d: _Data) -> _Links:
         s = str(setting)
         if np.isfinite(g["ert"].to_numpy(dtype=float)).any():
             links.ert[s] = w.fig(plots.ert_vs_target(g, _title(d, s), d.styles), f"figures/ert_vs_target_{_slug(s)}")
-    # COCO: one runtime ECDF per dimension, and per function group where the suite has groups
-    if len(runs):
-        groups = runs["setting"].map(d.info["group"]).to_numpy(dtype=object)
-        dims = pd.to_numeric(runs["dim"], errors="coerce")
-        for dim in sorted(dims.dropna().unique()) + ([None] if dims.isna().any() else []):
-            sel = dims.isna().to_numpy() if dim is None else (dims == dim).to_numpy()
-            tag = "dNA" if dim is None else f"d{int(dim)}"
-            label = "dimension unknown" if dim is None else f"{int(dim)}-D"
-            links.ecdf.append(
-                (
-                    f"{label}, all functions",
-                    w.fig(
-                        plots.runtime_ecdf(runs[sel], d.targets, f"{label}, all functions", d.styles),
-                        f"figures/ecdf_runtimes_{tag}",
-                    ),
-                )
-            )
-            present = sorted({str(x) for x in groups[sel] if x is not None and not pd.isna(x)})
-            for grp in present:
-                gsel = sel & (groups == grp)
-                cap = f"{label}, {grp} functions"
-                links.ecdf.append(
-                    (
-                        cap,
-                        w.fig(
-                            plots.runtime_ecdf(runs[gsel], d.targets, cap, d.styles),
-                            f"figures/ecdf_runtimes_{tag}_{_slug(grp)}",
-                        ),
-                    )
-                )
+    links.ecdf = _draw_ecdfs(w, d)
     if d.tests.nemenyi_p is not None:
         links.cd = w.fig(plots.cd_diagram(d.tests, d.styles), "figures/cd_diagram", tight=True)
     if len(d.rate) >= 2:
         links.heat = w.fig(plots.win_rate_heatmap(d.rate, d.decided, d.styles), "figures/win_rate")
     return links
+
+
+def _draw_ecdfs(w: _Writer, d: _Data) -> list[tuple[str, str]]:
+    """COCO's runtime ECDFs: one per dimension, and one per function group where a dimension has several."""
+    runs = d.results.runs
+    if not len(runs):
+        return []
+    out = []
+    groups = runs["setting"].map(d.info["group"]).to_numpy(dtype=object)
+    dims = pd.to_numeric(runs["dim"], errors="coerce")
+    for dim in [*sorted(dims.dropna().unique()), *([None] if dims.isna().any() else [])]:
+        sel = dims.isna().to_numpy() if dim is None else (dims == dim).to_numpy()
+        tag = "dNA" if dim is None else f"d{int(dim)}"
+        label = "dimension unknown" if dim is None else f"{int(dim)}-D"
+        cap = f"{label}, all functions"
+        out.append(
+            (cap, w.fig(plots.runtime_ecdf(runs[sel], d.targets, cap, d.styles), f"figures/ecdf_runtimes_{tag}"))
+        )
+        present = sorted({str(x) for x in groups[sel] if x is not None and not pd.isna(x)})
+        for grp in present if len(present) > 1 else []:
+            cap = f"{label}, {grp} functions"
+            fig = plots.runtime_ecdf(runs[sel & (groups == grp)], d.targets, cap, d.styles)
+            out.append((cap, w.fig(fig, f"figures/ecdf_runtimes_{tag}_{_slug(grp)}")))
+    return out
 
 
 def _write_latex(w: _Writer, d: _Data) -> None:
