@@ -374,3 +374,35 @@ def test_ioh_export_matches_the_ioh_loggers_own_files(tmp_path: Path) -> None:
     t_evals, o_evals = [e for e, _ in theirs], [e for e, _ in ours]
     assert o_evals in (t_evals, [*t_evals, len(history)]) and o_evals[-1] == len(history)
     assert np.allclose([v for _, v in theirs], [v for _, v in ours[: len(theirs)]], rtol=1e-9, atol=1e-10)
+
+
+def test_a_command_line_sweep_ends_with_figures_and_an_ioh_export(tmp_path: Path) -> None:
+    """The real thing: a Hydra multirun whose report callback (conf/hydra/callbacks/report.yaml) is configured."""
+    iohinspector = pytest.importorskip("iohinspector")
+    sweep_dir = tmp_path / "sweep"
+    cmd = [
+        sys.executable,
+        "-m",
+        "metaopt",
+        "-m",
+        "problem=sphere",
+        "problem.dim=2",
+        "optimizer=pso,random_search",
+        "seed=0,1",
+        "budget=200",
+        f"hydra.sweep.dir={sweep_dir}",
+        "hydra.launcher.n_jobs=1",
+        "hydra.callbacks.report.formats=[png,svg]",
+        "hydra.callbacks.report.ioh=ioh",
+    ]
+    env = {**__import__("os").environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, timeout=300, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    figs = sweep_dir / "report" / "figures"
+    assert (figs / "win_rate.svg").is_file() and (figs / "ecdf_runtimes_d2.png").is_file()
+    assert not list(figs.glob("*.pdf"))
+    dm = iohinspector.DataManager()
+    dm.add_folder(str(sweep_dir / "ioh"))
+    overview = dm.overview.to_pandas()
+    assert len(overview) == 4 and set(overview["algorithm_name"]) == {"pso", "random_search"}
+    assert set(overview["dimension"]) == {2} and (overview["evals"] == 200).all()
