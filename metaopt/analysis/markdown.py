@@ -2,9 +2,10 @@
 
 Every numeric column of a table is written in ONE format, chosen from all its values by
 :func:`column_format`: integers when every value is a whole number below 1e6 (evaluation
-counts), fixed-point with 3 significant digits of the largest value when all values lie in
-[0.01, 1e4) (ranks, seconds, rates), else scientific with 3 significant digits (``1.02e+03``,
-errors that span decades). ``inf`` and missing values (``-``) are written as such.
+counts), fixed-point when all values lie in [0.01, 1e4) within a factor of 100 of each other
+(ranks, rates), with 3 significant digits for the smallest, else scientific with 3 significant
+digits (``1.02e+03``; errors that span decades). ``inf`` and missing values (``-``) are
+written as such.
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ def column_format(values: Iterable[Any], digits: int = 3) -> Callable[[Any], str
 
         return as_int
     mags = [abs(v) for v in finite if v != 0]
-    if mags and min(mags) >= 0.01 and max(mags) < 1e4:
-        decimals = max(0, digits - 1 - math.floor(math.log10(max(mags))))
+    if mags and min(mags) >= 0.01 and max(mags) < 1e4 and max(mags) < 100 * min(mags):
+        decimals = max(0, digits - 1 - math.floor(math.log10(min(mags))))
         spec = f".{decimals}f"
     else:
         spec = f".{digits - 1}e"
