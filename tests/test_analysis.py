@@ -239,7 +239,9 @@ def test_report_command_end_to_end(sweep: Path, tmp_path: Path, capsys: pytest.C
         assert (out / name).stat().st_size > 0, name
     for name in ("fixed_budget.tex", "fixed_target.tex", "mean_ranks.tex"):
         assert "\\begin{tabular}" in (out / name).read_text()
-    assert "random\\_search" in (out / "fixed_budget.tex").read_text()  # LaTeX-escaped
+    tex = (out / "fixed_budget.tex").read_text()
+    assert "f\\_opt" in tex  # LaTeX-escaped
+    assert "Random search" in tex and "Sphere, 3-D, shifted, instance 1" in tex  # readable names for a paper
     pngs = sorted((out / "figures").glob("*.png"))
     assert {p.name for p in pngs} >= {
         "convergence_sphere-d3-i1.png",

@@ -282,10 +282,20 @@ def _draw_ecdfs(w: _Writer, d: _Data) -> list[tuple[str, str]]:
 
 
 def _write_latex(w: _Writer, d: _Data) -> None:
+    """The main tables for a paper, settings and optimisers under their readable names."""
+    titles = {str(s): str(t) for s, t in d.info["title"].items()}
+    labels = {name: s.label for name, s in d.styles.items()}
+
+    def readable(df: pd.DataFrame) -> pd.DataFrame:
+        if df.empty:
+            return df
+        return df.rename(index=titles, level="setting").rename(index=labels, level="optimizer")
+
     pct = ", ".join(f"{p:.0%}" for p in d.fractions)
-    w.tex(_hod_layout(d.fb), "fixed_budget", f"Error f - f_opt over seeds at {pct} of the budget")
-    w.tex(_ert_wide(d.ft), "fixed_target", "ERT (evaluations) to target error dF; successes/runs in brackets")
-    w.tex(d.tests.mean_ranks.to_frame(), "mean_ranks", "Mean rank over settings (median final error)")
+    w.tex(readable(_hod_layout(d.fb)), "fixed_budget", f"Error f - f_opt over seeds at {pct} of the budget")
+    w.tex(readable(_ert_wide(d.ft)), "fixed_target", "ERT (evaluations) to target error dF; successes/runs in brackets")
+    ranks = d.tests.mean_ranks.rename(index=labels).rename_axis("optimizer").to_frame("mean rank")
+    w.tex(ranks, "mean_ranks", "Mean rank over settings (median final error)")
 
 
 class _Writer:
