@@ -79,6 +79,8 @@ class _Data:
     rate: pd.DataFrame
     decided: pd.DataFrame
     data_files: list[str] = field(default_factory=list)
+    figure_formats: tuple[str, ...] = ()
+    dpi: int = DEFAULT_DPI
 
 
 @dataclass
@@ -126,6 +128,7 @@ def build_report(
     (out_dir / "figures").mkdir(exist_ok=True)
     w = _Writer(out_dir, fmts, dpi)
     d = _compute(dir_list, results, targets, fractions, alpha, tie_floor)
+    d.figure_formats, d.dpi = fmts, dpi
     _write_tables(w, d)
     links = _draw_figures(w, d)
     if latex:
@@ -436,6 +439,10 @@ def _md_header(d: _Data) -> list[str]:
         "Error = f - f_opt of the best point found. Ranks: per setting by median final error over seeds "
         "(1 = best, ties averaged; a failed job counts as infinite error). "
         f"{floor}: they tie in the ranks, the rank tests and the win rates.",
+        "",
+        f"Figures in `figures/` as {', '.join(f.upper() for f in d.figure_formats)}"
+        + (f" (PNG at {d.dpi} dpi)" if "png" in d.figure_formats else "")
+        + "; each optimiser in one style throughout (see Optimiser styles).",
         "",
     ]
 
