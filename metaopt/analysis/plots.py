@@ -312,7 +312,7 @@ def cd_diagram(tests: RankingTests, styles: Mapping[str, Style] | None = None) -
     for h in np.arange(1.5, k, 1.0):
         ax.plot([h, h], [0, 0.03], color="black", linewidth=0.6)
     # the CD scale bar
-    y_cd = 0.42
+    y_cd = 0.55
     ax.plot([lo, lo + cd], [y_cd, y_cd], color="black", linewidth=1.5, gid="cd_bar")
     for end in (lo, lo + cd):
         ax.plot([end, end], [y_cd - 0.04, y_cd + 0.04], color="black", linewidth=1.5)
@@ -323,7 +323,7 @@ def cd_diagram(tests: RankingTests, styles: Mapping[str, Style] | None = None) -
         ax.annotate(
             f"tie x{len(g)}",
             xy=(r, 0.0),
-            xytext=(r, 0.25),
+            xytext=(r, 0.3),
             ha="center",
             fontsize=7,
             arrowprops={"arrowstyle": "-[", "lw": 0.8},
@@ -353,7 +353,7 @@ def cd_diagram(tests: RankingTests, styles: Mapping[str, Style] | None = None) -
                 color="black",
             )
     ax.set_xlim(lo - 0.3, hi + 0.3)
-    ax.set_ylim(-(first_row + row_gap * rows), 0.7)
+    ax.set_ylim(-(first_row + row_gap * rows), 0.8)
     ax.axis("off")
     fr = f"Friedman p = {tests.friedman_p:.2g}" if tests.friedman_p is not None else ""
     iman = f", Iman-Davenport p = {tests.iman_davenport_p:.2g}" if tests.iman_davenport_p is not None else ""

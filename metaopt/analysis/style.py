@@ -13,7 +13,7 @@ of one report, and in the next report too, whatever else was run:
 Colours are the Okabe-Ito palette (Okabe & Ito, "Color Universal Design", 2008; Wong,
 Nature Methods 8:441, 2011), distinguishable with the common forms of colour blindness; the
 marker and line style make the lines distinct in greyscale print as well. Two names outside
-:data:`KNOWN` can share a style by hash collision (1 in 320); :func:`styles` then moves the
+:data:`KNOWN` can share a style by hash collision (1 in 360); :func:`styles` then moves the
 later one (in sorted order) to the next free entry, for that report only, and says so in
 :attr:`Style.collided`.
 
@@ -37,9 +37,10 @@ PALETTE: tuple[str, ...] = (
     "#CC79A7",  # reddish purple
     "#56B4E9",  # sky blue
     "#000000",  # black
+    "#999999",  # grey
     "#F0E442",  # yellow (last: weak on white)
 )
-"""The Okabe-Ito colour-blind-safe palette."""
+"""The Okabe-Ito colour-blind-safe palette, with the grey of its common variant."""
 
 MARKERS: tuple[str, ...] = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "*")
 LineStyle = str | tuple[float, tuple[float, ...]]
@@ -69,26 +70,28 @@ class Style:
 
 # name: (readable label, colour index, marker index, line-style index); every triple distinct
 KNOWN: dict[str, tuple[str, int, int, int]] = {
+    # the paper comparison's optimisers (conf/experiment/paper_comparison.yaml): 8 distinct colours
     "hod": ("HOD", 0, 0, 0),
     "pso": ("PSO", 1, 1, 0),
     "random_search": ("Random search", 6, 2, 3),
+    "ng_cma": ("CMA-ES (Nevergrad)", 4, 3, 1),
+    "ng_de": ("DE (Nevergrad)", 2, 4, 1),
+    "pymoo_de": ("DE (pymoo)", 3, 5, 2),
+    "scipy_de": ("DE (SciPy)", 7, 6, 2),
+    "pyswarms_gbest": ("Global-best PSO (PySwarms)", 5, 7, 1),
+    # the others
     "lm": ("Levenberg-Marquardt", 2, 3, 0),
     "nelder_mead": ("Nelder-Mead (SciPy)", 3, 4, 1),
-    "lbfgsb": ("L-BFGS-B (SciPy)", 4, 5, 1),
-    "scipy_de": ("DE (SciPy)", 5, 6, 1),
-    "dual_annealing": ("Dual annealing (SciPy)", 2, 7, 1),
+    "lbfgsb": ("L-BFGS-B (SciPy)", 4, 5, 0),
+    "dual_annealing": ("Dual annealing (SciPy)", 7, 8, 1),
     "ng": ("Nevergrad", 3, 0, 2),
-    "ng_cma": ("CMA-ES (Nevergrad)", 4, 1, 2),
-    "ng_de": ("DE (Nevergrad)", 5, 2, 2),
     "ng_pso": ("PSO (Nevergrad)", 1, 3, 2),
     "ng_oneplusone": ("(1+1)-ES (Nevergrad)", 0, 4, 2),
     "ng_ngopt": ("NGOpt (Nevergrad)", 2, 5, 2),
     "pymoo_ga": ("GA (pymoo)", 3, 6, 3),
-    "pymoo_de": ("DE (pymoo)", 4, 7, 3),
     "pymoo_pso": ("PSO (pymoo)", 1, 8, 3),
     "pymoo_cmaes": ("CMA-ES (pymoo)", 0, 9, 3),
-    "pyswarms_gbest": ("Global-best PSO (PySwarms)", 5, 8, 0),
-    "pyswarms_lbest": ("Local-best PSO (PySwarms)", 2, 9, 0),
+    "pyswarms_lbest": ("Local-best PSO (PySwarms)", 5, 9, 0),
 }
 """Fixed styles of the optimisers metaopt registers (label, palette, marker, line-style index)."""
 
