@@ -78,10 +78,9 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
 
         result = polish(problem, result, method=config["polish"], budget=config.get("polish_budget", 2000), seed=seed)
     record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config)
-    result.save_history_csv(outdir / HISTORY_FILE)
     artifacts = problem.save_artifacts(record, outdir)
     record = record.replace(artifacts=tuple(p.name for p in artifacts))
-    record.save(outdir)  # last: a result.json marks the job done
+    record.save(outdir)  # history.csv, then result.json: a result.json marks the job done
     if brief:
         print(brief_line(result))
     else:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -23,7 +22,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 from metaopt.errors import MetaoptError
 from metaopt.plain import to_plain
-from metaopt.result import Result, write_atomic
+from metaopt.result import Result, read_history_csv, write_atomic
 
 if TYPE_CHECKING:
     from metaopt.optimizer import Optimizer
@@ -188,7 +187,7 @@ class RunRecord:
             }
         else:
             d = {
-                **self.result.to_dict(),
+                **self.result.to_dict(history=False),  # the history is stored once, in history.csv
                 "status": self.status,
                 "message": self.message,
                 "problem_info": self.problem_info,
@@ -230,7 +229,12 @@ class RunRecord:
             )
         raw = dict(d)
         if raw.get("history") is None:
-            raw["history"] = _read_history(history_file)
+            if history_file is None or not history_file.is_file():
+                raise MetaoptError(f"the run's history is missing (no {HISTORY_FILE} beside it)")
+            try:
+                raw["history"] = read_history_csv(history_file, _opt_int(raw.get("n_evals")))
+            except (OSError, ValueError, IndexError) as exc:
+                raise MetaoptError(f"{history_file}: unreadable history ({exc})") from None
         try:
             result = Result.from_dict(raw)
         except (KeyError, TypeError, ValueError) as exc:
@@ -261,8 +265,11 @@ class RunRecord:
         return cls.from_dict(d, history_file=history_file)
 
     def save(self, outdir: str | os.PathLike[str]) -> Path:
-        """Write ``outdir/result.json`` atomically; return its path."""
+        """Write ``outdir/history.csv`` (a successful run's improvements) and then ``outdir/result.json``,
+        each atomically; return the path of ``result.json``, which marks the job done."""
         path = Path(outdir) / RESULT_FILE
+        if self.result is not None:
+            self.result.save_history_csv(path.with_name(HISTORY_FILE))
         write_atomic(path, self.to_json())
         return path
 
@@ -285,16 +292,11 @@ def _opt_str(v: Any) -> str | None:
     return None if v is None else str(v)
 
 
-def _read_history(path: Path | None) -> list[float | None]:
-    """Best-so-far values from a ``history.csv`` (``evaluation,best_f``); empty when there is none."""
-    if path is None or not path.is_file():
-        return []
-    values: list[float | None] = []
-    for line in path.read_text().splitlines()[1:]:
-        _, _, v = line.partition(",")
-        x = float(v)
-        values.append(x if math.isfinite(x) else None)
-    return values
+def _opt_int(v: Any) -> int | None:
+    try:
+        return None if v is None else int(v)
+    except (TypeError, ValueError):
+        return None
 
 
 __all__ = ["HISTORY_FILE", "RESULT_FILE", "RunRecord", "SolutionReport"]

@@ -42,7 +42,10 @@ def test_single_run_prints_summary_and_writes_result_and_history(tmp_path):
     assert record["budget"] == 777 and record["problem_info"]["dim"] == 4
     assert record["config"]["job_timeout"] is None  # a single run stays in-process
     history = np.loadtxt(out / "history.csv", delimiter=",", skiprows=1)
-    assert history.shape == (777, 2) and history[-1, 1] == pytest.approx(record["f"])
+    # the improvements only, ending at the last evaluation; result.json does not repeat them
+    assert history.shape[1] == 2 and 1 < history.shape[0] < 777 and history[-1, 0] == 777
+    assert np.all(np.diff(history[:-1, 1]) < 0) and history[-1, 1] == pytest.approx(record["f"])
+    assert "history" not in record
     assert "Traceback" not in p.stderr and "eval/s" not in p.stderr  # no progress bar off a terminal
 
 

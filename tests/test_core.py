@@ -8,8 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import metaopt
-from metaopt import FunctionProblem, MetaoptError, Optimizer, Problem, Result, minimize
+from metaopt import FunctionProblem, MetaoptError, Optimizer, Problem, Result, RunRecord, minimize
 from metaopt.registry import Registry
+from metaopt.result import expand_history, history_improvements, read_history_csv
 from metaopt.space import UnitCubeMap, validate_bounds
 
 
@@ -224,9 +225,29 @@ def test_result_round_trips_through_json(tmp_path):
     assert d["extra_key"] == 1 and d["error"] == pytest.approx(res.f)
     back = Result.from_dict(d)
     assert back.f == res.f and np.array_equal(back.history, res.history) and back.params == res.params
+    assert len(d["history"]["evaluation"]) < 120  # stored as its improvements
     res.save_history_csv(tmp_path / "h.csv")
     lines = (tmp_path / "h.csv").read_text().splitlines()
-    assert lines[0] == "evaluation,best_f" and len(lines) == 121 and float(lines[-1].split(",")[1]) == res.f
+    assert lines[0] == "evaluation,best_f" and lines[-1].split(",")[0] == "120"
+    assert float(lines[-1].split(",")[1]) == res.f
+    assert np.array_equal(read_history_csv(tmp_path / "h.csv"), res.history)
+
+
+def test_history_improvements_expand_back_exactly():
+    h = np.array([np.inf, np.inf, 5.0, 5.0, 3.0, 3.0, 3.0, 1.0, 1.0])
+    e, v = history_improvements(h)
+    assert e.tolist() == [1, 3, 5, 8, 9] and v.tolist() == [np.inf, 5.0, 3.0, 1.0, 1.0]
+    assert np.array_equal(expand_history(e, v, h.size), h)
+    assert np.array_equal(expand_history(*history_improvements(np.zeros(0)), 0), np.zeros(0))
+
+
+def test_a_long_run_stores_a_small_history(tmp_path):
+    res = minimize(sphere_problem(), "pso", budget=300_000, seed=0)
+    RunRecord.from_run(sphere_problem(), res).save(tmp_path)
+    assert (tmp_path / "result.json").stat().st_size < 20_000
+    assert (tmp_path / "history.csv").stat().st_size < 0.05 * 300_000 * 20
+    back = RunRecord.load(tmp_path)
+    assert back.result is not None and np.array_equal(back.result.history, res.history)
 
 
 def test_result_is_frozen():

@@ -200,7 +200,9 @@ def test_polish_lm_after_the_paper_cost_polishes_its_squared_form(tmp_path):
     rec = json.loads((tmp_path / "run" / "result.json").read_text())
     assert rec["solution"]["static_norm_rms_m_s2"] < 0.012  # the noise floor of the synthetic sensor
     # the books hold the polish's evaluations and the re-evaluation of its point on the paper's cost
-    assert 2000 < rec["n_evals"] <= 2000 + 300 + 1 and len(rec["history"]) == rec["n_evals"]
+    assert 2000 < rec["n_evals"] <= 2000 + 300 + 1
+    history = np.loadtxt(tmp_path / "run" / "history.csv", delimiter=",", skiprows=1)
+    assert history[-1, 0] == rec["n_evals"]
 
 
 # -- apply -----------------------------------------------------------------------------------------
