@@ -1,0 +1,210 @@
+"""Uncertainty per parameter and the noise-floor verdict (problems/imu/quality.py).
+
+Calibration of the uncertainties: over 10 synthetic recordings (data_seed 0..9) the RMS of
+``(estimate - truth) / sd`` must lie in [0.7, 1.4]. Verdicts: LM's solutions are at the noise
+floor on synthetic data and on the shared Xsens recording; the default paper problem solved
+by HOD is not.
+"""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from metaopt import minimize
+from metaopt.errors import MetaoptError
+from metaopt.optimizers.lm import LevenbergMarquardt
+from problems.imu.accel import ImuAccel
+from problems.imu.gyro import ImuGyro
+from problems.imu.model import gram, gram_to_tri9, params_to_Kb
+from problems.imu.quality import (
+    AT_FLOOR,
+    CLOSE,
+    DEGENERATE,
+    NOT_CONVERGED,
+    WORSE,
+    Uncertainty,
+    Verdict,
+    floor_threshold,
+    uncertainty,
+    verdict,
+)
+from problems.imu.synthetic import truth_in_accelerometer_frame
+
+SEEDS = range(10)
+
+
+def _lm(problem, budget=400):
+    return minimize(problem, LevenbergMarquardt(restarts=False), budget=budget, seed=0, x0=problem.initial_guess()).x
+
+
+@pytest.fixture(scope="module")
+def accel_runs():
+    """tri9 / moments LM solutions on the 10 synthetic recordings, with their truth, uncertainty and verdict."""
+    runs = []
+    for seed in SEEDS:
+        p = ImuAccel(model="tri9", cost="moments", data_seed=seed)
+        x = _lm(p, 300)
+        tr = p.dataset.truth
+        truth = gram_to_tri9(gram(tr.acc_K()[None]), tr.acc_bias[None])[0]
+        runs.append((p, x, truth, uncertainty(p, x), verdict(p, x)))
+    return runs
+
+
+@pytest.fixture(scope="module")
+def gyro_runs():
+    """gravity-method LM solutions on the 10 synthetic recordings, truth in the calibrated accelerometer frame."""
+    runs = []
+    for seed in SEEDS:
+        p = ImuGyro(method="gravity", data_seed=seed)
+        x = _lm(p)
+        Ka = params_to_Kb(p.acc_params[None], "tri9")[0][0]
+        truth = truth_in_accelerometer_frame(p.dataset.truth, Ka)[3:]
+        runs.append((p, x, truth, uncertainty(p, x), verdict(p, x)))
+    return runs
+
+
+def _rms_z(runs):
+    z = np.array([unc.z_scores(truth) for _, _, truth, unc, _ in runs])
+    return float(np.sqrt(np.mean(z**2))), np.sqrt(np.mean(z**2, axis=0))
+
+
+# -- uncertainty -------------------------------------------------------------------------------
+def test_accelerometer_tri9_uncertainty_is_calibrated_over_10_seeds(accel_runs):
+    rms, per = _rms_z(accel_runs)
+    assert 0.7 <= rms <= 1.4, f"accelerometer tri9: RMS z = {rms:.3f} over 10 seeds; per parameter {per.round(2)}"
+
+
+def test_gyro_gravity_uncertainty_is_calibrated_over_10_seeds(gyro_runs):
+    rms, per = _rms_z(gyro_runs)
+    assert 0.7 <= rms <= 1.4, f"gyro gravity: RMS z = {rms:.3f} over 10 seeds; per parameter {per.round(2)}"
+    assert "gyro_residual_covariance" in gyro_runs[0][3].method
+
+
+def test_uncertainty_is_a_typed_result_with_plain_values(accel_runs, gyro_runs):
+    for _, x, _, unc, _ in (accel_runs[0], gyro_runs[0]):
+        assert isinstance(unc, Uncertainty) and dataclasses.is_dataclass(unc)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            unc.method = "x"
+        d = len(unc.names)
+        assert unc.values.shape == unc.sd.shape == (d,) and unc.correlation.shape == (d, d)
+        np.testing.assert_allclose(unc.values, x)
+        assert np.all(unc.sd > 0) and np.allclose(np.diag(unc.correlation), 1.0)
+        np.testing.assert_allclose(unc.correlation, unc.correlation.T, atol=1e-12)
+        assert np.all(np.abs(unc.correlation) <= 1 + 1e-9)
+        np.testing.assert_allclose(np.diag(unc.cov), unc.sd**2)
+        plain = json.loads(json.dumps(unc.to_dict()))
+        assert list(plain["parameters"]) == list(unc.names) and plain["parameters"][unc.names[0]]["sd"] > 0
+        assert len(plain["correlation"]) == d
+
+
+def test_paper12_uncertainty_is_that_of_its_tri9_invariants(accel_runs):
+    p9, x9, _, unc9, _ = accel_runs[0]
+    p12 = ImuAccel(model="paper12", cost="moments", data_seed=0)
+    x12 = _lm(p12, 1000)
+    unc = uncertainty(p12, x12)
+    assert unc.names == unc9.names == ("b_x", "b_y", "b_z", "s_x", "s_y", "s_z", "a_yz", "a_zy", "a_zx")
+    assert "tri9 equivalent" in unc.method
+    np.testing.assert_allclose(unc.values[:6], x9[:6], rtol=1e-5)
+    np.testing.assert_allclose(unc.sd, unc9.sd, rtol=1e-2)
+
+
+def test_gyro_paper_method_has_no_uncertainty():
+    p = ImuGyro(method="paper")
+    with pytest.raises(MetaoptError, match="degenerate"):
+        uncertainty(p, p.initial_guess())
+
+
+# -- verdict -------------------------------------------------------------------------------------
+def test_floor_threshold_grows_for_few_residuals():
+    assert floor_threshold(20000) == 1.15  # accelerometer: the fixed margin
+    assert 1.3 < floor_threshold(48) < 1.34  # gyro with 30 transitions: the chi-square spread
+    assert floor_threshold(10) > floor_threshold(48) and floor_threshold(0) == 1.15
+
+
+def test_lm_is_at_the_noise_floor_on_synthetic_recordings(accel_runs, gyro_runs):
+    acc = np.array([v.ratio for *_, v in accel_runs])
+    gyr = np.array([v.ratio for *_, v in gyro_runs])
+    msg = f"accelerometer ratios {acc.round(3)}, gyro ratios {gyr.round(3)}"
+    assert all(v.verdict == AT_FLOOR for *_, v in accel_runs + gyro_runs), msg
+    assert np.all(np.abs(acc - 1) <= 0.15), msg  # the predicted floor is within 15 % of LM's residual
+    # the gyro has only 30 transitions (about 48 degrees of freedom): one recording's ratio spreads by about
+    # 0.1, so the 15 % holds for the mean over recordings and each lies within the statistical threshold
+    assert abs(np.exp(np.mean(np.log(gyr))) - 1) <= 0.15, msg
+    assert all(v.ratio <= v.threshold for *_, v in gyro_runs), msg
+    assert all(v.floor_g_sensitivity is None for *_, v in gyro_runs), "the synthetic gyro has no g-sensitivity"
+    for *_, v in accel_runs[:1] + gyro_runs[:1]:
+        assert v.residual < v.baseline / 5 and v.next_step.startswith("nothing to do")
+
+
+def test_verdict_is_a_typed_result_with_plain_values(accel_runs):
+    v = accel_runs[0][4]
+    assert isinstance(v, Verdict)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        v.verdict = CLOSE
+    d = json.loads(json.dumps(v.to_dict()))
+    assert d["verdict"] == AT_FLOOR and d["unit"] == "m/s^2" and "floor_g_sensitivity" not in d
+    assert "at the noise floor" in v.summary()
+
+
+def test_each_verdict_word_and_its_next_step(accel_runs):
+    p, x, *_ = accel_runs[0]
+    floor = accel_runs[0][4].predicted_floor
+    words = {}
+    for rel in (1e-3, 3e-3, 1e-1):  # scale errors: residual about 1.5x, 3.6x and 100x the floor
+        xs = x.copy()
+        xs[3:6] *= 1 + rel
+        v = verdict(p, xs)
+        words[rel] = v
+    assert words[1e-3].verdict == CLOSE, words[1e-3].ratio
+    assert words[3e-3].verdict == NOT_CONVERGED and "optimizer=lm" in words[3e-3].next_step
+    assert words[1e-1].verdict == WORSE and words[1e-1].residual >= words[1e-1].baseline
+    assert words[1e-1].residual > 100 * floor
+    paper = ImuAccel(model="tri9", cost="paper", data_seed=0)
+    xs = x.copy()
+    xs[3:6] *= 1 + 3e-3
+    assert "problem.cost=moments" in verdict(paper, xs).next_step  # the paper cost has no residuals for lm
+
+
+def test_default_paper_problem_solved_by_hod_is_not_at_the_floor():
+    p = ImuAccel()  # paper12, paper cost, synthetic
+    res = minimize(p, "hod", budget=10000, seed=0)
+    v = verdict(p, res.x)
+    assert v.verdict in (NOT_CONVERGED, WORSE), v.summary()
+    assert "problem.cost=moments" in v.next_step and "problem.model=tri9" in v.next_step
+
+
+def test_paper_gyro_method_is_degenerate():
+    p = ImuGyro(method="paper")
+    v = verdict(p, p.initial_guess())
+    assert v.verdict == DEGENERATE and "problem.method=gravity" in v.next_step
+    assert v.predicted_floor is None and v.ratio is None and "degenerate" in v.note
+
+
+def test_gravity_bias_method_verdict_and_uncertainty():
+    p = ImuGyro(method="gravity_bias", data_seed=0)
+    x = _lm(p, 600)
+    v, unc = verdict(p, x), uncertainty(p, x)
+    assert v.verdict == AT_FLOOR and v.n_params == 12, v.summary()
+    assert unc.names[:3] == ("b_x", "b_y", "b_z")
+    truth = truth_in_accelerometer_frame(p.dataset.truth, params_to_Kb(p.acc_params[None], "tri9")[0][0])
+    assert np.all(np.abs(unc.z_scores(truth)) < 4)
+
+
+# -- the shared recording --------------------------------------------------------------------------
+def test_shared_recording_lm_is_at_the_noise_floor(xsens):
+    kw = dict(data=str(xsens / "xsens_acc.mat"), gyro_data=str(xsens / "xsens_gyro.mat"), gravity=9.81744)
+    pa = ImuAccel(model="tri9", cost="moments", **kw)
+    va = verdict(pa, _lm(pa, 300))
+    assert abs(va.residual - 0.008127) < 2e-5 and va.verdict == AT_FLOOR, va.summary()
+    assert abs(va.ratio - 1) <= 0.15, va.summary()
+    pg = ImuGyro(method="gravity", **kw)
+    xg = _lm(pg)
+    vg = verdict(pg, xg)
+    assert abs(vg.residual - 0.519) < 0.005 and vg.verdict == AT_FLOOR, vg.summary()
+    assert abs(vg.ratio - 1) <= 0.15, vg.summary()
+    # white noise alone explains a fifth of it: the floor is the gyro's g-sensitivity
+    assert vg.floor_white_noise < 0.12 and vg.floor_g_sensitivity > 0.4 and "g-sensitivity" in vg.note
+    unc = uncertainty(pg, xg)
+    assert np.all(unc.sd[:3] / np.abs(xg[:3]) < 1e-2)  # scales known to better than 1 %
