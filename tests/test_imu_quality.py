@@ -17,7 +17,7 @@ from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
 from problems.imu.accel import ImuAccel
 from problems.imu.gyro import ImuGyro
-from problems.imu.model import gram, gram_to_tri9, params_to_Kb
+from problems.imu.model import TRI9_NAMES, gram, gram_to_tri9, params_to_Kb
 from problems.imu.quality import (
     AT_FLOOR,
     CLOSE,
@@ -100,11 +100,11 @@ def test_uncertainty_is_a_typed_result_with_plain_values(accel_runs, gyro_runs):
 
 
 def test_paper12_uncertainty_is_that_of_its_tri9_invariants(accel_runs):
-    p9, x9, _, unc9, _ = accel_runs[0]
+    _, x9, _, unc9, _ = accel_runs[0]
     p12 = ImuAccel(model="paper12", cost="moments", data_seed=0)
     x12 = _lm(p12, 1000)
     unc = uncertainty(p12, x12)
-    assert unc.names == unc9.names == ("b_x", "b_y", "b_z", "s_x", "s_y", "s_z", "a_yz", "a_zy", "a_zx")
+    assert unc.names == unc9.names == TRI9_NAMES
     assert "tri9 equivalent" in unc.method
     np.testing.assert_allclose(unc.values[:6], x9[:6], rtol=1e-5)
     np.testing.assert_allclose(unc.sd, unc9.sd, rtol=1e-2)

@@ -545,9 +545,10 @@ def _gyro_verdict(problem: ImuGyro, x: ArrayLike) -> Verdict:
         step = "the solution is worse than no fit: run optimizer=lm from problem.initial_guess(), or raise budget"
     note = _low_note(residual / floor, threshold) if word == AT_FLOOR else None
     if d is not None:
+        sig = "p < 1e-12" if pval < 1e-12 else f"p = {pval:.2g}"
         gnote = (
             f"the gyro bias depends on the specific force (g-sensitivity, up to {gmax:.3g} raw units per m/s^2, "
-            f"{'p < 1e-12' if pval < 1e-12 else f'p = {pval:.2g}'} against white noise in the static means); it sets {_angle(gs):.3g} deg of the "
+            f"{sig} against white noise in the static means); it sets {_angle(gs):.3g} deg of the "
             f"{floor:.3g} deg floor, which a model with one constant bias cannot go below"
         )
         note = gnote if note is None else f"{note}; {gnote}"
