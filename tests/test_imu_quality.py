@@ -8,6 +8,7 @@ by HOD is not.
 
 import dataclasses
 import json
+from typing import Any, NamedTuple
 
 import numpy as np
 import pytest
@@ -35,6 +36,17 @@ from problems.imu.synthetic import truth_in_accelerometer_frame
 SEEDS = range(10)
 
 
+class Run(NamedTuple):
+    """One synthetic recording's LM solution with its truth, uncertainties (robust, white) and verdict."""
+
+    problem: Any
+    x: np.ndarray
+    truth: np.ndarray
+    unc: Uncertainty
+    verdict: Verdict
+    white: Uncertainty
+
+
 def _lm(problem, budget=400):
     return minimize(problem, LevenbergMarquardt(restarts=False), budget=budget, seed=0, x0=problem.initial_guess()).x
 
@@ -48,7 +60,7 @@ def accel_runs():
         x = _lm(p, 300)
         tr = p.dataset.truth
         truth = gram_to_tri9(gram(tr.acc_K()[None]), tr.acc_bias[None])[0]
-        runs.append((p, x, truth, uncertainty(p, x), verdict(p, x)))
+        runs.append(Run(p, x, truth, uncertainty(p, x), verdict(p, x), uncertainty(p, x, errors="white")))
     return runs
 
 
@@ -61,29 +73,35 @@ def gyro_runs():
         x = _lm(p)
         Ka = params_to_Kb(p.acc_params[None], "tri9")[0][0]
         truth = truth_in_accelerometer_frame(p.dataset.truth, Ka)[3:]
-        runs.append((p, x, truth, uncertainty(p, x), verdict(p, x)))
+        runs.append(Run(p, x, truth, uncertainty(p, x), verdict(p, x), uncertainty(p, x, errors="white")))
     return runs
 
 
-def _rms_z(runs):
-    z = np.array([unc.z_scores(truth) for _, _, truth, unc, _ in runs])
+def _rms_z(runs, white=False):
+    z = np.array([(run.white if white else run.unc).z_scores(run.truth) for run in runs])
     return float(np.sqrt(np.mean(z**2))), np.sqrt(np.mean(z**2, axis=0))
 
 
 # -- uncertainty -------------------------------------------------------------------------------
-def test_accelerometer_tri9_uncertainty_is_calibrated_over_10_seeds(accel_runs):
-    rms, per = _rms_z(accel_runs)
-    assert 0.7 <= rms <= 1.4, f"accelerometer tri9: RMS z = {rms:.3f} over 10 seeds; per parameter {per.round(2)}"
+@pytest.mark.parametrize("white", [False, True], ids=["robust", "white"])
+def test_accelerometer_tri9_uncertainty_is_calibrated_over_10_seeds(accel_runs, white):
+    rms, per = _rms_z(accel_runs, white)
+    kind = "white" if white else "robust"
+    msg = f"accelerometer tri9 ({kind}): RMS z = {rms:.3f} over 10 seeds; per parameter {per.round(2)}"
+    assert 0.7 <= rms <= 1.4, msg
+    assert (accel_runs[0].white if white else accel_runs[0].unc).method.startswith(kind)
 
 
-def test_gyro_gravity_uncertainty_is_calibrated_over_10_seeds(gyro_runs):
-    rms, per = _rms_z(gyro_runs)
-    assert 0.7 <= rms <= 1.4, f"gyro gravity: RMS z = {rms:.3f} over 10 seeds; per parameter {per.round(2)}"
-    assert "gyro_residual_covariance" in gyro_runs[0][3].method
+@pytest.mark.parametrize("white", [False, True], ids=["robust", "white"])
+def test_gyro_gravity_uncertainty_is_calibrated_over_10_seeds(gyro_runs, white):
+    rms, per = _rms_z(gyro_runs, white)
+    kind = "white" if white else "robust"
+    assert 0.7 <= rms <= 1.4, f"gyro gravity ({kind}): RMS z = {rms:.3f} over 10 seeds; per parameter {per.round(2)}"
+    assert "gyro_residual_covariance" in gyro_runs[0].unc.method
 
 
 def test_uncertainty_is_a_typed_result_with_plain_values(accel_runs, gyro_runs):
-    for _, x, _, unc, _ in (accel_runs[0], gyro_runs[0]):
+    for x, unc in ((r.x, r.unc) for r in (accel_runs[0], gyro_runs[0])):
         assert isinstance(unc, Uncertainty) and dataclasses.is_dataclass(unc)
         with pytest.raises(dataclasses.FrozenInstanceError):
             unc.method = "x"
@@ -100,7 +118,7 @@ def test_uncertainty_is_a_typed_result_with_plain_values(accel_runs, gyro_runs):
 
 
 def test_paper12_uncertainty_is_that_of_its_tri9_invariants(accel_runs):
-    _, x9, _, unc9, _ = accel_runs[0]
+    x9, unc9 = accel_runs[0].x, accel_runs[0].unc
     p12 = ImuAccel(model="paper12", cost="moments", data_seed=0)
     x12 = _lm(p12, 1000)
     unc = uncertainty(p12, x12)
@@ -114,6 +132,8 @@ def test_gyro_paper_method_has_no_uncertainty():
     p = ImuGyro(method="paper")
     with pytest.raises(MetaoptError, match="degenerate"):
         uncertainty(p, p.initial_guess())
+    with pytest.raises(MetaoptError, match="errors"):
+        uncertainty(ImuAccel(), ImuAccel().initial_guess(), errors="gaussian")
 
 
 # -- verdict -------------------------------------------------------------------------------------
@@ -124,22 +144,22 @@ def test_floor_threshold_grows_for_few_residuals():
 
 
 def test_lm_is_at_the_noise_floor_on_synthetic_recordings(accel_runs, gyro_runs):
-    acc = np.array([v.ratio for *_, v in accel_runs])
-    gyr = np.array([v.ratio for *_, v in gyro_runs])
+    acc = np.array([r.verdict.ratio for r in accel_runs])
+    gyr = np.array([r.verdict.ratio for r in gyro_runs])
     msg = f"accelerometer ratios {acc.round(3)}, gyro ratios {gyr.round(3)}"
-    assert all(v.verdict == AT_FLOOR for *_, v in accel_runs + gyro_runs), msg
+    assert all(r.verdict.verdict == AT_FLOOR for r in accel_runs + gyro_runs), msg
     assert np.all(np.abs(acc - 1) <= 0.15), msg  # the predicted floor is within 15 % of LM's residual
     # the gyro has only 30 transitions (about 48 degrees of freedom): one recording's ratio spreads by about
     # 0.1, so the 15 % holds for the mean over recordings and each lies within the statistical threshold
     assert abs(np.exp(np.mean(np.log(gyr))) - 1) <= 0.15, msg
-    assert all(v.ratio <= v.threshold for *_, v in gyro_runs), msg
-    assert all(v.floor_g_sensitivity is None for *_, v in gyro_runs), "the synthetic gyro has no g-sensitivity"
-    for *_, v in accel_runs[:1] + gyro_runs[:1]:
+    assert all(r.verdict.ratio <= r.verdict.threshold for r in gyro_runs), msg
+    assert all(r.verdict.floor_g_sensitivity is None for r in gyro_runs), "the synthetic gyro has no g-sensitivity"
+    for v in (accel_runs[0].verdict, gyro_runs[0].verdict):
         assert v.residual < v.baseline / 5 and v.next_step.startswith("nothing to do")
 
 
 def test_verdict_is_a_typed_result_with_plain_values(accel_runs):
-    v = accel_runs[0][4]
+    v = accel_runs[0].verdict
     assert isinstance(v, Verdict)
     with pytest.raises(dataclasses.FrozenInstanceError):
         v.verdict = CLOSE
@@ -149,8 +169,8 @@ def test_verdict_is_a_typed_result_with_plain_values(accel_runs):
 
 
 def test_each_verdict_word_and_its_next_step(accel_runs):
-    p, x, *_ = accel_runs[0]
-    floor = accel_runs[0][4].predicted_floor
+    p, x = accel_runs[0].problem, accel_runs[0].x
+    floor = accel_runs[0].verdict.predicted_floor
     words = {}
     for rel in (1e-3, 3e-3, 1e-1):  # scale errors: residual about 1.5x, 3.6x and 100x the floor
         xs = x.copy()
@@ -208,3 +228,7 @@ def test_shared_recording_lm_is_at_the_noise_floor(xsens):
     assert vg.floor_white_noise < 0.12 and vg.floor_g_sensitivity > 0.4 and "g-sensitivity" in vg.note
     unc = uncertainty(pg, xg)
     assert np.all(unc.sd[:3] / np.abs(xg[:3]) < 1e-2)  # scales known to better than 1 %
+    # errors correlated within a pose: the robust sd of the accelerometer exceed the white-noise ones
+    xa = _lm(pa, 300)
+    ratio = uncertainty(pa, xa).sd / uncertainty(pa, xa, errors="white").sd
+    assert np.median(ratio) > 1.5, ratio

@@ -12,33 +12,40 @@ Accelerometer (``imu_accel``, any cost). The residuals are the per-sample norm e
 ``r_i = ||K (y_i - b)|| - g`` over the static samples (not the moments cost's 10 numbers),
 for the identifiable tri9 parameters; a ``paper12`` solution is first mapped to its tri9
 equivalent (``gram_to_tri9``: biases and ``K^T K``), because 3 of its 12 directions are flat
-(docs/IMU.md section 2) and have no uncertainty to speak of. Covariance
-``s^2 (J^T J)^-1`` with ``s^2 = sum r^2 / (N - 9)``. Predicted floor: with ``Sigma = K diag(sd^2) K^T``
-(``sd`` the per-axis standard deviation of the raw samples over ``t < t0 + t_init``) and
-``u_i`` the calibrated gravity direction of sample ``i``, ``sqrt(mean_i u_i^T Sigma u_i) sqrt(1 - 9/N)``.
+(docs/IMU.md section 2) and have no uncertainty to speak of. ``errors="white"``:
+``s^2 (J^T J)^-1`` with ``s^2 = sum r^2 / (N - 9)``, right for white noise. Real sensors'
+errors are correlated within a pose (low-frequency noise, pose-dependent errors): on the
+shared Xsens recording the fits of two halves of the poses differ by 3 to 5 of those
+standard deviations (RMS). The default ``errors="robust"`` is therefore the cluster-robust
+sandwich over the static intervals, ``(J^T J)^-1 (sum_k J_k^T r_k r_k^T J_k) (J^T J)^-1 G/(G - 9)``
+(``G`` intervals), which needs only independence between poses. Predicted floor: with
+``Sigma = K diag(sd^2) K^T`` (``sd`` the per-axis standard deviation of the raw samples over
+``t < t0 + t_init``) and ``u_i`` the calibrated gravity direction of sample ``i``,
+``sqrt(mean_i u_i^T Sigma u_i) sqrt(1 - 9/N)``.
 
 Gyroscope (``imu_gyro``, ``method="gravity"`` or ``"gravity_bias"``). The residuals
 ``e_k = R_k^T u_k - u_k+1`` are neither independent nor of one variance (each lies in a plane,
 longer motions integrate more noise, neighbouring transitions share a static mean), so the
-plain formula is not calibrated: with ``m = 3P`` it overstates the degrees of freedom and
-its z-scores have an RMS of 1.35 over 10 synthetic recordings. Used instead: the noise
-covariance ``C`` of the residuals (:func:`problems.imu.crb.gyro_residual_covariance`, from the
-still-period noise of both sensors, plus the still-period bias error for ``gravity``) in the
-least-squares sandwich ``cov = phi A C A^T``, ``A = (J^T J)^-1 J^T``, scaled by
-``phi = ||e||^2 / tr(M C M^T)`` (``M = I - J A``): observed over expected residual, the
-analogue of ``s^2`` (for ``C = sigma^2 I`` it is exactly ``s^2 (J^T J)^-1``). Predicted floor:
-``sqrt(tr(M C M^T) / P)`` as an angle. On real sensors the gyro bias also moves with the
-orientation (g-sensitivity: on the shared Xsens recording the static gyro means depend on the
-specific force by up to 1.3 counts per m/s^2, a 4265 chi-square excess over white noise).
-When the static means show such a dependence (``p < 1e-3``), its contribution to the residuals,
-computed along the actual motions, is added to the floor: a perfect calibration of this model,
-which has one constant bias, cannot remove it.
+plain ``s^2 (J^T J)^-1`` with ``m = 3P`` overstates the degrees of freedom. Used instead: the
+noise covariance ``C`` of the residuals (:func:`problems.imu.crb.gyro_residual_covariance`,
+from the still-period noise of both sensors, plus the still-period bias error for
+``gravity``) in the least-squares sandwich ``A C A^T``, ``A = (J^T J)^-1 J^T``
+(``errors="white"``), by default (``"robust"``) scaled by ``phi = ||e||^2 / tr(M C M^T)``
+(``M = I - J A``): observed over expected residual, the analogue of ``s^2`` (for
+``C = sigma^2 I`` it is exactly ``s^2 (J^T J)^-1``). Predicted floor: ``sqrt(tr(M C M^T) / P)``
+as an angle. On real sensors the gyro bias also moves with the orientation
+(g-sensitivity): when the static gyro means depend on the calibrated specific force
+(weighted regression on ``[1, a_k]``, chi-square test against white noise, ``p < 1e-3``), that
+dependence is applied along the actual motions and its contribution to the residuals added to
+the floor: a perfect calibration of this model, which has one constant bias, cannot remove it.
+On the shared recording it is most of the floor (``verdict(...).floor_g_sensitivity`` against
+``floor_white_noise``; tests/test_imu_quality.py).
 
 Verdict words: ``"at the noise floor"`` (ratio at most :func:`floor_threshold`: the larger of
 1.15 and the 99.9 % point of the ratio a perfect calibration shows on this many residuals),
 ``"close"`` (ratio at most 2), ``"not converged"`` (worse, but better than no fit),
 ``"worse than no calibration"`` (residual at or above the no-fit baseline), and for the
-paper's Earth-rate gyro fitness ``"degenerate fitness"``.
+paper's Earth-rate gyro fitness ``"degenerate fitness"`` (docs/IMU.md section 3).
 
 Units: raw samples in the recording's unit, accelerometer residuals in m/s^2, gyro residuals
 in degrees (direction angle per transition), parameters in their problem's units.
@@ -53,7 +60,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.stats import chi2
 
-from metaopt.errors import MetaoptError
+from metaopt.errors import MetaoptError, check_choice
 from metaopt.plain import to_plain
 from metaopt.space import FloatArray
 from problems.imu.accel import ImuAccel
@@ -258,7 +265,8 @@ def _correlation(cov: FloatArray) -> tuple[FloatArray, FloatArray]:
 # -- accelerometer ---------------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class _AccelFit:
-    Y: FloatArray  # static raw samples (N, 3)
+    Y: FloatArray  # static raw samples (N, 3), interval after interval
+    lengths: FloatArray  # samples per static interval (G,)
     x9: FloatArray | None  # tri9 (equivalent) parameters; None when K^T K is not positive definite
     r: FloatArray  # ||a_i|| - g (N,)
     u: FloatArray  # calibrated unit directions (N, 3)
@@ -283,10 +291,11 @@ def _accel_fit(problem: ImuAccel, x: ArrayLike) -> _AccelFit:
         x9 = xx if problem.model == "tri9" else gram_to_tri9(gram(K), b)[0]
     except MetaoptError:
         x9 = None
-    return _AccelFit(Y, x9, norm - problem.gravity, a / np.maximum(norm, 1e-300)[:, None], K[0], b[0])
+    lengths = np.asarray(st.stops - st.starts)
+    return _AccelFit(Y, lengths, x9, norm - problem.gravity, a / np.maximum(norm, 1e-300)[:, None], K[0], b[0])
 
 
-def _accel_uncertainty(problem: ImuAccel, x: ArrayLike) -> Uncertainty:
+def _accel_uncertainty(problem: ImuAccel, x: ArrayLike, errors: str) -> Uncertainty:
     fit = _accel_fit(problem, x)
     if fit.x9 is None:
         raise MetaoptError("K^T K of this solution is not positive definite: no identifiable parameters to bound")
@@ -302,13 +311,27 @@ def _accel_uncertainty(problem: ImuAccel, x: ArrayLike) -> Uncertainty:
     J = jacobian(resid, x9, step)
     n, p = J.shape
     s2 = float(fit.r @ fit.r) / (n - p)
-    cov = crb_covariance(J, sigma=np.sqrt(s2))
-    sd, corr = _correlation(cov)
     src = "" if problem.model == "tri9" else " of the tri9 equivalent (biases and K^T K) of the paper12 solution"
-    method = (
-        f"s^2 (J^T J)^-1{src}; J = d(||K (y_i - b)|| - g)/dx over the {n} static samples, "
-        f"s^2 = sum r^2 / (N - {p}) = ({np.sqrt(s2):.4g} m/s^2)^2"
-    )
+    head = f"J = d(||K (y_i - b)|| - g)/dx{src} over the {n} static samples"
+    white = crb_covariance(J, sigma=np.sqrt(s2))
+    if errors == "white":
+        cov = white
+        method = f"white: s^2 (J^T J)^-1, {head}, s^2 = sum r^2 / (N - {p}) = ({np.sqrt(s2):.4g} m/s^2)^2"
+    else:
+        G = fit.lengths.size
+        if G <= p:
+            raise MetaoptError(f"{G} static intervals for {p} parameters: too few for a clustered covariance")
+        offsets = np.concatenate([[0], np.cumsum(fit.lengths)[:-1]])
+        scores = np.add.reduceat(J * fit.r[:, None], offsets, axis=0)  # J_k^T r_k per interval (G, p)
+        B = white / s2  # (J^T J)^-1
+        cov = (G / (G - p)) * B @ (scores.T @ scores) @ B
+        ratio = np.sqrt(np.diag(cov) / np.diag(white))
+        method = (
+            f"robust: cluster-robust sandwich (J^T J)^-1 (sum_k J_k^T r_k r_k^T J_k) (J^T J)^-1 G/(G - {p}) over "
+            f"the G = {G} static intervals (errors correlated within a pose are allowed), {head}; its sd over the "
+            f"white-noise s^2 (J^T J)^-1: {ratio.min():.2f} to {ratio.max():.2f}"
+        )
+    sd, corr = _correlation(cov)
     return Uncertainty("accelerometer", TRI9_NAMES, np.asarray(x9, dtype=float), sd, corr, method)
 
 
@@ -445,18 +468,23 @@ def _gyro_fit(problem: ImuGyro, x: ArrayLike) -> _GyroFit:
     return _GyroFit(e, J, C, M, A, P12, sd_gyro, sd_acc, kernel, u)
 
 
-def _gyro_uncertainty(problem: ImuGyro, x: ArrayLike) -> Uncertainty:
+def _gyro_uncertainty(problem: ImuGyro, x: ArrayLike, errors: str) -> Uncertainty:
     fit = _gyro_fit(problem, x)
     expected = float(np.trace(fit.M @ fit.C @ fit.M.T))
-    phi = float(fit.e @ fit.e) / expected
+    phi = float(fit.e @ fit.e) / expected if errors == "robust" else 1.0
     cov = phi * fit.A @ fit.C @ fit.A.T
     sd, corr = _correlation(cov)
     P = fit.e.size // 3
+    scale = (
+        f"scaled by phi = |e|^2 / tr(M C M^T) = {phi:.3g} (observed over expected residual, M = I - J A)"
+        if errors == "robust"
+        else "unscaled (phi = 1)"
+    )
     method = (
-        f"phi (J^T J)^-1 J^T C J (J^T J)^-1 over the {P} transition residuals e_k (3 each); C = their noise "
-        "covariance from the still-period noise (crb.gyro_residual_covariance"
+        f"{errors}: phi A C A^T, A = (J^T J)^-1 J^T over the {P} transition residuals e_k (3 each); C = their "
+        "covariance from the still-period white noise of both sensors (crb.gyro_residual_covariance"
         + (", plus the still-period bias error" if problem.method == "gravity" else "")
-        + f"), phi = |e|^2 / tr(M C M^T) = {phi:.3g} (observed over expected residual)"
+        + f"), {scale}"
     )
     names = GRAVITY_NAMES if problem.method == "gravity" else PAPER12_NAMES
     return Uncertainty("gyroscope", names, np.asarray(x, dtype=float), sd, corr, method)
@@ -573,16 +601,23 @@ def _gyro_verdict(problem: ImuGyro, x: ArrayLike) -> Verdict:
 
 
 # -- public entry points -----------------------------------------------------------------------------
-def uncertainty(problem: ImuAccel | ImuGyro, x: ArrayLike) -> Uncertainty:
+def uncertainty(problem: ImuAccel | ImuGyro, x: ArrayLike, *, errors: str = "robust") -> Uncertainty:
     """Standard deviation per identifiable parameter and their correlations at the solution ``x``.
 
     ``imu_accel`` (any model and cost; paper12 through its tri9 equivalent) or ``imu_gyro``
     with ``method="gravity"`` / ``"gravity_bias"``; the paper's gyro method raises (degenerate).
+
+    ``errors="robust"`` (default): the accelerometer's cluster-robust sandwich over the static
+    intervals, the gyro's sandwich scaled by observed over expected residual; both calibrated
+    on synthetic data and, unlike the white-noise forms, consistent between halves of the
+    shared recording (module docstring). ``errors="white"``: the white-noise forms,
+    ``s^2 (J^T J)^-1`` for the accelerometer and the unscaled sandwich for the gyro.
     """
+    check_choice("errors", errors, ("robust", "white"))
     if isinstance(problem, ImuAccel):
-        return _accel_uncertainty(problem, x)
+        return _accel_uncertainty(problem, x, errors)
     if isinstance(problem, ImuGyro):
-        return _gyro_uncertainty(problem, x)
+        return _gyro_uncertainty(problem, x, errors)
     raise MetaoptError(f"uncertainty() takes an imu_accel or imu_gyro problem, got {type(problem).__name__}")
 
 
