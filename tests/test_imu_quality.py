@@ -138,9 +138,9 @@ def test_gyro_paper_method_has_no_uncertainty():
 
 # -- verdict -------------------------------------------------------------------------------------
 def test_floor_threshold_grows_for_few_residuals():
-    assert floor_threshold(20000) == 1.15  # accelerometer: the fixed margin
+    assert floor_threshold(20000) == 1.05  # accelerometer: the fixed margin
     assert 1.3 < floor_threshold(48) < 1.34  # gyro with 30 transitions: the chi-square spread
-    assert floor_threshold(10) > floor_threshold(48) and floor_threshold(0) == 1.15
+    assert floor_threshold(10) > floor_threshold(48) and floor_threshold(0) == 1.05
 
 
 def test_lm_is_at_the_noise_floor_on_synthetic_recordings(accel_runs, gyro_runs):
@@ -149,6 +149,9 @@ def test_lm_is_at_the_noise_floor_on_synthetic_recordings(accel_runs, gyro_runs)
     msg = f"accelerometer ratios {acc.round(3)}, gyro ratios {gyr.round(3)}"
     assert all(r.verdict.verdict == AT_FLOOR for r in accel_runs + gyro_runs), msg
     assert np.all(np.abs(acc - 1) <= 0.15), msg  # the predicted floor is within 15 % of LM's residual
+    for r in accel_runs:  # both of its estimates: from the still period's noise and from the poses' own scatter
+        v = r.verdict
+        assert abs(v.residual / v.floor_still_period - 1) <= 0.03 and abs(v.residual / v.floor_poses - 1) <= 0.01, msg
     # the gyro has only 30 transitions (about 48 degrees of freedom): one recording's ratio spreads by about
     # 0.1, so the 15 % holds for the mean over recordings and each lies within the statistical threshold
     assert abs(np.exp(np.mean(np.log(gyr))) - 1) <= 0.15, msg
@@ -218,14 +221,14 @@ def test_shared_recording_lm_is_at_the_noise_floor(xsens):
     pa = ImuAccel(model="tri9", cost="moments", **kw)
     va = verdict(pa, _lm(pa, 300))
     assert abs(va.residual - 0.008127) < 2e-5 and va.verdict == AT_FLOOR, va.summary()
-    assert abs(va.ratio - 1) <= 0.15, va.summary()
+    assert abs(va.ratio - 1) <= 0.15 and abs(va.residual / va.floor_still_period - 1) <= 0.15, va.summary()
     pg = ImuGyro(method="gravity", **kw)
     xg = _lm(pg)
     vg = verdict(pg, xg)
     assert abs(vg.residual - 0.519) < 0.005 and vg.verdict == AT_FLOOR, vg.summary()
     assert abs(vg.ratio - 1) <= 0.15, vg.summary()
     # white noise alone explains a fifth of it: the floor is the gyro's g-sensitivity
-    assert vg.floor_white_noise < 0.12 and vg.floor_g_sensitivity > 0.4 and "g-sensitivity" in vg.note
+    assert vg.floor_still_period < 0.12 and vg.floor_g_sensitivity > 0.4 and "g-sensitivity" in vg.note
     unc = uncertainty(pg, xg)
     assert np.all(unc.sd[:3] / np.abs(xg[:3]) < 1e-2)  # scales known to better than 1 %
     # errors correlated within a pose: the robust sd of the accelerometer exceed the white-noise ones

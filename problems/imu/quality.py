@@ -21,7 +21,8 @@ sandwich over the static intervals, ``(J^T J)^-1 (sum_k J_k^T r_k r_k^T J_k) (J^
 (``G`` intervals), which needs only independence between poses. Predicted floor: with
 ``Sigma = K diag(sd^2) K^T`` (``sd`` the per-axis standard deviation of the raw samples over
 ``t < t0 + t_init``) and ``u_i`` the calibrated gravity direction of sample ``i``,
-``sqrt(mean_i u_i^T Sigma u_i) sqrt(1 - 9/N)``.
+``sqrt(mean_i u_i^T Sigma u_i) sqrt(1 - 9/N)``; when the poses are noisier than the still period
+(their own radial scatter about each pose's mean, ``floor_poses``, is larger) that is the floor.
 
 Gyroscope (``imu_gyro``, ``method="gravity"`` or ``"gravity_bias"``). The residuals
 ``e_k = R_k^T u_k - u_k+1`` are neither independent nor of one variance (each lies in a plane,
@@ -39,10 +40,10 @@ as an angle. On real sensors the gyro bias also moves with the orientation
 dependence is applied along the actual motions and its contribution to the residuals added to
 the floor: a perfect calibration of this model, which has one constant bias, cannot remove it.
 On the shared recording it is most of the floor (``verdict(...).floor_g_sensitivity`` against
-``floor_white_noise``; tests/test_imu_quality.py).
+``floor_still_period``; tests/test_imu_quality.py).
 
 Verdict words: ``"at the noise floor"`` (ratio at most :func:`floor_threshold`: the larger of
-1.15 and the 99.9 % point of the ratio a perfect calibration shows on this many residuals),
+1.05 and the 99.9 % point of the ratio a perfect calibration shows on this many residuals),
 ``"close"`` (ratio at most 2), ``"not converged"`` (worse, but better than no fit),
 ``"worse than no calibration"`` (residual at or above the no-fit baseline), and for the
 paper's Earth-rate gyro fitness ``"degenerate fitness"`` (docs/IMU.md section 3).
@@ -57,7 +58,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from scipy.stats import chi2
 
 from metaopt.errors import MetaoptError, check_choice
@@ -77,7 +78,7 @@ WORSE = "worse than no calibration"
 DEGENERATE = "degenerate fitness"
 VERDICTS = (AT_FLOOR, CLOSE, NOT_CONVERGED, WORSE, DEGENERATE)
 
-FLOOR_RATIO = 1.15  # smallest "at the noise floor" threshold: unmodelled effects of a few per cent
+FLOOR_RATIO = 1.05  # smallest "at the noise floor" threshold: room for a floor predicted a few per cent low
 CLOSE_RATIO = 2.0
 FLOOR_QUANTILE = 0.999  # a perfect calibration exceeds the statistical threshold once in 1000 recordings
 G_SENSITIVITY_P = 1e-3  # significance of the static gyro means' dependence on the specific force
@@ -165,8 +166,11 @@ class Verdict:
         Per-axis standard deviation of the raw samples over the initial still period (raw units).
     n_residuals, n_params : int
         Static samples (accelerometer) or transitions (gyroscope); fitted parameters.
-    floor_white_noise : float or None
-        The part of the floor due to white sensor noise.
+    floor_still_period : float or None
+        The floor predicted from the white noise of the initial still period.
+    floor_poses : float or None
+        Accelerometer: the floor from the poses' own scatter (radial deviations of the
+        calibrated samples from each static interval's mean).
     floor_g_sensitivity : float or None
         Gyroscope: the part due to the bias's measured dependence on the specific force (None
         when the static means show none).
@@ -187,7 +191,8 @@ class Verdict:
     noise_sd: tuple[float, ...]
     n_residuals: int
     n_params: int
-    floor_white_noise: float | None = None
+    floor_still_period: float | None = None
+    floor_poses: float | None = None
     floor_g_sensitivity: float | None = None
     note: str | None = None
 
@@ -224,11 +229,13 @@ def still_noise(problem: ImuAccel | ImuGyro) -> tuple[FloatArray, FloatArray | N
 def floor_threshold(dof: float) -> float:
     """Largest ratio residual/floor still "at the noise floor" for ``dof`` effective degrees of freedom.
 
-    ``max(1.15, sqrt(chi2.ppf(0.999, dof) / dof))``: a perfect calibration's ratio is the root
+    ``max(1.05, sqrt(chi2.ppf(0.999, dof) / dof))``: a perfect calibration's ratio is the root
     of a chi-square over its degrees of freedom, so with few residuals (a gyro with 30
-    transitions: about 48, threshold 1.32) its spread alone exceeds 1.15; with many (an
-    accelerometer's 20000 static samples: 1.03) the fixed 1.15 leaves room for unmodelled
-    effects of a few per cent.
+    transitions: about 48, threshold 1.32) its spread alone is large; with many (an
+    accelerometer's 20000 static samples: 1.03) the fixed 1.05 leaves room for a floor
+    predicted a little low (LM's accelerometer ratios on synthetic and on the shared
+    recording stay within 2 % of 1: tests/test_imu_quality.py), and a solution 10 % above the
+    floor is "close": worth a polish.
     """
     if not dof > 0:
         return FLOOR_RATIO
@@ -266,7 +273,7 @@ def _correlation(cov: FloatArray) -> tuple[FloatArray, FloatArray]:
 @dataclass(frozen=True, eq=False)
 class _AccelFit:
     Y: FloatArray  # static raw samples (N, 3), interval after interval
-    lengths: FloatArray  # samples per static interval (G,)
+    lengths: NDArray[np.intp]  # samples per static interval (G,)
     x9: FloatArray | None  # tri9 (equivalent) parameters; None when K^T K is not positive definite
     r: FloatArray  # ||a_i|| - g (N,)
     u: FloatArray  # calibrated unit directions (N, 3)
@@ -291,7 +298,7 @@ def _accel_fit(problem: ImuAccel, x: ArrayLike) -> _AccelFit:
         x9 = xx if problem.model == "tri9" else gram_to_tri9(gram(K), b)[0]
     except MetaoptError:
         x9 = None
-    lengths = np.asarray(st.stops - st.starts)
+    lengths = np.asarray(st.stops - st.starts, dtype=np.intp)
     return _AccelFit(Y, lengths, x9, norm - problem.gravity, a / np.maximum(norm, 1e-300)[:, None], K[0], b[0])
 
 
@@ -335,13 +342,26 @@ def _accel_uncertainty(problem: ImuAccel, x: ArrayLike, errors: str) -> Uncertai
     return Uncertainty("accelerometer", TRI9_NAMES, np.asarray(x9, dtype=float), sd, corr, method)
 
 
+def _pose_variance(fit: _AccelFit) -> float:
+    """Variance of the radial scatter of the calibrated samples about each static interval's mean (m/s^2)^2."""
+    a = apply_calibration(fit.K, fit.b, fit.Y)
+    offsets = np.concatenate([[0], np.cumsum(fit.lengths)[:-1]])
+    means = np.add.reduceat(a, offsets, axis=0) / fit.lengths[:, None]
+    u = means / np.linalg.norm(means, axis=1, keepdims=True)
+    label = np.repeat(np.arange(fit.lengths.size), fit.lengths)
+    d = np.einsum("ni,ni->n", a - means[label], u[label])
+    return float(d @ d) / float(np.sum(fit.lengths - 1))
+
+
 def _accel_verdict(problem: ImuAccel, x: ArrayLike) -> Verdict:
     fit = _accel_fit(problem, x)
     sd_acc, _, _ = still_noise(problem)
     N, p = fit.r.size, 9  # the identifiable parameters, also for paper12
     Sigma = fit.K @ np.diag(sd_acc**2) @ fit.K.T
     s2 = np.einsum("ni,ij,nj->n", fit.u, Sigma, fit.u)  # variance of ||a_i|| - g per sample
-    floor = float(np.sqrt(np.mean(s2) * (1.0 - p / N)))
+    still = float(np.sqrt(np.mean(s2) * (1.0 - p / N)))
+    poses = float(np.sqrt(_pose_variance(fit) * (1.0 - p / N)))
+    floor = max(still, poses)
     residual = float(np.sqrt(np.mean(fit.r**2)))
     Kn, bn = nominal_accelerometer(fit.Y, problem.gravity)
     baseline = norm_rms(apply_calibration(Kn, bn, fit.Y), problem.gravity)
@@ -380,7 +400,8 @@ def _accel_verdict(problem: ImuAccel, x: ArrayLike) -> Verdict:
         noise_sd=tuple(float(v) for v in sd_acc),
         n_residuals=int(N),
         n_params=p,
-        floor_white_noise=floor,
+        floor_still_period=still,
+        floor_poses=poses,
         note=_low_note(ratio, threshold) if word == AT_FLOOR else None,
     )
 
@@ -594,7 +615,7 @@ def _gyro_verdict(problem: ImuGyro, x: ArrayLike) -> Verdict:
         noise_sd=tuple(float(v) for v in fit.sd_gyro),
         n_residuals=P,
         n_params=problem.dim,
-        floor_white_noise=_angle(white),
+        floor_still_period=_angle(white),
         floor_g_sensitivity=None if d is None else _angle(gs),
         note=note,
     )
