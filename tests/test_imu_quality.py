@@ -187,7 +187,7 @@ def test_each_verdict_word_and_its_next_step(accel_runs):
     paper = ImuAccel(model="tri9", cost="paper", data_seed=0)
     xs = x.copy()
     xs[3:6] *= 1 + 3e-3
-    assert "problem.cost=moments" in verdict(paper, xs).next_step  # the paper cost has no residuals for lm
+    assert "polish=lm" in verdict(paper, xs).next_step  # on the paper cost too (its squared form, or cost=moments)
 
 
 def test_default_paper_problem_solved_by_hod_is_not_at_the_floor():

@@ -353,6 +353,12 @@ def _pose_variance(fit: _AccelFit) -> float:
     return float(d @ d) / float(np.sum(fit.lengths - 1))
 
 
+def _polish_works(problem: ImuAccel) -> bool:
+    """Whether ``polish=lm`` can run on this problem (its own residuals, or a least-squares form of its cost)."""
+    form = getattr(problem, "least_squares_form", None)  # newer metaopt: the paper cost polishes its squared form
+    return bool(problem.has_residuals or (callable(form) and form() is not None))
+
+
 def _accel_verdict(problem: ImuAccel, x: ArrayLike) -> Verdict:
     fit = _accel_fit(problem, x)
     sd_acc, _, _ = still_noise(problem)
@@ -368,12 +374,12 @@ def _accel_verdict(problem: ImuAccel, x: ArrayLike) -> Verdict:
     dof = float(np.sum(s2) ** 2 / np.sum(s2**2)) - p
     threshold = floor_threshold(dof)
     word = _word(residual, floor, baseline, threshold)
-    lsq = problem.has_residuals
+    lsq = _polish_works(problem)
     if word == AT_FLOOR:
         step = "nothing to do: the residual is at the noise floor of this recording"
     elif word in (CLOSE, NOT_CONVERGED):
         step = (
-            "run optimizer=lm or add polish=lm, or raise budget"
+            "add polish=lm (or run optimizer=lm), or raise budget"
             if lsq
             else "use problem.cost=moments with polish=lm (or optimizer=lm): the paper cost has no residual form; "
             "or raise budget"
