@@ -1,26 +1,36 @@
 """``python -m metaopt problem=<name> optimizer=<name> [seed=N] [budget=N] [key=value ...]``.
 
-Hydra composes the config from ``conf/`` (shipped inside the wheel as ``metaopt/conf``);
-plugins without a YAML file get a config generated from their constructor's signature.
-Before Hydra starts, the registry names and parameter keys on the command line are
-checked, so a typo is one clear line with the closest matches, not a traceback.
-``python -m metaopt list`` lists every registered problem and optimiser.
+Hydra composes the config from ``conf/`` (shipped inside the wheel as ``metaopt/conf``).
+Every plugin's constructor defaults are generated from its signature into Hydra's
+ConfigStore (``signature/<group>/<name>``); the YAML files extend them and carry only
+what differs, and a plugin without a YAML file gets the generated config as it is.
+Before Hydra starts, the command line is read with Hydra's own override parser and
+checked against the config tree (config-group options, settings, plugin parameters, in
+an experiment's sweep too), so a mistake is one clear line with the closest matches,
+not a traceback. ``python -m metaopt list`` lists every registered problem and optimiser.
 """
 
 from __future__ import annotations
 
-import difflib
 import inspect
+import itertools
+import json
+import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import yaml
 
 from metaopt.errors import MetaoptError
-from metaopt.registry import optimizers, problems
+from metaopt.registry import did_you_mean, optimizers, problems
+
+if TYPE_CHECKING:
+    from hydra.core.config_loader import ConfigLoader
+    from hydra.core.override_parser.types import Override
 
 GROUPS = {"problem": problems, "optimizer": optimizers}
+SIGNATURE_GROUP = "signature"  # ConfigStore group signature/<group>/<plugin>: {name, every constructor default}
 SWEEP_JOB_TIMEOUT = 3600.0  # seconds, for job_timeout=auto in a multirun
 
 
@@ -33,25 +43,52 @@ def config_dir() -> Path:
     raise MetaoptError(f"cannot find metaopt's Hydra configs (looked in {here / 'conf'} and {here.parent / 'conf'})")
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     print(f"error: {message}", file=sys.stderr)
     raise SystemExit(2)
 
 
-# -- command-line checks before Hydra ------------------------------------------------------
-def _split_choices(value: str) -> list[str] | None:
-    """``a,b`` -> [a, b]; Hydra sweep functions (glob(...), range(...)) are left to Hydra."""
-    if "(" in value or "$" in value:
-        return None
-    return [v.strip() for v in value.split(",") if v.strip()]
+# -- configs generated from constructor signatures ------------------------------------------
+def _primitive(value: Any) -> bool:
+    if isinstance(value, list | tuple):
+        return all(_primitive(v) for v in value)
+    return value is None or isinstance(value, bool | int | float | str)
 
 
-def _default_choice(group: str) -> str:
-    cfg = yaml.safe_load((config_dir() / "config.yaml").read_text())
-    for item in cfg.get("defaults", []):
-        if isinstance(item, dict) and group in item:
-            return str(item[group])
-    raise MetaoptError(f"conf/config.yaml has no default for {group}")
+def signature_config(group: str, name: str) -> dict[str, Any]:
+    """``{name, **defaults}`` of the constructor of plugin ``name``, read by ``inspect.signature``
+    at run time (so a changed signature, or a ``__signature__``, is followed without a YAML edit).
+
+    A parameter without a default, or whose default is no YAML value (an array, an object), is null.
+    """
+    node: dict[str, Any] = {"name": name}
+    for p in inspect.signature(GROUPS[group].get(name)).parameters.values():
+        if p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL):
+            continue
+        default = None if p.default is inspect.Parameter.empty else p.default
+        node[p.name] = (list(default) if isinstance(default, tuple) else default) if _primitive(default) else None
+    return node
+
+
+def register_generated_configs() -> None:
+    """Store every plugin's signature config in Hydra's ConfigStore, for Hydra to compose.
+
+    ``signature/problem/<name>`` holds the constructor's defaults of every registered plugin;
+    ``conf/problem/*.yaml`` extend it (``- /signature/problem/<name>@_here_`` first in their
+    defaults list) and carry only what differs. A plugin without a YAML file is stored as
+    ``problem/<name>`` too, so ``problem=<name>`` selects it with its defaults.
+    """
+    from hydra.core.config_store import ConfigStore
+
+    cs = ConfigStore.instance()
+    conf = config_dir()
+    for group, registry in GROUPS.items():
+        have = {p.stem for p in (conf / group).glob("*.yaml")}
+        for name in registry.names():
+            node = signature_config(group, name)
+            cs.store(group=f"{SIGNATURE_GROUP}/{group}", name=name, node=node)
+            if name not in have:
+                cs.store(group=group, name=name, node=node)
 
 
 def config_variants(group: str) -> dict[str, str]:
@@ -63,114 +100,214 @@ def config_variants(group: str) -> dict[str, str]:
     return out
 
 
-def _experiment(argv: list[str]) -> dict[str, Any]:
-    """The file chosen by ``+experiment=NAME``: its top-level keys are settings, its swept plugins the choices."""
-    for arg in argv:
-        key, _, value = arg.partition("=")
-        path = config_dir() / "experiment" / f"{value}.yaml"
-        if key.lstrip("+") == "experiment" and path.is_file():
-            return yaml.safe_load(path.read_text()) or {}
-    return {}
+# -- command-line checks before Hydra ------------------------------------------------------
+def _one_line(exc: Exception) -> str:
+    """A Hydra error message on one line (its config search path left out)."""
+    text = str(exc).split("\nConfig search path:")[0]
+    return "; ".join(line.strip() for line in text.splitlines() if line.strip())
 
 
-def _swept_plugins(experiment: dict[str, Any]) -> dict[str, list[str]]:
-    """Plugins an experiment's sweep chooses: swept ``problem``/``optimizer`` values, or the
-    ``override /problem: NAME`` defaults of the files of another swept config group."""
-    swept = ((experiment.get("hydra") or {}).get("sweeper") or {}).get("params") or {}
-    out: dict[str, list[str]] = {}
-    for key, value in swept.items():
-        group, names = str(key).lstrip("+~"), _split_choices(str(value)) or []
-        if group in GROUPS:
-            out.setdefault(group, []).extend(names)
-            continue
-        for name in names:
-            path = config_dir() / group / f"{name}.yaml"
-            node = (yaml.safe_load(path.read_text()) or {}) if path.is_file() else {}
-            for item in node.get("defaults") or []:
-                for k, v in item.items() if isinstance(item, dict) else ():
-                    g = str(k).replace("override", "").strip().lstrip("/")
-                    if g in GROUPS:
-                        out.setdefault(g, []).append(str(v))
-    return out
+def _hydra_error(exc: Exception) -> MetaoptError:
+    """A Hydra composition error as one line; a missing config names the closest options."""
+    from hydra.errors import MissingConfigException
+
+    if isinstance(exc, MissingConfigException) and exc.options and exc.missing_cfg_file:
+        name = exc.missing_cfg_file.rpartition("/")[2]
+        first = str(exc).split("\n")[0]
+        return MetaoptError(f"{first}.{did_you_mean(name, exc.options)} Available: {', '.join(exc.options)}")
+    return MetaoptError(_one_line(exc))
+
+
+def parse_overrides(strings: list[str], loader: ConfigLoader | None = None) -> list[Override]:
+    """Hydra's own parser of its override grammar; a grammar error is a one-line :class:`MetaoptError`.
+
+    With a ``loader``, ``glob(...)`` sweeps can be expanded against the config groups.
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.errors import OverrideParseException
+
+    try:
+        return OverridesParser.create(config_loader=loader).parse_overrides(strings)
+    except OverrideParseException as exc:
+        raise MetaoptError(_one_line(exc)) from None
+
+
+def _text(value: Any) -> str:
+    from hydra.core.override_parser.types import QuotedString
+
+    return value.text if isinstance(value, QuotedString) else str(value)
+
+
+def _options(o: Override) -> list[str]:
+    """The values an override sets: one, or each of a discrete sweep (``a,b``, ``choice``, ``range``, ``glob``)."""
+    if o.is_delete() or o.value_type is None:
+        return []
+    if o.is_discrete_sweep():
+        return [str(v) for v in o.sweep_iterator(transformer=_text)]
+    if o.is_sweep_override():  # interval(...): for an optimizing sweeper to sample, no list of values
+        return []
+    return [_text(o.value())]
+
+
+def _key(o: Override) -> str:
+    """What an override sets; a later override of the same key replaces it, as in Hydra's sweeper."""
+    return o.key_or_group if o.package is None else f"{o.key_or_group}@{o.package}"
+
+
+class _CommandLine:
+    """The overrides of one command line (and of its sweep), read against the config tree by Hydra's loader."""
+
+    def __init__(self, loader: ConfigLoader, overrides: list[str], multirun: bool) -> None:
+        self.loader = loader
+        self.multirun = multirun
+        self._options: dict[str, list[str]] = {}
+        self._composed: tuple[list[str], dict[str, Any]] = ([], {})
+        self.overrides = self._merge(parse_overrides(overrides, loader))
+
+    @staticmethod
+    def _merge(overrides: list[Override]) -> dict[str, Override]:
+        return {_key(o): o for o in overrides}
+
+    def options(self, group: str) -> list[str]:
+        """The options of a config group (YAML files and stored configs); [] for a config key."""
+        if group not in self._options:
+            self._options[group] = self.loader.get_group_options(group)
+        return self._options[group]
+
+    def is_group(self, o: Override) -> bool:
+        return "/" in o.key_or_group or bool(self.options(o.key_or_group))
+
+    def groups(self) -> list[Override]:
+        return [o for o in self.overrides.values() if self.is_group(o)]
+
+    def check_options(self) -> None:
+        """Every config-group option chosen exists (``problem=rastrign`` names the closest)."""
+        from hydra.core.override_parser.types import ValueType
+
+        for o in self.groups():
+            options = self.options(o.key_or_group)
+            chosen = _options(o)
+            if o.value_type is ValueType.GLOB_CHOICE_SWEEP and not chosen:
+                raise MetaoptError(f"{o.input_line} matches no {o.key_or_group}. Available: {', '.join(options)}")
+            for name in chosen:
+                if name not in options:
+                    hint = did_you_mean(name, options)
+                    raise MetaoptError(f"unknown {o.key_or_group} {name!r}.{hint} Available: {', '.join(options)}")
+
+    def group_lines(self, **chosen: str) -> list[str]:
+        """The config-group overrides of one job: a sweep stands for its first option unless ``chosen``."""
+        lines = []
+        for key, o in self.overrides.items():
+            if not self.is_group(o):
+                continue
+            options = [chosen[key]] if key in chosen else _options(o)
+            if o.is_delete() or not options:
+                lines.append(o.input_line or o.get_key_element())
+            else:
+                lines.append(f"{o.get_key_element()}={options[0]}")
+        return lines
+
+    def compose(self) -> Any:
+        """The config of the first job as Hydra composes it from the group choices, ``hydra`` node included."""
+        from hydra.errors import HydraException
+        from hydra.types import RunMode
+
+        mode = RunMode.MULTIRUN if self.multirun else RunMode.RUN
+        lines = self.group_lines()
+        try:
+            cfg = self.loader.load_configuration("config", lines, run_mode=mode)
+        except HydraException as exc:
+            raise _hydra_error(exc) from None
+        self._composed = (lines, dict(cfg.hydra.runtime.choices))
+        return cfg
+
+    def add_sweep(self, params: dict[str, Any]) -> None:
+        """The ``hydra.sweeper.params`` of the config (an experiment's sweep); the command line wins a clash."""
+        swept = parse_overrides([f"{k}={v}" for k, v in params.items()], self.loader)
+        self.overrides = self._merge(swept + list(self.overrides.values()))
+
+    def _choices(self, lines: list[str]) -> dict[str, Any]:
+        """The config-group choices of one job's defaults list (``problem`` -> ``imu_accel``)."""
+        from hydra.errors import HydraException
+        from hydra.types import RunMode
+
+        if lines == self._composed[0]:
+            return self._composed[1]
+        try:
+            return dict(self.loader.compute_defaults_list("config", lines, RunMode.RUN).overrides.known_choices)
+        except HydraException as exc:
+            raise _hydra_error(exc) from None
+
+    def plugin_options(self) -> dict[str, set[str]]:
+        """The problem and optimizer configs the jobs compose: those chosen, else those the defaults
+        lists choose, for each option of every other swept group (``+experiment/paper_cell=a,b``)."""
+        out = {group: set(_options(o)) for group, o in self.overrides.items() if group in GROUPS}
+        if len(out) < len(GROUPS):
+            swept = [o for o in self.groups() if o.is_discrete_sweep() and not o.is_hydra_override()]
+            swept = [o for o in swept if o.key_or_group not in GROUPS]
+            combos = itertools.product(*([(_key(o), v) for v in _options(o)] for o in swept))
+            implied = [self._choices(self.group_lines(**dict(combo))) for combo in combos]
+            for group in GROUPS:
+                out.setdefault(group, {str(choices[group]) for choices in implied if choices.get(group)})
+        return out
+
+    def check_keys(self, settings: set[str]) -> None:
+        """Unknown settings and unknown plugin parameters, with the closest matches."""
+        variants = {group: config_variants(group) for group in GROUPS}
+        plugins = {
+            group: sorted({variants[group].get(option, option) for option in options})
+            for group, options in self.plugin_options().items()
+        }
+        for o in self.overrides.values():
+            if o.is_hydra_override() or self.is_group(o) or o.is_add() or o.is_force_add():
+                continue  # ``+key=value`` adds a key on purpose; the job's constructor checks it
+            head, _, rest = o.key_or_group.partition(".")
+            if head in GROUPS and rest:
+                param = rest.split(".", 1)[0]
+                for name in plugins[head]:
+                    if param != "name":
+                        GROUPS[head].check_parameters(name, [param])
+            elif head not in settings:
+                hint = did_you_mean(head, settings)
+                raise MetaoptError(f"unknown setting {head!r}.{hint} Settings: {', '.join(sorted(settings))}")
+
+
+def _hydra_arguments(argv: list[str]) -> Any:
+    """The command line as ``hydra.main`` reads it: Hydra's flags, then the overrides."""
+    from hydra._internal.utils import get_args_parser
+
+    return get_args_parser().parse_args(argv)
 
 
 def check_arguments(argv: list[str]) -> None:
-    """Reject unknown plugin names and parameter keys with the closest matches."""
-    experiment = _experiment(argv)
-    top_keys = set(yaml.safe_load((config_dir() / "config.yaml").read_text())) | set(experiment)
-    top_keys -= {"defaults", "hydra"}
-    chosen: dict[str, list[str]] = {}
-    implied = _swept_plugins(experiment)
-    argv = [f"{g}={','.join(v)}" for g, v in implied.items() if not any(a.startswith(f"{g}=") for a in argv)] + argv
-    keys: dict[str, list[str]] = {"problem": [], "optimizer": []}
-    for arg in argv:
-        if arg.startswith("-") or "=" not in arg:
-            continue
-        key, _, value = arg.partition("=")
-        key = key.lstrip("+~")
-        if key in GROUPS:
-            names = _split_choices(value)
-            if names is None:
-                continue
-            variants = config_variants(key)
-            plugins = []
-            for name in names:
-                if name in variants:
-                    plugins.append(variants[name])
-                elif name not in GROUPS[key]:
-                    GROUPS[key].get(name)  # raises UnknownNameError with suggestions
-                else:
-                    plugins.append(name)
-            chosen[key] = plugins
-        elif "." in key and key.split(".", 1)[0] in GROUPS and not arg.startswith("+"):
-            keys[key.split(".", 1)[0]].append(key.split(".", 1)[1])
-        elif "." not in key and "/" not in key and key not in top_keys and not arg.startswith("+"):
-            close = difflib.get_close_matches(key, sorted(top_keys | set(GROUPS)), n=3, cutoff=0.5)
-            hint = f" Did you mean {', '.join(close)}?" if close else ""
-            raise MetaoptError(f"unknown setting {key!r}.{hint} Settings: {', '.join(sorted(top_keys | set(GROUPS)))}")
-    for group, params in keys.items():
-        names = chosen.get(group) or [config_variants(group).get(_default_choice(group), _default_choice(group))]
-        for name in names:
-            cls = GROUPS[group].get(name)
-            valid = [p for p in inspect.signature(cls).parameters if p not in ("args", "kwargs")]
-            for param in params:
-                top = param.split(".", 1)[0]
-                if top not in valid and top != "name":
-                    close = difflib.get_close_matches(top, valid, n=3, cutoff=0.5)
-                    hint = f" Did you mean {', '.join(close)}?" if close else ""
-                    raise MetaoptError(
-                        f"{group} {name!r} has no parameter {top!r}.{hint} Its parameters: {', '.join(valid)}"
-                    )
+    """Refuse, before Hydra runs anything, what Hydra or a job would refuse later: bad override
+    grammar (Hydra's own parser), a sweep without ``-m``, unknown config-group options, settings
+    and plugin parameters (the closest named), on the command line and in an experiment's sweep.
 
+    Registers the generated configs (:func:`register_generated_configs`) as a side effect.
+    """
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
 
-# -- configs for plugins without a YAML file ---------------------------------------------
-def _primitive(value: Any) -> bool:
-    if isinstance(value, list | tuple):
-        return all(_primitive(v) for v in value)
-    return value is None or isinstance(value, bool | int | float | str)
-
-
-def register_generated_configs() -> None:
-    """Store a config node ``{name, **defaults}`` for every plugin that has no YAML file."""
-    from hydra.core.config_store import ConfigStore
-
-    cs = ConfigStore.instance()
-    conf = config_dir()
-    for group, registry in GROUPS.items():
-        have = {p.stem for p in (conf / group).glob("*.yaml")}
-        for name in registry.names():
-            if name in have:
-                continue
-            params = inspect.signature(registry.get(name)).parameters.values()
-            node: dict[str, Any] = {"name": name}
-            for p in params:
-                if p.kind in (p.VAR_KEYWORD, p.VAR_POSITIONAL):
-                    continue
-                default = None if p.default is inspect.Parameter.empty else p.default
-                node[p.name] = list(default) if isinstance(default, tuple) else default
-                if not _primitive(default):
-                    node[p.name] = None
-            cs.store(group=group, name=name, node=node)
+    args = _hydra_arguments(argv)
+    if args.shell_completion:
+        return
+    if not args.multirun:
+        for o in parse_overrides(args.overrides):
+            if o.is_sweep_override():
+                raise MetaoptError(
+                    f"{o.input_line} is a sweep: add -m (--multirun) for one job per value "
+                    "(a string with commas is key='a,b', a list key=[a,b])"
+                )
+    register_generated_configs()
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        line = _CommandLine(GlobalHydra.instance().config_loader(), args.overrides, args.multirun)
+        line.check_options()
+        cfg = line.compose()
+        if args.multirun:
+            line.add_sweep(dict(cfg.hydra.sweeper.get("params") or {}))
+            line.check_options()
+        line.check_keys({str(k) for k in cfg if k != "hydra"})
 
 
 def list_plugins() -> str:
@@ -185,12 +322,19 @@ def list_plugins() -> str:
 
 
 # -- entry point ----------------------------------------------------------------------------
-def _task(cfg: Any) -> None:
+def objective(record: dict[str, Any]) -> float:
+    """A job's value for Hydra's optimizing sweepers (optuna, nevergrad): its best f, nan if it failed."""
+    f = record.get("f") if record.get("status") == "ok" else None
+    return math.nan if f is None else float(f)
+
+
+def _task(cfg: Any) -> float:
+    """Hydra's task function: run one job and return its objective value (:func:`objective`)."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
     from omegaconf import OmegaConf
 
-    from metaopt.job import already_done, run_job_guarded
+    from metaopt.job import RESULT_FILE, already_done, run_job_guarded
 
     hc = HydraConfig.get()
     outdir = Path(hc.runtime.output_dir)
@@ -201,15 +345,15 @@ def _task(cfg: Any) -> None:
         config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
     if already_done(outdir, config):  # type: ignore[arg-type]
         print(f"skipped: {outdir} already holds this job's result")
-        return
+        return objective(json.loads((outdir / RESULT_FILE).read_text()))
     try:
         record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)  # type: ignore[arg-type]
     except MetaoptError as exc:
         _remove_if_only_hydra_files(outdir)
         _fail(str(exc))
-        return
     if not multirun and record.get("status") != "ok":
         raise SystemExit(1)
+    return objective(record)
 
 
 def _remove_if_only_hydra_files(outdir: Path) -> None:
@@ -227,12 +371,10 @@ def main(argv: list[str] | None = None) -> None:
         if args[:1] in (["list"], ["--list"]):
             print(list_plugins())
             return
-        check_arguments(args)
-        register_generated_configs()
+        check_arguments(args)  # registers the generated configs too
         conf = config_dir()
     except MetaoptError as exc:
         _fail(str(exc))
-        return
 
     import hydra
 

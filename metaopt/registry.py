@@ -13,7 +13,7 @@ import importlib
 import inspect
 import re
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
@@ -29,6 +29,21 @@ _BUILTIN_MODULES = {
     "metaopt.optimizers": ("metaopt.optimizers", "metaopt.baselines"),
     "metaopt.problems": ("problems",),
 }
+
+
+def did_you_mean(name: str, choices: Iterable[str]) -> str:
+    """`` Did you mean a, b?`` naming the closest of ``choices`` to a mistyped ``name``, or ``""``.
+
+    The one place where metaopt guesses what a typo meant (plugin names, parameters, settings,
+    config-group options on the command line)."""
+    close = difflib.get_close_matches(name, sorted(set(choices)), n=3, cutoff=0.5)
+    return f" Did you mean {', '.join(close)}?" if close else ""
+
+
+def parameter_names(cls: type) -> list[str]:
+    """The keyword parameters of a plugin's constructor, from ``inspect.signature`` (honours ``__signature__``)."""
+    params = inspect.signature(cls).parameters.values()
+    return [p.name for p in params if p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD)]
 
 
 class Registry(Generic[T]):
@@ -70,24 +85,27 @@ class Registry(Generic[T]):
         try:
             return self._items[name]
         except KeyError:
-            close = difflib.get_close_matches(name, self._items, n=3, cutoff=0.5)
-            hint = f" Did you mean {', '.join(close)}?" if close else ""
             raise UnknownNameError(
-                f"unknown {self.kind} {name!r}.{hint} Available: {', '.join(self.names())}"
+                f"unknown {self.kind} {name!r}.{did_you_mean(name, self._items)} Available: {', '.join(self.names())}"
             ) from None
+
+    def check_parameters(self, name: str, keys: Iterable[str]) -> None:
+        """Refuse a keyword that the constructor of ``name`` does not take, naming the closest."""
+        cls = self.get(name)
+        if any(p.kind is p.VAR_KEYWORD for p in inspect.signature(cls).parameters.values()):
+            return
+        valid = parameter_names(cls)
+        for key in keys:
+            if key not in valid:
+                raise MetaoptError(
+                    f"{self.kind} {name!r} has no parameter {key!r}.{did_you_mean(key, valid)} "
+                    f"Its parameters: {', '.join(valid)}"
+                )
 
     def create(self, name: str, **kwargs: Any) -> Any:
         """Instantiate ``name`` with keyword arguments; an unknown keyword is a clear error."""
         cls = self.get(name)
-        sig = inspect.signature(cls)
-        valid = list(sig.parameters)
-        has_var_kw = any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
-        unknown = [k for k in kwargs if k not in valid]
-        if unknown and not has_var_kw:
-            raise MetaoptError(
-                f"{self.kind} {name!r} has no parameter {', '.join(map(repr, unknown))}; "
-                f"its parameters are: {', '.join(p for p in valid if p not in ('args', 'kwargs'))}"
-            )
+        self.check_parameters(name, kwargs)
         try:
             return cls(**kwargs)
         except TypeError as exc:

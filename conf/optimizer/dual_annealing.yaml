@@ -1,9 +1,6 @@
 # scipy dual_annealing with its local search, restarted when it returns.
+defaults:
+  - /signature/optimizer/dual_annealing@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: dual_annealing
-maxiter: 1000
-initial_temp: 5230.0
-restart_temp_ratio: 2.0e-05
-visit: 2.62
-accept: -5.0
-no_local_search: false
-restarts: true

@@ -1,7 +1,6 @@
 # Human Opinion Dynamics of the seed paper (Eq. 21-23); topology lattice = the authors' CODO.m (needs popsize 49).
+defaults:
+  - /signature/optimizer/hod@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: hod
-popsize: 50
-strength: 0.1
-topology: full
-radius: 2
-fitness_scale: raw

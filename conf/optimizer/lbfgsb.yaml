@@ -1,8 +1,6 @@
 # scipy L-BFGS-B with a batched forward-difference gradient (d + 1 points per ask), random restarts.
+defaults:
+  - /signature/optimizer/lbfgsb@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: lbfgsb
-maxcor: 10
-ftol: 2.220446049250313e-09
-gtol: 1.0e-05
-maxls: 20
-fd_step: 1.4901161193847656e-08
-restarts: true

@@ -1,6 +1,6 @@
 # scipy Nelder-Mead in the box, restarted from a random point when it converges.
+defaults:
+  - /signature/optimizer/nelder_mead@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: nelder_mead
-xatol: 0.0001
-fatol: 0.0001
-adaptive: false
-restarts: true

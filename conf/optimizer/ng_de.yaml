@@ -1,4 +1,6 @@
 # nevergrad TwoPointsDE, popsize candidates per ask (num_workers).
+defaults:
+  - /signature/optimizer/ng_de@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: ng_de
-method: TwoPointsDE
-popsize: 30

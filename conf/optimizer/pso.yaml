@@ -1,9 +1,6 @@
 # Global-best PSO of the seed paper (Eq. 16-20); vmax and bound are this project's choices (see metaopt/optimizers/pso.py).
+defaults:
+  - /signature/optimizer/pso@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: pso
-popsize: 50
-w_max: 0.9
-w_min: 0.4
-c1: 2.0
-c2: 2.0
-vmax: 0.2
-bound: clip

@@ -1,8 +1,6 @@
 # pymoo DE via pymoo's ask/tell; variant DE/<selection>/<n_diffs>/<crossover>.
+defaults:
+  - /signature/optimizer/pymoo_de@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: pymoo_de
-popsize: 100
-variant: DE/best/1/bin
-F: 0.5
-CR: 0.2
-dither: vector
-jitter: false

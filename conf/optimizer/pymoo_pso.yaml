@@ -1,9 +1,6 @@
 # pymoo PSO (fuzzy adaptive w, c1, c2) via pymoo's ask/tell.
+defaults:
+  - /signature/optimizer/pymoo_pso@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: pymoo_pso
-popsize: 25
-w: 0.9
-c1: 2.0
-c2: 2.0
-adaptive: true
-max_velocity_rate: 0.2
-pertube_best: true

@@ -1,8 +1,6 @@
 # Ackley on [-32.768, 32.768]^d, seeded shift of the optimum (problems/functions)
+defaults:
+  - /signature/problem/ackley@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: ackley
-dim: 10
-instance: 1
-shift: true
-rotate: false
-lower: null
-upper: null

@@ -1,8 +1,6 @@
 # Bent cigar (BBOB f12) on [-5, 5]^d, seeded shift of the optimum (problems/functions)
+defaults:
+  - /signature/problem/bent_cigar@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: bent_cigar
-dim: 10
-instance: 1
-shift: true
-rotate: false
-lower: null
-upper: null

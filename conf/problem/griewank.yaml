@@ -1,8 +1,6 @@
 # Griewank on [-600, 600]^d, seeded shift of the optimum (problems/functions)
+defaults:
+  - /signature/problem/griewank@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: griewank
-dim: 10
-instance: 1
-shift: true
-rotate: false
-lower: null
-upper: null

@@ -1,16 +1,6 @@
 # Accelerometer calibration against the gravity norm: the paper's Eq. 6-10 (paper12, mean sqrt cost) or tri9/squared/moments.
+defaults:
+  - /signature/problem/imu_accel@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: imu_accel
-data: synthetic
-data_seed: 0
-gyro_data: null
-format: auto
-model: paper12
-cost: paper
-samples: static
-gravity: null
-t_init: 50.0
-static_k: 6.0
-window: 101
-min_length: 100
-min_intervals: 12
-bounds: data

@@ -1,8 +1,6 @@
 # Schwefel 2.26 on [-500, 500]^d, walled outside its domain, seeded shift (problems/functions)
+defaults:
+  - /signature/problem/schwefel@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: schwefel
-dim: 10
-instance: 1
-shift: true
-rotate: false
-lower: null
-upper: null

@@ -1,8 +1,6 @@
 # Sphere sum z_i^2 on [-5.12, 5.12]^d, seeded shift of the optimum (problems/functions)
+defaults:
+  - /signature/problem/sphere@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: sphere
-dim: 10
-instance: 1
-shift: true
-rotate: false
-lower: null
-upper: null

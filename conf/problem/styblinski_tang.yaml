@@ -1,8 +1,6 @@
 # Styblinski-Tang on [-5, 5]^d, seeded shift of the optimum (problems/functions)
+defaults:
+  - /signature/problem/styblinski_tang@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - _self_
+
 name: styblinski_tang
-dim: 10
-instance: 1
-shift: true
-rotate: false
-lower: null
-upper: null
