@@ -57,6 +57,19 @@ def test_single_run_prints_summary_and_writes_result_and_history(tmp_path):
         (["budget=-5"], "budget must be a positive integer"),
         (["problem.dim=0"], "dim must be an integer >= 1"),
         (["seed=abc"], "seed must be a non-negative integer"),
+        # Hydra's own override grammar, refused before anything is written
+        (["seed=range(abc)"], "TypeError while evaluating 'range(abc)'"),
+        (["budget=[1,2"], "no viable alternative at input '[1,2'"),
+        (["seed=0,1"], "seed=0,1 is a sweep: add -m (--multirun)"),
+        (["-m", "problem=glob(nothing*)"], "problem=glob(nothing*) matches no problem"),
+        (["-m", "problem=glob(imu_*)", "problem.modle=tri9"], "problem 'imu_accel' has no parameter 'modle'."),
+        (["-m", "optimizer=choice(pso,hdo)"], "unknown optimizer 'hdo'. Did you mean hod?"),
+        (["~problem.dimm"], "problem 'rastrigin' has no parameter 'dimm'. Did you mean dim?"),
+        (["+experiment=paper_comparisn"], "unknown experiment 'paper_comparisn'. Did you mean paper_comparison"),
+        (["hydra/launcher=slrum"], "unknown hydra/launcher 'slrum'. Did you mean slurm?"),
+        # an experiment's sweep chooses the plugins (here through the defaults lists of its swept cells)
+        (["-m", "+experiment=paper_tables", "optimizer.popsze=3"], "optimizer 'hod' has no parameter 'popsze'"),
+        (["-m", "+experiment=paper_comparison", "problem.dim=3"], "problem 'imu_accel' has no parameter 'dim'"),
     ],
 )
 def test_bad_input_is_one_clear_line_and_writes_nothing(tmp_path, args, message):
@@ -179,6 +192,76 @@ class NoYaml(FunctionProblem):
         super().__init__(lambda X: np.sum((X - offset) ** 2, axis=1), np.zeros(dim), np.ones(dim))
 
 
+def test_hydra_override_syntax_is_understood(tmp_path):
+    """Packages, deletions, globs and sweep functions reach Hydra untouched once they are checked."""
+    from metaopt.cli import check_arguments
+
+    check_arguments(["problem=imu_accel", "problem.model=tri9", "~problem.gyro_data"])
+    check_arguments(["-m", "problem=glob(imu_*,exclude=imu_gyro*)", "seed=range(0,4,2)", "budget=choice(10,20)"])
+    check_arguments(["-m", "optimizer=pso", "optimizer.w_max=interval(0.5,1.0)"])  # for an optimizing sweeper
+    check_arguments(["-m", "+experiment=paper_tables", "data=rec.csv", "problem.t_init=40"])
+    check_arguments(["-m", "+experiment=standard_suite", "problem.dim=2"])
+    sweep = tmp_path / "sweep"
+    p = run_cli(
+        "-m",
+        "problem=glob(sph*)",
+        "seed=range(2)",
+        "budget=50",
+        "problem.dim=2",
+        "~hydra/callbacks",
+        f"hydra.sweep.dir={sweep}",
+        cwd=tmp_path,
+    )
+    assert p.returncode == 0, p.stderr
+    assert sorted(r.parent.name for r in sweep.glob("*/result.json")) == [
+        "budget=50,problem.dim=2,problem=sphere,seed=0",
+        "budget=50,problem.dim=2,problem=sphere,seed=1",
+    ]
+
+
+def test_the_task_function_returns_the_best_f_to_the_sweeper(tmp_path, monkeypatch):
+    """Hydra's optimizing sweepers read the job's return value: the best f (nan for a failed job)."""
+    import math
+
+    from hydra._internal.hydra import Hydra
+    from hydra._internal.utils import create_config_search_path
+
+    from metaopt.cli import _task
+
+    monkeypatch.chdir(tmp_path)
+    register_generated_configs()
+    sweep = tmp_path / "sweep"
+    overrides = [
+        "problem=sphere",
+        "problem.dim=0,2,3",
+        "budget=60",
+        "job_timeout=null",
+        "progress=false",
+        "hydra/launcher=basic",
+        "hydra.mode=MULTIRUN",  # what hydra.main adds for -m
+        "~hydra/callbacks",
+        f"hydra.sweep.dir={sweep}",
+    ]
+
+    def sweep_returns():
+        GlobalHydra.instance().clear()
+        hydra = Hydra.create_main_hydra2("metaopt", create_config_search_path(str(config_dir())))
+        try:
+            batches = hydra.multirun(config_name="config", task_function=_task, overrides=overrides)
+        finally:
+            GlobalHydra.instance().clear()
+        return {tuple(r.overrides)[1]: r.return_value for batch in batches for r in batch}
+
+    returns = sweep_returns()
+    assert math.isnan(returns["problem.dim=0"])  # dim 0 is refused: a failed job, no value
+    for dim in (2, 3):
+        record = json.loads(next(sweep.glob(f"*problem.dim={dim}*/result.json")).read_text())
+        assert isinstance(returns[f"problem.dim={dim}"], float)
+        assert returns[f"problem.dim={dim}"] == record["f"]
+    again = sweep_returns()  # finished jobs are skipped and still report their value
+    assert again["problem.dim=2"] == returns["problem.dim=2"] and again["problem.dim=3"] == returns["problem.dim=3"]
+
+
 def test_plugin_without_yaml_is_composable_with_its_defaults():
     register_generated_configs()
     GlobalHydra.instance().clear()
@@ -196,6 +279,7 @@ def test_plugin_without_yaml_is_composable_with_its_defaults():
 )
 def test_launcher_presets_compose(launcher, target):
     """The sweep launchers: joblib by default, SLURM (submitit) by one override."""
+    register_generated_configs()
     GlobalHydra.instance().clear()
     overrides = [] if launcher == "local" else [f"hydra/launcher={launcher}"]
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
