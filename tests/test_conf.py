@@ -56,11 +56,12 @@ def test_composed_config_is_the_constructor_defaults_but_for_what_the_yaml_chang
     assert composed(group, option) == {"name": name, **defaults, **changed}
 
 
-@pytest.mark.parametrize("path", sorted(config_dir().glob("*/*.yaml")), ids=lambda p: f"{p.parent.name}/{p.stem}")
+PLUGIN_YAMLS = [path for group in GROUPS for path in sorted((config_dir() / group).glob("*.yaml"))]
+
+
+@pytest.mark.parametrize("path", PLUGIN_YAMLS, ids=lambda p: f"{p.parent.name}/{p.stem}")
 def test_yaml_files_extend_the_signature_and_carry_only_differences(path):
     group = path.parent.name
-    if group not in GROUPS:
-        pytest.skip("not a plugin config")
     node = yaml.safe_load(path.read_text())
     name = node.pop("name")
     assert node.pop("defaults") == [f"/signature/{group}/{name}@_here_", "_self_"]
