@@ -194,8 +194,9 @@ class _CommandLine:
                     hint = did_you_mean(name, options)
                     raise MetaoptError(f"unknown {o.key_or_group} {name!r}.{hint} Available: {', '.join(options)}")
 
-    def group_lines(self, **chosen: str) -> list[str]:
+    def group_lines(self, chosen: dict[str, str] | None = None) -> list[str]:
         """The config-group overrides of one job: a sweep stands for its first option unless ``chosen``."""
+        chosen = chosen or {}
         lines = []
         for key, o in self.overrides.items():
             if not self.is_group(o):
@@ -222,8 +223,19 @@ class _CommandLine:
         return cfg
 
     def add_sweep(self, params: dict[str, Any]) -> None:
-        """The ``hydra.sweeper.params`` of the config (an experiment's sweep); the command line wins a clash."""
-        swept = parse_overrides([f"{k}={v}" for k, v in params.items()], self.loader)
+        """The ``hydra.sweeper.params`` of the config (an experiment's sweep); the command line wins a clash.
+
+        Values are override grammar (basic and optuna sweepers); a list is a choice and a mapping
+        a search-space spec whose key alone is checked (nevergrad sweeper)."""
+        lines = []
+        for key, value in params.items():
+            if isinstance(value, dict):
+                lines.append(f"{key}=interval(0,1)")  # stands for any continuous search space
+            elif isinstance(value, list):
+                lines.append(f"{key}=choice({','.join(map(str, value))})")
+            else:
+                lines.append(f"{key}={value}")
+        swept = parse_overrides(lines, self.loader)
         self.overrides = self._merge(swept + list(self.overrides.values()))
 
     def _choices(self, lines: list[str]) -> dict[str, Any]:
@@ -246,7 +258,7 @@ class _CommandLine:
             swept = [o for o in self.groups() if o.is_discrete_sweep() and not o.is_hydra_override()]
             swept = [o for o in swept if o.key_or_group not in GROUPS]
             combos = itertools.product(*([(_key(o), v) for v in _options(o)] for o in swept))
-            implied = [self._choices(self.group_lines(**dict(combo))) for combo in combos]
+            implied = [self._choices(self.group_lines(dict(combo))) for combo in combos]
             for group in GROUPS:
                 out.setdefault(group, {str(choices[group]) for choices in implied if choices.get(group)})
         return out
@@ -288,6 +300,7 @@ def check_arguments(argv: list[str]) -> None:
     """
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
 
     args = _hydra_arguments(argv)
     if args.shell_completion:
@@ -305,7 +318,9 @@ def check_arguments(argv: list[str]) -> None:
         line.check_options()
         cfg = line.compose()
         if args.multirun:
-            line.add_sweep(dict(cfg.hydra.sweeper.get("params") or {}))
+            params = OmegaConf.to_container(cfg.hydra.sweeper.get("params") or {}, resolve=False)
+            assert isinstance(params, dict)
+            line.add_sweep({str(k): v for k, v in params.items()})
             line.check_options()
         line.check_keys({str(k) for k in cfg if k != "hydra"})
 

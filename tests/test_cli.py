@@ -10,6 +10,7 @@ from hydra.core.global_hydra import GlobalHydra
 from conftest import run_cli
 from metaopt import FunctionProblem, Problem, register_problem
 from metaopt.cli import config_dir, register_generated_configs
+from metaopt.errors import MetaoptError
 from metaopt.job import run_job_guarded
 
 
@@ -217,6 +218,31 @@ def test_hydra_override_syntax_is_understood(tmp_path):
         "budget=50,problem.dim=2,problem=sphere,seed=0",
         "budget=50,problem.dim=2,problem=sphere,seed=1",
     ]
+
+
+def test_an_optimizing_sweepers_search_space_is_checked_by_its_keys():
+    """optuna's params are override grammar, nevergrad's lists (choices) and mappings (a range)."""
+    from hydra.core.override_parser.types import ValueType
+
+    from metaopt.cli import _CommandLine
+
+    register_generated_configs()
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
+        line = _CommandLine(GlobalHydra.instance().config_loader(), ["optimizer=pso"], multirun=True)
+        line.add_sweep({"optimizer.w_max": "interval(0.5, 1.0)", "problem": ["sphere", "rastrigin"]})
+        line.add_sweep({"optimizer.popsize": {"lower": 10, "upper": 100, "integer": True}})
+        line.check_options()
+        line.check_keys({"seed", "problem", "optimizer"})
+        assert line.overrides["optimizer.popsize"].value_type is ValueType.INTERVAL_SWEEP
+        line.add_sweep({"optimizer.popsze": {"lower": 10, "upper": 100}})
+        with pytest.raises(MetaoptError, match=r"'pso' has no parameter 'popsze'\. Did you mean popsize\?"):
+            line.check_keys({"seed", "problem", "optimizer"})
+        line = _CommandLine(GlobalHydra.instance().config_loader(), [], multirun=True)
+        line.add_sweep({"problem": ["sphere", "spher"]})
+        with pytest.raises(MetaoptError, match=r"unknown problem 'spher'\. Did you mean sphere\?"):
+            line.check_options()
+    GlobalHydra.instance().clear()
 
 
 def test_the_task_function_returns_the_best_f_to_the_sweeper(tmp_path, monkeypatch):
