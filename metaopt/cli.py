@@ -263,19 +263,24 @@ class _CommandLine:
                 out.setdefault(group, {str(choices[group]) for choices in implied if choices.get(group)})
         return out
 
-    def check_keys(self, settings: set[str]) -> None:
-        """Unknown settings and unknown plugin parameters, with the closest matches."""
+    def plugins(self) -> dict[str, list[str]]:
+        """The registered plugins behind :meth:`plugin_options` (``imu_accel_tri9`` -> ``imu_accel``)."""
         variants = {group: config_variants(group) for group in GROUPS}
-        plugins = {
+        return {
             group: sorted({variants[group].get(option, option) for option in options})
             for group, options in self.plugin_options().items()
         }
+
+    def check_keys(self, settings: set[str]) -> None:
+        """Unknown settings and unknown plugin parameters, with the closest matches."""
+        plugins: dict[str, list[str]] = {}  # computed when a plugin parameter is set (it may compose every cell)
         for o in self.overrides.values():
             if o.is_hydra_override() or self.is_group(o) or o.is_add() or o.is_force_add():
                 continue  # ``+key=value`` adds a key on purpose; the job's constructor checks it
             head, _, rest = o.key_or_group.partition(".")
             if head in GROUPS and rest:
                 param = rest.split(".", 1)[0]
+                plugins = plugins or self.plugins()
                 for name in plugins[head]:
                     if param != "name":
                         GROUPS[head].check_parameters(name, [param])
@@ -318,7 +323,8 @@ def check_arguments(argv: list[str]) -> None:
         line.check_options()
         cfg = line.compose()
         if args.multirun:
-            params = OmegaConf.to_container(cfg.hydra.sweeper.get("params") or {}, resolve=False)
+            node = cfg.hydra.sweeper.get("params")
+            params = {} if node is None else OmegaConf.to_container(node, resolve=False)
             assert isinstance(params, dict)
             line.add_sweep({str(k): v for k, v in params.items()})
             line.check_options()

@@ -53,7 +53,10 @@ def test_composed_config_is_the_constructor_defaults_but_for_what_the_yaml_chang
     name = node["name"]
     changed = {k: v for k, v in node.items() if k not in ("defaults", "name")}
     defaults = constructor_defaults(GROUPS[group].get(name))
-    assert composed(group, option) == {"name": name, **defaults, **changed}
+    config = composed(group, option)
+    assert config == {"name": name, **defaults, **changed}
+    built = GROUPS[group].create(config.pop("name"), **config)  # what a job does with it
+    assert type(built) is GROUPS[group].get(name)
 
 
 PLUGIN_YAMLS = [path for group in GROUPS for path in sorted((config_dir() / group).glob("*.yaml"))]
