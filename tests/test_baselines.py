@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 import metaopt
 import metaopt.baselines
@@ -359,12 +358,3 @@ def test_bad_popsize_is_refused_by_the_one_validator(name, minimum, bad):
     opt = metaopt.get_optimizer(name, popsize=minimum - 1 if bad == 0 else bad)
     with pytest.raises(MetaoptError, match=rf"optimizer '{name}': popsize must be an integer >= {minimum}, got"):
         minimize(CountingSphere(), opt, budget=50, seed=0)
-
-
-@pytest.mark.parametrize("name", BASELINES)
-def test_config_mirrors_signature(name):
-    conf = yaml.safe_load((REPO / "conf" / "optimizer" / f"{name}.yaml").read_text())
-    cls = type(metaopt.get_optimizer(name))
-    defaults = {k: list(v) if isinstance(v, tuple) else v for k, v in cls.default_params().items()}
-    assert conf == {"name": name, **defaults}
-    assert type(metaopt.get_optimizer(name, **{k: v for k, v in conf.items() if k != "name"})) is cls

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import inspect
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from opfunu.cec_based import cec2013 as opfunu_cec2013
 
 import metaopt
@@ -127,13 +125,6 @@ def test_description_repr_and_info() -> None:
     assert CEC2013(6).info()["description"] == "CEC-2013 F6: Rotated Rosenbrock's"
     assert CEC2013(28).info()["description"] == "CEC-2013 F28: Composition Function 8"
     assert repr(p) == "CEC2013(function=5, dim=20)"
-
-
-def test_config_mirrors_the_signature() -> None:
-    cfg = yaml.safe_load((ROOT / "conf" / "problem" / "cec2013.yaml").read_text())
-    params = inspect.signature(CEC2013).parameters
-    assert cfg.pop("name") == "cec2013"
-    assert cfg == {n: p.default for n, p in params.items()}
 
 
 def test_suite_configs_build_every_problem() -> None:

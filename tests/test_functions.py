@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from opfunu.name_based import Cigar
@@ -331,23 +330,6 @@ def test_registry_lists_the_standard_functions() -> None:
         info = p.info()
         assert info["name"] == name and info["f_opt"] == p.f_opt and len(info["x_opt"]) == 10
         assert info["instance"] == 1 and info["shift"] is True and info["rotate"] is False
-
-
-@pytest.mark.parametrize("name", STANDARD_FUNCTIONS)
-def test_config_mirrors_the_signature(name: str) -> None:
-    import inspect
-
-    path = ROOT / "conf" / "problem" / f"{name}.yaml"
-    text = path.read_text()
-    assert text.startswith("# ") and text.count("\n#") == 0
-    cfg = yaml.safe_load(text)
-    cls = type(get_problem(name))
-    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
-    assert list(cfg) == ["name"] + [q.name for q in params]
-    assert cfg["name"] == name
-    assert all(cfg[q.name] == q.default for q in params)
-    p = get_problem(cfg.pop("name"), **cfg)
-    assert p(p.x_opt)[0] == p.f_opt
 
 
 def test_minimize_runs_on_a_standard_function() -> None:

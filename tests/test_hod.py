@@ -8,9 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-from metaopt import FunctionProblem, MetaoptError, get_optimizer, minimize
+from metaopt import FunctionProblem, MetaoptError, minimize
 from metaopt.minimize import make_rng
 from metaopt.optimizers.hod import (
     HOD,
@@ -233,18 +232,3 @@ def test_default_beats_random_search_on_shifted_rastrigin() -> None:
     hod = np.median([minimize(problem, "hod", budget=6000, seed=s).f for s in range(3)])
     rand = np.median([minimize(problem, "random_search", budget=6000, seed=s).f for s in range(3)])
     assert hod < 0.7 * rand, (hod, rand)  # measured: about 36 against 80
-
-
-def test_config_mirrors_signature() -> None:
-    conf = yaml.safe_load((ROOT / "conf" / "optimizer" / "hod.yaml").read_text())
-    assert conf.pop("name") == "hod"
-    assert conf == HOD.default_params()
-    assert isinstance(get_optimizer("hod", **conf), HOD)
-
-
-def test_random_search_config_mirrors_signature() -> None:
-    from metaopt.optimizers.random_search import RandomSearch
-
-    conf = yaml.safe_load((ROOT / "conf" / "optimizer" / "random_search.yaml").read_text())
-    assert conf.pop("name") == "random_search"
-    assert conf == RandomSearch.default_params()

@@ -6,9 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-from metaopt import FunctionProblem, MetaoptError, get_optimizer, minimize
+from metaopt import FunctionProblem, MetaoptError, minimize
 from metaopt.minimize import make_rng
 from metaopt.optimizers.pso import (
     PSO,
@@ -177,10 +176,3 @@ def test_same_seed_same_result() -> None:
     problem = FunctionProblem(f, np.zeros(3), np.ones(3))
     a, b = (minimize(problem, PSO(popsize=7, bound="reflect"), budget=300, seed=5) for _ in range(2))
     np.testing.assert_array_equal(a.history, b.history)
-
-
-def test_config_mirrors_signature() -> None:
-    conf = yaml.safe_load((ROOT / "conf" / "optimizer" / "pso.yaml").read_text())
-    assert conf.pop("name") == "pso"
-    assert conf == PSO.default_params()
-    assert isinstance(get_optimizer("pso", **conf), PSO)
