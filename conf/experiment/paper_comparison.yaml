@@ -5,7 +5,7 @@
 # The report at the end (<sweep dir>/report/report.md) says which optimiser ranks where.
 #   python -m metaopt -m +experiment=paper_comparison
 #   python -m metaopt -m +experiment=paper_comparison 'seed=range(3)' budget=3000    # a quick look
-# The paper's gyroscope fitness is left out: it is degenerate (docs in problems/imu/gyro.py),
+# The paper's gyroscope fitness is left out: it is degenerate (docs/IMU.md section 3),
 # so ranking optimisers on it would rank how fast they shrink the scale.
 budget: 10000
 job_timeout: 1800
