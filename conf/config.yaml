@@ -18,6 +18,7 @@ time_limit: null      # seconds
 polish: null          # a local solver run after the optimizer from its best point, e.g. lm
 polish_budget: 2000   # evaluations for the polish, on top of budget
 progress: true        # a progress bar on stderr (only on a terminal, after about a second)
+strict: false         # exit 3 when the problem's own quality check fails (an IMU calibration not at the noise floor)
 blas_threads: 1       # BLAS threads per job (small products on many threads are slower; null: library default)
 job_timeout: auto     # seconds: the job runs in a child process cut after this long; null: in-process;
                       # auto: in-process for a single run, 3600 s for each job of a sweep
@@ -36,4 +37,4 @@ hydra:
       override_dirname:
         kv_sep: "="
         item_sep: ","
-        exclude_keys: [progress, job_timeout, blas_threads, hydra.sweep.dir, hydra.run.dir, hydra/launcher, hydra.launcher.n_jobs]
+        exclude_keys: [progress, strict, job_timeout, blas_threads, hydra.sweep.dir, hydra.run.dir, hydra/launcher, hydra.launcher.n_jobs]

@@ -358,7 +358,7 @@ def _task(cfg: Any) -> float:
     from hydra.types import RunMode
     from omegaconf import OmegaConf
 
-    from metaopt.job import already_done, previous_record, run_job_guarded
+    from metaopt.job import already_done, previous_record, quality_failure, run_job_guarded
 
     hc = HydraConfig.get()
     outdir = Path(hc.runtime.output_dir)
@@ -377,6 +377,10 @@ def _task(cfg: Any) -> float:
         _fail(str(exc))
     if not multirun and not record.ok:
         raise SystemExit(1)
+    failure = quality_failure(record) if config.get("strict") and not multirun else None
+    if failure is not None:  # the results are written; the exit code tells a script they are not good enough
+        print(f"error: {failure}", file=sys.stderr)
+        raise SystemExit(3)
     return objective(record)
 
 

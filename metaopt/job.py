@@ -24,17 +24,18 @@ from metaopt.errors import MetaoptError
 from metaopt.minimize import minimize
 from metaopt.plain import to_plain
 from metaopt.progress import progress_bar
-from metaopt.record import HISTORY_FILE, RESULT_FILE, RunRecord
+from metaopt.record import HISTORY_FILE, RESULT_FILE, RunRecord, SolutionReport
 from metaopt.registry import get_optimizer, get_problem, optimizers, problems
 from metaopt.result import Result
 
+OUTPUT_OPTIONS = ("progress", "strict", "job_timeout", "blas_threads")  # change how a job runs, not its result
 _RUN_KEYS = ("space", "target", "max_iterations", "stagnation", "time_limit")
 _MAX_PARAMS_SHOWN = 12
 
 
 def job_identity(config: dict[str, Any]) -> dict[str, Any]:
     """The part of a config that decides a job's outcome (output options excluded)."""
-    return {k: v for k, v in config.items() if k not in ("progress", "job_timeout", "blas_threads")}
+    return {k: v for k, v in config.items() if k not in OUTPUT_OPTIONS}
 
 
 def previous_record(outdir: Path) -> RunRecord | None:
@@ -160,6 +161,14 @@ def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool) 
     os._exit(code)
 
 
+def quality_failure(record: RunRecord) -> str | None:
+    """Why a successful run fails its problem's own quality check (``strict=true``), or None."""
+    sol = record.solution
+    if isinstance(sol, SolutionReport) and sol.acceptable() is False:
+        return f"the solution failed {record.problem}'s quality check (strict=true): {sol.headline()}"
+    return None
+
+
 def brief_line(result: Result) -> str:
     err = "" if result.error is None else f" error={result.error:.6g}"
     return (
@@ -173,7 +182,9 @@ def summary(record: RunRecord) -> str:
     result = record.result
     assert result is not None
     info = record.problem_info or {}
-    lines = [
+    head = record.solution.headline() if isinstance(record.solution, SolutionReport) else None
+    lines = [] if head is None else [f"verdict    {head}"]
+    lines += [
         f"problem    {result.problem} (dim {info.get('dim', result.x.size)})",
         f"optimizer  {result.optimizer}",
         f"seed       {result.seed}    budget {result.budget}",
@@ -192,7 +203,8 @@ def summary(record: RunRecord) -> str:
     lines += [f"  {n:<{width}} = {result.params[n]: .8g}" for n in names[:_MAX_PARAMS_SHOWN]]
     if len(names) > _MAX_PARAMS_SHOWN:
         lines.append(f"  ... {len(names) - _MAX_PARAMS_SHOWN} more in {RESULT_FILE}")
-    solution = to_plain(record.solution) or {}
+    sol = record.solution
+    solution = to_plain(sol.printable() if isinstance(sol, SolutionReport) else sol) or {}
     if solution:
         lines.append("solution")
         lines += _format_mapping(solution, indent=2)

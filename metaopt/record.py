@@ -42,6 +42,18 @@ class SolutionReport:
     ignores keys it does not know and fills absent optional fields with their defaults.
     """
 
+    def headline(self) -> str | None:
+        """One line a user must read first (a calibration's verdict); None when there is nothing to say."""
+        return None
+
+    def acceptable(self) -> bool | None:
+        """Whether the solution is good enough by the problem's own standard; None when it has none."""
+        return None
+
+    def printable(self) -> dict[str, Any]:
+        """What a printed summary shows (default: everything in :meth:`to_dict`)."""
+        return self.to_dict()
+
     def to_dict(self) -> dict[str, Any]:
         if not dataclasses.is_dataclass(self):  # pragma: no cover - subclasses are dataclasses
             raise TypeError(f"{type(self).__name__} must be a dataclass")

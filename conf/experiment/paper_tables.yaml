@@ -30,7 +30,7 @@ hydra:
   job:
     config:
       override_dirname:
-        exclude_keys: [progress, job_timeout, blas_threads, hydra.sweep.dir, hydra.run.dir, hydra/launcher, hydra.launcher.n_jobs,
+        exclude_keys: [progress, strict, job_timeout, blas_threads, hydra.sweep.dir, hydra.run.dir, hydra/launcher, hydra.launcher.n_jobs,
                        experiment, experiment/paper_cell,
                        data, gyro_data, gravity, problem.data, problem.gyro_data, problem.gravity]
   sweeper:

@@ -198,6 +198,9 @@ class ImuAccel(Problem):
                 "truth_static_norm_rms_m_s2": self.static_norm_rms(truth12 if self.model == "paper12" else tri_t),
             }
         static = self.dataset.static
+        from problems.imu.quality import report_fields  # quality builds on this module
+
+        quality = report_fields(self, x)
         return AccelSolution(
             model=self.model,
             cost=self.cost,
@@ -216,6 +219,7 @@ class ImuAccel(Problem):
                 dict(zip(tri9, tri.tolist(), strict=True)) if self.model == "paper12" and tri is not None else None
             ),
             **truth_fields,
+            **quality,
         )
 
 

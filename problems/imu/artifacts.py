@@ -162,13 +162,24 @@ def accelerometer_calibration(problem: ImuAccel, record: RunRecord) -> SensorCal
         if rep.note:
             notes.append(rep.note)
     names = PAPER12_NAMES if problem.model == "paper12" else TRI9_NAMES
+    parameters = _parameters(names, x, "accelerometer", rec.acc_units)
+    if rep.uncertainty is not None:
+        sds = {n: p["sd"] for n, p in rep.uncertainty["parameters"].items()}
+        if problem.model == "paper12" and invariants is not None:  # only the invariants are identifiable
+            invariants["tri9_equivalent_sd"] = sds
+            invariants["tri9_equivalent_correlation"] = rep.uncertainty["correlation"]
+        else:
+            for n, sd in sds.items():
+                parameters[n]["sd"] = sd
+            residuals["parameter_correlation"] = {"names": list(sds), "matrix": rep.uncertainty["correlation"]}
     return SensorCalibration(
         sensor="accelerometer",
         model=problem.model,
+        verdict=rep.verdict,
         K=K[0],
         b=b[0],
         input_units=rec.acc_units,
-        parameters=_parameters(names, x, "accelerometer", rec.acc_units),
+        parameters=parameters,
         data={**_data_section(problem, "accelerometer"), "cost": problem.cost, "samples": problem.samples},
         residuals=residuals,
         fit=_fit_section(record),
@@ -248,8 +259,16 @@ def gyroscope_calibration(problem: ImuGyro, record: RunRecord) -> SensorCalibrat
     if problem.method == "gravity":  # the bias is the still-period mean, not a parameter of the fit
         for n in PAPER12_NAMES[:3]:
             parameters[n]["fitted"] = False
+    if rep.uncertainty is not None:
+        for n, p in rep.uncertainty["parameters"].items():
+            parameters[n]["sd"] = p["sd"]
+        residuals["parameter_correlation"] = {
+            "names": list(rep.uncertainty["parameters"]),
+            "matrix": rep.uncertainty["correlation"],
+        }
     return SensorCalibration(
         sensor="gyroscope",
+        verdict=rep.verdict,
         model="paper12" if problem.method == "paper" else problem.method,
         K=K[0],
         b=b[0],

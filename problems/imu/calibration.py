@@ -105,6 +105,9 @@ class SensorCalibration:
         Where the fit came from, how well it fits (before and after), how it was found.
     invariants : dict or None
         For the 12-parameter norm model: the quantities the data do determine.
+    verdict : dict or None
+        How good the fit is: the residual against the noise floor predicted for the
+        recording, the no-fit baseline, one word and the next step (:mod:`problems.imu.quality`).
     noise : dict or None
         The stochastic error model of the triad from the initial still period (Allan
         deviation figures, :mod:`problems.imu.noise`), or why it could not be made.
@@ -124,6 +127,7 @@ class SensorCalibration:
     invariants: dict[str, Any] | None = None
     notes: tuple[str, ...] = ()
     noise: dict[str, Any] | None = None
+    verdict: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         where = f"{self.sensor} calibration"
@@ -157,9 +161,10 @@ class SensorCalibration:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python mapping in the file's key order."""
-        d: dict[str, Any] = {
-            "sensor": self.sensor,
-            "model": self.model,
+        d: dict[str, Any] = {"sensor": self.sensor, "model": self.model}
+        if self.verdict is not None:  # what a reader must see first
+            d["verdict"] = to_plain(self.verdict)
+        d |= {
             "equation": EQUATION,
             "input_units": self.input_units,
             "output_units": self.output_units,
@@ -195,7 +200,7 @@ class SensorCalibration:
         for key in ("parameters", "data", "residuals", "fit"):
             if not isinstance(d.get(key, {}), Mapping):
                 raise MetaoptError(f"{where}: {key} must be a mapping")
-        for key in ("invariants", "noise"):
+        for key in ("invariants", "noise", "verdict"):
             if d.get(key) is not None and not isinstance(d[key], Mapping):
                 raise MetaoptError(f"{where}: {key} must be a mapping")
         notes = d.get("notes") or []
@@ -215,6 +220,7 @@ class SensorCalibration:
                 invariants=None if d.get("invariants") is None else dict(d["invariants"]),
                 notes=tuple(notes),
                 noise=None if d.get("noise") is None else dict(d["noise"]),
+                verdict=None if d.get("verdict") is None else dict(d["verdict"]),
             )
         except MetaoptError as exc:
             raise MetaoptError(f"{where}: {exc}") from None

@@ -284,6 +284,9 @@ class ImuGyro(Problem):
             }
         static = self.dataset.static
         assert static is not None  # the gyro problem requires static intervals
+        from problems.imu.quality import report_fields  # quality builds on this module
+
+        quality = report_fields(self, x)
         return GyroSolution(
             method=self.method,
             static_intervals=len(static),
@@ -298,6 +301,7 @@ class ImuGyro(Problem):
             acc_params=self.acc_params.tolist(),
             **paper,
             **truth_fields,
+            **quality,
         )
 
 

@@ -70,8 +70,8 @@ from problems.imu.crb import crb_covariance, gyro_residual_covariance, jacobian
 from problems.imu.gyro import GRAVITY_NAMES, ImuGyro
 from problems.imu.kinematics import Motions, gravity_residuals
 from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, gram, gram_to_tri9, paper_K, params_to_Kb
+from problems.imu.reports import AT_FLOOR
 
-AT_FLOOR = "at the noise floor"
 CLOSE = "close"
 NOT_CONVERGED = "not converged"
 WORSE = "worse than no calibration"
@@ -657,6 +657,15 @@ def verdict(problem: ImuAccel | ImuGyro, x: ArrayLike) -> Verdict:
     raise MetaoptError(f"verdict() takes an imu_accel or imu_gyro problem, got {type(problem).__name__}")
 
 
+def report_fields(problem: ImuAccel | ImuGyro, x: ArrayLike) -> dict[str, Any]:
+    """``verdict`` and ``uncertainty`` (plain dicts) for a problem's solution report; None where none applies."""
+    try:
+        unc: dict[str, Any] | None = uncertainty(problem, x).to_dict()
+    except MetaoptError:  # degenerate fitness or a non-positive K^T K: no uncertainty to state
+        unc = None
+    return {"verdict": verdict(problem, x).to_dict(), "uncertainty": unc}
+
+
 __all__ = [
     "AT_FLOOR",
     "CLOSE",
@@ -667,6 +676,7 @@ __all__ = [
     "Uncertainty",
     "Verdict",
     "floor_threshold",
+    "report_fields",
     "still_noise",
     "uncertainty",
     "verdict",

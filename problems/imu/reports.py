@@ -9,12 +9,45 @@ by attribute, so a renamed field is a type error, not a silently blank table.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from metaopt.record import SolutionReport
 
+AT_FLOOR = "at the noise floor"
+
+
+class _Judged(SolutionReport):
+    """A report carrying a quality verdict (:func:`problems.imu.quality.verdict`, as a plain dict)."""
+
+    verdict: dict[str, Any] | None
+
+    def headline(self) -> str | None:
+        v = self.verdict
+        if not v:
+            return None
+        unit = v.get("unit", "")
+        floor = v.get("predicted_floor")
+        against = "" if floor is None else f" against a noise floor of {floor:.4g} (ratio {v.get('ratio', 0):.2f})"
+        return (
+            f"{str(v['verdict']).upper()}: residual {v['residual']:.4g} {unit}{against}; "
+            f"no calibration gives {v['baseline']:.4g}. Next: {v['next_step']}"
+        )
+
+    def acceptable(self) -> bool | None:
+        return None if not self.verdict else self.verdict.get("verdict") == AT_FLOOR
+
+    def printable(self) -> dict[str, Any]:
+        """The report without the verdict (the headline says it) and with each parameter as value +- sd."""
+        d = self.to_dict()
+        d.pop("verdict", None)
+        unc = d.pop("uncertainty", None)
+        if unc:
+            d["uncertainty (1 sd)"] = {n: f"{p['value']:.8g} +- {p['sd']:.2g}" for n, p in unc["parameters"].items()}
+        return d
+
 
 @dataclass(frozen=True)
-class AccelSolution(SolutionReport):
+class AccelSolution(_Judged):
     """``imu_accel``: invariants, static residual and, on synthetic data, the truth beside the estimate.
 
     Units: biases in the recording's raw unit, ``KtK`` in (m/s^2 per raw unit)^2, residuals
@@ -42,10 +75,12 @@ class AccelSolution(SolutionReport):
     tri9_error: dict[str, float] | None = None
     truth_paper12: dict[str, float] | None = None
     truth_static_norm_rms_m_s2: float | None = None
+    verdict: dict[str, Any] | None = None  # the residual against the predicted noise floor, and what to do
+    uncertainty: dict[str, Any] | None = None  # sd and correlations of the identifiable parameters
 
 
 @dataclass(frozen=True)
-class GyroSolution(SolutionReport):
+class GyroSolution(_Judged):
     """``imu_gyro``: gravity-direction residuals, the fitted parameters in the paper's layout, warnings, truth.
 
     ``gyro_params12`` is always the 12-parameter paper layout (the ``gravity`` method's bias
@@ -71,6 +106,8 @@ class GyroSolution(SolutionReport):
     truth_params12: dict[str, float] | None = None
     params12_error: dict[str, float] | None = None
     truth_direction_residual_rms_deg: float | None = None
+    verdict: dict[str, Any] | None = None
+    uncertainty: dict[str, Any] | None = None
 
 
 __all__ = ["AccelSolution", "GyroSolution"]
