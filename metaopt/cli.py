@@ -101,6 +101,18 @@ def config_variants(group: str) -> dict[str, str]:
     return out
 
 
+def config_variant(group: str, name: str) -> tuple[str, dict[str, Any]] | None:
+    """The plugin a YAML variant configures and the values it sets (``imu_accel_tri9`` ->
+    ``("imu_accel", {"model": "tri9", "cost": "moments"})``); None when ``name`` has no YAML of its own."""
+    path = config_dir() / group / f"{name}.yaml"
+    if not path.is_file():
+        return None
+    node = yaml.safe_load(path.read_text()) or {}
+    plugin = str(node.pop("name", name))
+    node.pop("defaults", None)
+    return (None if plugin == name else (plugin, node)) if isinstance(node, dict) else None
+
+
 # -- command-line checks before Hydra ------------------------------------------------------
 def _one_line(exc: Exception) -> str:
     """A Hydra error message on one line (its config search path left out)."""

@@ -171,11 +171,27 @@ def list_problems() -> list[str]:
     return problems.names()
 
 
+def _create(registry: Registry, group: str, name: str, params: dict[str, Any]) -> Any:
+    """Create ``name``, or the plugin a config variant of that name configures (its values under ``params``)."""
+    if name not in registry:
+        from metaopt.cli import config_variant  # the variants are the YAML files of conf/
+
+        variant = config_variant(group, name)
+        if variant is not None:
+            plugin, values = variant
+            return registry.create(plugin, **{**values, **params})
+    return registry.create(name, **params)
+
+
 def get_optimizer(name: str, **params: Any) -> Any:
-    """Create the optimiser registered as ``name`` with hyperparameters ``params``."""
-    return optimizers.create(name, **params)
+    """Create the optimiser registered as ``name`` (or a config variant's) with hyperparameters ``params``."""
+    return _create(optimizers, "optimizer", name, params)
 
 
 def get_problem(name: str, **params: Any) -> Any:
-    """Create the problem registered as ``name`` with parameters ``params``."""
-    return problems.create(name, **params)
+    """Create the problem registered as ``name`` with parameters ``params``.
+
+    ``name`` may also be a config variant of ``conf/problem/`` (``imu_accel_tri9`` is ``imu_accel``
+    with ``model="tri9", cost="moments"``); ``params`` override the variant's values.
+    """
+    return _create(problems, "problem", name, params)

@@ -39,7 +39,7 @@ from metaopt.record import RunRecord
 from metaopt.registry import register_problem
 from metaopt.space import FloatArray
 from problems.imu.bounds import PAPER_ACC_SCALE, data_bounds, paper_bounds
-from problems.imu.dataset import DataOptions, load_dataset, with_data_options
+from problems.imu.dataset import DataOptions, Dataset, load_dataset, with_data_options
 from problems.imu.model import gram, gram_to_tri9, param_names, params_to_Kb, squared_norms
 from problems.imu.moments import NormMoments, coefficients, features
 from problems.imu.reports import AccelSolution
@@ -85,12 +85,33 @@ class ImuAccel(Problem):
         bounds: str = "data",
         **data: Any,
     ) -> None:
+        options = DataOptions.from_kwargs(data, "imu_accel")
+        dataset = load_dataset(options, require_static=samples == "static")
+        self._build(dataset, model=model, cost=cost, samples=samples, bounds=bounds)
+
+    @classmethod
+    def from_dataset(
+        cls,
+        dataset: Dataset,
+        *,
+        model: str = "tri9",
+        cost: str = "moments",
+        samples: str = "static",
+        bounds: str = "data",
+    ) -> ImuAccel:
+        """The problem on an already loaded :class:`~problems.imu.dataset.Dataset` (no file is read again)."""
+        self = cls.__new__(cls)
+        self._build(dataset, model=model, cost=cost, samples=samples, bounds=bounds)
+        return self
+
+    def _build(self, dataset: Dataset, *, model: str, cost: str, samples: str, bounds: str) -> None:
         self.model = check_choice("model", model, ("paper12", "tri9"))
         self.cost = check_choice("cost", cost, ("paper", "squared", "moments"))
         self.samples = check_choice("samples", samples, ("static", "all"))
         self.bounds = check_choice("bounds", bounds, ("data", "paper"))
-        options = DataOptions.from_kwargs(data, "imu_accel")
-        self.dataset = load_dataset(options, require_static=self.samples == "static")
+        if self.samples == "static" and dataset.static is None:
+            raise MetaoptError(dataset.static_error or "no static intervals were found")
+        self.dataset = dataset
         self.gravity = self.dataset.gravity
         acc = np.asarray(self.dataset.recording.acc, dtype=float)
         st = self.dataset.static

@@ -198,13 +198,20 @@ def gyro_accelerometer_calibration(problem: ImuGyro) -> SensorCalibration:
     Y = ds.static.samples(rec.acc)
     K0, b0 = nominal_accelerometer(Y, ds.gravity)
     given = problem.acc_params_given
+    # the same accelerometer fit judged as an imu_accel problem on the same (already loaded) data
+    acc_rep = ImuAccel.from_dataset(ds, model=model).solution_report(p)
+    parameters = _parameters(TRI9_NAMES if model == "tri9" else PAPER12_NAMES, p, "accelerometer", rec.acc_units)
+    if acc_rep.uncertainty is not None and model == "tri9":
+        for n, q in acc_rep.uncertainty["parameters"].items():
+            parameters[n]["sd"] = q["sd"]
     return SensorCalibration(
         sensor="accelerometer",
         model=model,
+        verdict=acc_rep.verdict,
         K=K[0],
         b=b[0],
         input_units=rec.acc_units,
-        parameters=_parameters(TRI9_NAMES if model == "tri9" else PAPER12_NAMES, p, "accelerometer", rec.acc_units),
+        parameters=parameters,
         data={**_data_section(problem, "accelerometer"), "cost": "squared", "samples": "static"},
         residuals={
             "metric": "RMS of ||a|| - g over the static samples, m/s^2",

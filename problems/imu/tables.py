@@ -98,6 +98,10 @@ class Estimate:
     source, problem : str
         Data source and problem variant (e.g. ``imu_accel(model=paper12, cost=paper)``).
     evals : int
+    verdict : str or None
+        The run's quality verdict (``at the noise floor``, ``close``, ...).
+    floor_ratio : float or None
+        Residual over the noise floor predicted for the recording.
     """
 
     sensor: str
@@ -113,6 +117,8 @@ class Estimate:
     source: str
     problem: str
     evals: int
+    verdict: str | None = None
+    floor_ratio: float | None = None
 
 
 def _vector(d: dict[str, Any] | None) -> FloatArray | None:
@@ -144,7 +150,7 @@ def estimate_of(record: RunRecord) -> Estimate | None:
         else:
             formulation, values = "identifiable", _tri9_to_paper12(x)
             truth = None if acc.truth_tri9 is None else _tri9_to_paper12(acc.truth_tri9)
-        residual, invariant_error = acc.static_norm_rms_m_s2, acc.KtK_relative_error
+        residual, invariant_error, judged = acc.static_norm_rms_m_s2, acc.KtK_relative_error, acc.verdict
         variant = f"imu_accel(model={model}, cost={acc.cost})"
     elif name == "imu_gyro":
         gyro = record.solution_as(GyroSolution)
@@ -157,7 +163,7 @@ def estimate_of(record: RunRecord) -> Estimate | None:
             son = None if gyro.scale_over_nominal is None else float(np.mean(gyro.scale_over_nominal))
         else:
             formulation, truth = "identifiable", _vector(gyro.truth_params12)
-        residual, invariant_error = gyro.direction_residual_rms_deg, None
+        residual, invariant_error, judged = gyro.direction_residual_rms_deg, None, gyro.verdict
         variant = f"imu_gyro(method={method})"
     else:
         return None
@@ -179,6 +185,8 @@ def estimate_of(record: RunRecord) -> Estimate | None:
         source=str(prob.get("data", "")),
         problem=variant,
         evals=record.result.n_evals,
+        verdict=None if not judged else str(judged.get("verdict")),
+        floor_ratio=None if not judged or judged.get("ratio") is None else float(judged["ratio"]),
     )
 
 
@@ -314,18 +322,28 @@ def summary_rows(all_cells: dict[tuple[str, str], dict[str, Cell]]) -> list[dict
                     else "deg (RMS direction residual per transition)",
                     "median_scale_over_nominal": _median_or_none([e.scale_over_nominal for e in es]),
                     "median_KtK_relative_error": _median_or_none([e.invariant_error for e in es]),
+                    "median_floor_ratio": _median_or_none([e.floor_ratio for e in es]),
+                    "verdicts": _verdict_counts([e.verdict for e in es]),
                     "data": ", ".join(sorted({e.source for e in es})) + f" ({truth_note})",
                 }
             )
     return rows
 
 
+def _verdict_counts(verdicts: Sequence[str | None]) -> str:
+    """``"3 at the noise floor, 2 close"``: how many seeds got each verdict, most common first."""
+    counts: dict[str, int] = {}
+    for v in verdicts:
+        counts[v or "no verdict"] = counts.get(v or "no verdict", 0) + 1
+    return ", ".join(f"{n} {v}" for v, n in sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
+
+
 def _summary_markdown(rows: list[dict[str, Any]]) -> str:
     head = (
         "| formulation | optimiser | sensor | problem | seeds | evals | median f | median residual | unit "
-        "| K^T K rel. error | scale / nominal |"
+        "| residual / floor | verdicts | K^T K rel. error | scale / nominal |"
     )
-    lines = [head, "|---|---|---|---|---:|---:|---:|---:|---|---:|---:|"]
+    lines = [head, "|---|---|---|---|---:|---:|---:|---:|---|---:|---|---:|---:|"]
 
     def num(v: float | None) -> str:
         return "-" if v is None else f"{v:.4g}"
@@ -335,6 +353,7 @@ def _summary_markdown(rows: list[dict[str, Any]]) -> str:
         lines.append(
             f"| {r['formulation']} | {r['optimizer']} | {r['sensor']} | {r['problem']} | {r['seeds']} | "
             f"{r['evaluations']} | {num(r['median_f'])} | {num(r['median_residual'])} | {unit} | "
+            f"{num(r['median_floor_ratio'])} | {r['verdicts']} | "
             f"{num(r['median_KtK_relative_error'])} | {num(r['median_scale_over_nominal'])} |"
         )
     return "\n".join(lines)
