@@ -78,16 +78,16 @@ def test_a_changed_signature_reaches_the_composed_config_without_a_yaml_edit(mon
     """The defaults are read from ``inspect.signature`` at start-up (``__signature__`` honoured)."""
     cls = GROUPS["problem"].get("imu_accel")
     sig = inspect.signature(cls)
-    extra = inspect.Parameter("acc_units", inspect.Parameter.KEYWORD_ONLY, default="m/s^2")
+    extra = inspect.Parameter("new_option", inspect.Parameter.KEYWORD_ONLY, default="m/s^2")
     changed = [p.replace(default="all") if p.name == "samples" else p for p in sig.parameters.values()]
     monkeypatch.setattr(cls, "__signature__", sig.replace(parameters=[*changed, extra]), raising=False)
     try:
         register_generated_configs()
         GlobalHydra.instance().clear()
         with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
-            cfg = compose("config", overrides=["problem=imu_accel_tri9", "problem.acc_units=g"]).problem
+            cfg = compose("config", overrides=["problem=imu_accel_tri9", "problem.new_option=g"]).problem
     finally:
         monkeypatch.undo()
         register_generated_configs()
         GlobalHydra.instance().clear()
-    assert cfg.acc_units == "g" and cfg.samples == "all" and cfg.model == "tri9"
+    assert cfg.new_option == "g" and cfg.samples == "all" and cfg.model == "tri9"
