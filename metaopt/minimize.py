@@ -21,6 +21,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
+from threadpoolctl import threadpool_limits
 
 from metaopt.errors import MetaoptError
 from metaopt.optimizer import Optimizer
@@ -133,6 +134,7 @@ def minimize(
     time_limit: float | None = None,
     callbacks: Iterable[Callback] = (),
     x0: ArrayLike | None = None,
+    blas_threads: int | None = 1,
 ) -> Result:
     """Minimise ``problem`` with ``optimizer`` for exactly at most ``budget`` evaluations.
 
@@ -165,6 +167,10 @@ def minimize(
     x0
         Optional start point in the problem's coordinates (local solvers start there):
         ``d`` finite numbers.
+    blas_threads
+        BLAS threads during the run (default 1: the small products of a population step are
+        several times slower on many threads, and a run gives the same bits in Python as on
+        the command line); None leaves the libraries' own setting.
     """
     rng = make_rng(seed)
     settings = RunSettings(
@@ -179,6 +185,22 @@ def minimize(
     )
     if space not in ("unit", "native"):
         raise MetaoptError(f"space must be 'unit' or 'native', got {space!r}")
+    if blas_threads is not None and (
+        isinstance(blas_threads, bool) or not isinstance(blas_threads, int) or blas_threads < 1
+    ):
+        raise MetaoptError(f"blas_threads must be a positive integer or None, got {blas_threads!r}")
+    with threadpool_limits(limits=blas_threads):
+        return _minimize(problem, optimizer, rng, settings, space, x0)
+
+
+def _minimize(
+    problem: Problem | str,
+    optimizer: Optimizer | str,
+    rng: np.random.Generator,
+    settings: RunSettings,
+    space: str,
+    x0: ArrayLike | None,
+) -> Result:
     prob = get_problem(problem) if isinstance(problem, str) else problem
     opt = (get_optimizer(optimizer) if isinstance(optimizer, str) else optimizer).clone()
     if opt.wants_residuals and not prob.has_residuals:
