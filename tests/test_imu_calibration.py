@@ -105,7 +105,7 @@ def test_file_records_units_data_residuals_and_fit(fitted):
     assert r["before"] > 5 * r["after"]  # no fit (mid-range bias, isotropic scale) is far worse than the fit
     assert "mid-range" in r["before_method"]
     fit = acc["fit"]
-    assert fit["metaopt_version"] and fit["date"] and fit["evaluations"] == 300
+    assert fit["metaopt_version"] and fit["date"] and fit["evaluations"] == res.n_evals < 300  # lm converged
     assert fit["optimizer"] == "lm" and fit["seed"] == 1 and fit["best_f"] == pytest.approx(res.f)
     K = np.array(acc["K"])
     assert np.allclose(K[[1, 2, 2], [0, 0, 1]], 0.0)  # tri9 gauge: upper triangular

@@ -121,9 +121,7 @@ def save_to_folder(
     return save_calibration(calibration, Path(folder) / f"{sensor_id}_{stamp}.yaml")
 
 
-def find_calibration(
-    folder: str | PathLike[str], *, sensor_id: str, before: datetime | None = None
-) -> Calibration:
+def find_calibration(folder: str | PathLike[str], *, sensor_id: str, before: datetime | None = None) -> Calibration:
     """The newest calibration of ``sensor_id`` in ``folder`` made at or before ``before`` (default: any)."""
     found = []
     root = Path(folder)

@@ -663,7 +663,11 @@ def report_fields(problem: ImuAccel | ImuGyro, x: ArrayLike) -> dict[str, Any]:
         unc: dict[str, Any] | None = uncertainty(problem, x).to_dict()
     except MetaoptError:  # degenerate fitness or a non-positive K^T K: no uncertainty to state
         unc = None
-    return {"verdict": verdict(problem, x).to_dict(), "uncertainty": unc}
+    try:
+        judged: dict[str, Any] | None = verdict(problem, x).to_dict()
+    except MetaoptError as exc:  # no static intervals (samples=all): no floor to compare with
+        judged = {"verdict": "no verdict", "reason": str(exc)}
+    return {"verdict": judged, "uncertainty": unc}
 
 
 __all__ = [

@@ -25,6 +25,8 @@ class _Judged(SolutionReport):
         v = self.verdict
         if not v:
             return None
+        if "residual" not in v:
+            return f"NO VERDICT: {v.get('reason', 'the quality could not be judged')}"
         unit = v.get("unit", "")
         floor = v.get("predicted_floor")
         against = "" if floor is None else f" against a noise floor of {floor:.4g} (ratio {v.get('ratio', 0):.2f})"
@@ -34,7 +36,9 @@ class _Judged(SolutionReport):
         )
 
     def acceptable(self) -> bool | None:
-        return None if not self.verdict else self.verdict.get("verdict") == AT_FLOOR
+        if not self.verdict or "residual" not in self.verdict:
+            return None  # nothing to judge by
+        return self.verdict.get("verdict") == AT_FLOOR
 
     def printable(self) -> dict[str, Any]:
         """The report without the verdict (the headline says it) and with each parameter as value +- sd."""
