@@ -7,6 +7,7 @@ defaults:
   - _self_
   - override hydra/launcher: local    # sweeps run in parallel; hydra/launcher=slurm for a cluster
   - override hydra/callbacks: report  # a sweep ends with ranking tables and plots in <sweep dir>/report
+  - override hydra/job_logging: metaopt  # <run dir>/metaopt.log only when the job logs something
 
 seed: 0               # non-negative integer; the only source of randomness of the run
 budget: 10000         # exact number of objective evaluations
@@ -32,6 +33,7 @@ hydra:
     # hydra.sweep.dir finds finished jobs and runs only the missing ones
     subdir: ${hydra.job.override_dirname}
   job:
+    name: metaopt   # the log file's and the SLURM job's name (else Hydra's: the module, cli)
     chdir: false
     config:
       override_dirname:

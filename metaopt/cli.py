@@ -12,10 +12,16 @@ not a traceback. ``python -m metaopt list`` lists every registered problem and o
 
 from __future__ import annotations
 
+import contextlib
 import inspect
+import io
 import itertools
 import math
+import os
+import re
 import sys
+import textwrap
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -92,12 +98,30 @@ def register_generated_configs() -> None:
                 cs.store(group=group, name=name, node=node)
 
 
-def config_variants(group: str) -> dict[str, str]:
-    """YAML files of a group -> the plugin they configure (``imu_accel_tri9`` -> ``imu_accel``)."""
-    out = {}
-    for path in sorted((config_dir() / group).glob("*.yaml")):
-        node = yaml.safe_load(path.read_text()) or {}
-        out[path.stem] = str(node.get("name", path.stem))
+def _plugin_of(group: str, path: Path) -> str:
+    """The plugin a YAML file of ``group`` configures: its ``name``, else the signature config it
+    extends (``- /signature/problem/sphere@_here_``), else the file's own name."""
+    node = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(node, dict):
+        return path.stem
+    if "name" in node:
+        return str(node["name"])
+    for entry in node.get("defaults") or []:
+        m = re.fullmatch(rf"/?{SIGNATURE_GROUP}/{group}/([^@\s]+)(@_here_)?", entry.strip()) if isinstance(entry, str) else None
+        if m:
+            return m.group(1)
+    return path.stem
+
+
+def config_variants(group: str, dirs: Sequence[Path] | None = None) -> dict[str, str]:
+    """YAML files of a group -> the plugin they configure (``imu_accel_tri9`` -> ``imu_accel``).
+
+    ``dirs`` are the config directories of the search path, the first winning (a user's
+    ``--config-dir`` or ``hydra.searchpath`` among them); by default metaopt's own."""
+    out: dict[str, str] = {}
+    for d in reversed(list(dirs or [config_dir()])):
+        for path in sorted((d / group).glob("*.yaml")):
+            out[path.stem] = _plugin_of(group, path)
     return out
 
 
@@ -167,25 +191,62 @@ def _key(o: Override) -> str:
     return o.key_or_group if o.package is None else f"{o.key_or_group}@{o.package}"
 
 
+SEARCH_KEYS = ("hydra.searchpath", "hydra.mode")  # hydra settings that change what composes, and how
+
+
 class _CommandLine:
     """The overrides of one command line (and of its sweep), read against the config tree by Hydra's loader."""
 
-    def __init__(self, loader: ConfigLoader, overrides: list[str], multirun: bool) -> None:
+    def __init__(self, loader: ConfigLoader, overrides: list[str], multirun: bool, config_name: str = "config") -> None:
         self.loader = loader
         self.multirun = multirun
+        self.config_name = config_name
+        self.dirs: list[Path] = [config_dir()]  # the config directories of the search path, once composed
         self._options: dict[str, list[str]] = {}
-        self._composed: tuple[list[str], dict[str, Any]] = ([], {})
+        self._composed: tuple[list[str], dict[str, Any]] | None = None
         self.overrides = self._merge(parse_overrides(overrides, loader))
 
     @staticmethod
     def _merge(overrides: list[Override]) -> dict[str, Override]:
         return {_key(o): o for o in overrides}
 
+    def _search_lines(self) -> list[str]:
+        """``hydra.searchpath=[...]`` and ``hydra.mode=...`` of the command line: a user's config
+        directories must be searched for group options, and the mode decides whether a sweep is one."""
+        return [
+            o.input_line or o.get_key_element()
+            for o in self.overrides.values()
+            if o.key_or_group in SEARCH_KEYS and not o.is_sweep_override()
+        ]
+
     def options(self, group: str) -> list[str]:
         """The options of a config group (YAML files and stored configs); [] for a config key."""
         if group not in self._options:
-            self._options[group] = self.loader.get_group_options(group)
+            self._options[group] = self.loader.get_group_options(
+                group, config_name=self.config_name, overrides=self._search_lines()
+            )
         return self._options[group]
+
+    def append_missing_groups(self) -> set[str]:
+        """``experiment=x`` is ``+experiment=x``: a config group the defaults list has no entry for is
+        appended to it, as Hydra's own error message suggests; returns the overrides so changed."""
+        from hydra.errors import HydraException
+        from hydra.types import RunMode
+
+        try:
+            defaults = self.loader.compute_defaults_list(self.config_name, self._search_lines(), RunMode.RUN)
+        except HydraException as exc:
+            raise _hydra_error(exc) from None
+        known = defaults.overrides.known_choices
+        changed = set()
+        for key, o in list(self.overrides.items()):
+            if o.is_add() or o.is_force_add() or o.is_delete() or o.package is not None or o.is_hydra_override():
+                continue
+            if o.key_or_group in known or not self.is_group(o) or o.input_line is None:
+                continue
+            self.overrides[key] = parse_overrides([f"+{o.input_line}"], self.loader)[0]
+            changed.add(o.input_line)
+        return changed
 
     def is_group(self, o: Override) -> bool:
         return "/" in o.key_or_group or bool(self.options(o.key_or_group))
@@ -208,9 +269,10 @@ class _CommandLine:
                     raise MetaoptError(f"unknown {o.key_or_group} {name!r}.{hint} Available: {', '.join(options)}")
 
     def group_lines(self, chosen: dict[str, str] | None = None) -> list[str]:
-        """The config-group overrides of one job: a sweep stands for its first option unless ``chosen``."""
+        """The config-group overrides of one job: a sweep stands for its first option unless ``chosen``
+        (and ``hydra.searchpath`` / ``hydra.mode``, which decide what composes)."""
         chosen = chosen or {}
-        lines = []
+        lines = self._search_lines()
         for key, o in self.overrides.items():
             if not self.is_group(o):
                 continue
@@ -229,10 +291,11 @@ class _CommandLine:
         mode = RunMode.MULTIRUN if self.multirun else RunMode.RUN
         lines = self.group_lines()
         try:
-            cfg = self.loader.load_configuration("config", lines, run_mode=mode)
+            cfg = self.loader.load_configuration(self.config_name, lines, run_mode=mode)
         except HydraException as exc:
             raise _hydra_error(exc) from None
         self._composed = (lines, dict(cfg.hydra.runtime.choices))
+        self.dirs = [Path(s.path) for s in cfg.hydra.runtime.config_sources if s.schema == "file"] or self.dirs
         return cfg
 
     def add_sweep(self, params: dict[str, Any]) -> None:
@@ -256,10 +319,10 @@ class _CommandLine:
         from hydra.errors import HydraException
         from hydra.types import RunMode
 
-        if lines == self._composed[0]:
+        if self._composed is not None and lines == self._composed[0]:
             return self._composed[1]
         try:
-            return dict(self.loader.compute_defaults_list("config", lines, RunMode.RUN).overrides.known_choices)
+            return dict(self.loader.compute_defaults_list(self.config_name, lines, RunMode.RUN).overrides.known_choices)
         except HydraException as exc:
             raise _hydra_error(exc) from None
 
@@ -278,7 +341,7 @@ class _CommandLine:
 
     def plugins(self) -> dict[str, list[str]]:
         """The registered plugins behind :meth:`plugin_options` (``imu_accel_tri9`` -> ``imu_accel``)."""
-        variants = {group: config_variants(group) for group in GROUPS}
+        variants = {group: config_variants(group, self.dirs) for group in GROUPS}
         return {
             group: sorted({variants[group].get(option, option) for option in options})
             for group, options in self.plugin_options().items()
@@ -309,39 +372,70 @@ def _hydra_arguments(argv: list[str]) -> Any:
     return get_args_parser().parse_args(argv)
 
 
-def check_arguments(argv: list[str]) -> None:
-    """Refuse, before Hydra runs anything, what Hydra or a job would refuse later: bad override
-    grammar (Hydra's own parser), a sweep without ``-m``, unknown config-group options, settings
-    and plugin parameters (the closest named), on the command line and in an experiment's sweep.
-
-    Registers the generated configs (:func:`register_generated_configs`) as a side effect.
-    """
-    from hydra import initialize_config_dir
+@contextlib.contextmanager
+def _hydra_loader(args: Any) -> Iterator[ConfigLoader]:
+    """Hydra's config loader with the search path ``hydra.main`` builds: metaopt's configs, and
+    the directory of ``--config-dir`` before the generated ones (as Hydra adds it)."""
+    from hydra import version
+    from hydra._internal.hydra import Hydra
+    from hydra._internal.utils import create_config_search_path
+    from hydra.core.config_search_path import SearchPathQuery
     from hydra.core.global_hydra import GlobalHydra
+
+    search_path = create_config_search_path(str(config_dir()))
+    if args.config_dir is not None:
+        extra = os.path.abspath(args.config_dir)
+        if not os.path.isdir(extra):
+            raise MetaoptError(f"--config-dir {args.config_dir}: no such directory ({extra})")
+        search_path.prepend(provider="command-line", path=f"file://{extra}", anchor=SearchPathQuery(provider="schema"))
+    version.setbase("1.3")
+    GlobalHydra.instance().clear()
+    try:
+        yield Hydra.create_main_hydra2("metaopt", search_path).config_loader
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def check_arguments(argv: list[str]) -> list[str]:
+    """Refuse, before Hydra runs anything, what Hydra or a job would refuse later: bad override
+    grammar (Hydra's own parser), a sweep without ``-m`` (unless the config sets ``hydra.mode:
+    MULTIRUN``, as the sweep experiments do), unknown config-group options, settings and plugin
+    parameters (the closest named), on the command line and in an experiment's sweep, with the
+    configs of ``--config-dir`` and ``hydra.searchpath`` too.
+
+    Returns the command line for ``hydra.main``: ``experiment=x`` becomes ``+experiment=x`` (a
+    group the defaults list has no entry for is appended to it). Registers the generated configs
+    (:func:`register_generated_configs`) as a side effect.
+    """
+    from hydra.types import RunMode
     from omegaconf import OmegaConf
 
     args = _hydra_arguments(argv)
-    if args.shell_completion:
-        return
-    if not args.multirun:
-        for o in parse_overrides(args.overrides):
-            if o.is_sweep_override():
-                raise MetaoptError(
-                    f"{o.input_line} is a sweep: add -m (--multirun) for one job per value "
-                    "(a string with commas is key='a,b', a list key=[a,b])"
-                )
     register_generated_configs()
-    with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
-        line = _CommandLine(GlobalHydra.instance().config_loader(), args.overrides, args.multirun)
+    if args.shell_completion:
+        return argv
+    with _hydra_loader(args) as loader:
+        line = _CommandLine(loader, args.overrides, args.multirun, args.config_name or "config")
+        appended = line.append_missing_groups()
         line.check_options()
         cfg = line.compose()
-        if args.multirun:
+        if not line.multirun and cfg.hydra.get("mode") == RunMode.MULTIRUN:
+            line.multirun = True  # hydra.mode: MULTIRUN (a sweep experiment): Hydra runs the sweep without -m
+        if not line.multirun:
+            for o in line.overrides.values():
+                if o.is_sweep_override():
+                    raise MetaoptError(
+                        f"{o.input_line} is a sweep: add -m (--multirun) for one job per value "
+                        "(a string with commas is key='a,b', a list key=[a,b])"
+                    )
+        else:
             node = cfg.hydra.sweeper.get("params")
             params = {} if node is None else OmegaConf.to_container(node, resolve=False)
             assert isinstance(params, dict)
             line.add_sweep({str(k): v for k, v in params.items()})
             line.check_options()
         line.check_keys({str(k) for k in cfg if k != "hydra"})
+    return [f"+{a}" if a in appended else a for a in argv]
 
 
 def list_plugins() -> str:
@@ -404,6 +498,106 @@ def _remove_if_only_hydra_files(outdir: Path) -> None:
         shutil.rmtree(outdir, ignore_errors=True)
 
 
+def _program() -> str:
+    """How the user started metaopt: ``metaopt`` (the console script) or ``python -m metaopt``."""
+    return "python -m metaopt" if Path(sys.argv[0]).name == "__main__.py" else Path(sys.argv[0]).name or "metaopt"
+
+
+def _settings(path: Path) -> list[tuple[str, str, str]]:
+    """The top-level settings of the primary config with their defaults and comments."""
+    out: list[tuple[str, str, str]] = []
+    for text in path.read_text().splitlines():
+        m = re.fullmatch(r"(\w+):\s*([^#]*?)\s*(?:#\s*(.*))?", text)
+        if m and m.group(1) not in ("defaults", "hydra"):
+            out.append((m.group(1), m.group(2), m.group(3) or ""))
+        elif out and re.fullmatch(r"\s+#.*", text):  # a comment continued on the next line
+            key, value, comment = out[-1]
+            out[-1] = (key, value, f"{comment} {text.strip().lstrip('#').strip()}")
+        elif text.startswith("hydra:"):
+            break
+    return out
+
+
+def help_text(args: Any) -> str:
+    """metaopt's ``--help``: how to run it, its problems, optimizers, experiments and settings,
+    where its configs are; the internal groups (``signature/``, ``experiment/paper_cell``) left out."""
+    from metaopt import __version__
+
+    prog = _program()
+    register_generated_configs()
+    with _hydra_loader(args) as loader:
+
+        def options(group: str) -> str:
+            names = loader.get_group_options(group, config_name=args.config_name or "config")
+            return textwrap.fill(", ".join(names), width=100, initial_indent=" " * 14, subsequent_indent=" " * 14)[14:]
+
+        groups = {group: options(group) for group in ("problem", "optimizer", "experiment")}
+        dirs = [s.path for s in loader.get_sources() if s.scheme() == "file"]
+    settings = "\n".join(
+        textwrap.fill(f"{f'{k}={v}':<20} {c}", width=100, subsequent_indent=" " * 23, initial_indent="  ")
+        for k, v, c in _settings(config_dir() / "config.yaml")
+    )
+    lists = "\n".join(f"  {group + ':':<11} {names}" for group, names in groups.items())
+    configs = "\n".join(f"  {d}" for d in dirs)
+    return f"""metaopt {__version__}: metaheuristic optimisation, one job = one problem, one optimizer, one seed, one budget.
+
+usage:
+  {prog} problem=NAME optimizer=NAME [seed=N] [budget=N] [KEY=VALUE ...]   one job
+  {prog} -m problem=A,B optimizer=C,D 'seed=range(5)'                      a sweep: a job per combination
+  {prog} experiment=NAME [KEY=VALUE ...]                                   a prepared sweep (conf/experiment)
+  {prog} list                                                              problems and optimizers, described
+
+example:
+  {prog} problem=imu_accel optimizer=hod seed=1 budget=20000
+
+{lists}
+  a plugin's own parameters: problem.PARAM=VALUE, optimizer.PARAM=VALUE (e.g. problem.dim=30)
+  a sweep's launcher: hydra/launcher=local (parallel on this machine, the default) or slurm (a cluster)
+
+settings (default and meaning):
+{settings}
+
+configs (problem/, optimizer/, experiment/ in):
+{configs}
+  your own directory of them: --config-dir DIR (DIR/problem/mine.yaml, DIR/experiment/mine.yaml)
+
+  {prog} ... --cfg job       the composed config of the job, without running it
+  {prog} --hydra-help        Hydra's own help: its flags and the hydra.* settings
+  {prog} --version           metaopt's version
+  eval "$({prog} -sc install=bash)"   tab completion of problems, optimizers and settings in bash (zsh: bashcompinit)
+"""
+
+
+_MODULE_LINE = re.compile(r"^\s*(\S*/)?python[\w.]*\s+-m\s+metaopt(?=\s|$)")
+_BASH_PYTHON_BRANCH = '    if [ "${words[0]}" == "python" ]; then\n'
+_BASH_MODULE_BRANCH = (
+    '    if [[ "${words[0]}" == *python* && "${words[1]}" == "-m" && "${words[2]}" == "metaopt" ]]; then\n'
+    '        helper="${words[0]} -m metaopt"\n'
+    '    elif [ "${words[0]}" == "python" ]; then\n'
+)
+
+
+def _shell_completion(run: Callable[[], Any], overrides: list[str]) -> None:
+    """Hydra's shell completion (``-sc install=bash``, ``-sc query=bash``), for ``python -m metaopt``
+    too: the installed function also completes ``python -m metaopt ...``, whose command line a query
+    reads as ``metaopt ...``; the generated ``signature/`` configs are not offered."""
+    query = any(o.startswith("query=") for o in overrides)
+    if query and "COMP_LINE" in os.environ:
+        os.environ["COMP_LINE"] = _MODULE_LINE.sub("metaopt", os.environ["COMP_LINE"], count=1)
+    out = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out):
+            run()
+    finally:
+        text = out.getvalue()
+        if query:
+            words = [w for w in text.split() if not w.lstrip("+~").startswith(f"{SIGNATURE_GROUP}/")]
+            text = " ".join(words) + "\n"
+        else:
+            text = text.replace(_BASH_PYTHON_BRANCH, _BASH_MODULE_BRANCH, 1)
+        sys.stdout.write(text)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console entry point (``metaopt`` and ``python -m metaopt``)."""
     args = sys.argv[1:] if argv is None else argv
@@ -411,7 +605,16 @@ def main(argv: list[str] | None = None) -> None:
         if args[:1] in (["list"], ["--list"]):
             print(list_plugins())
             return
-        check_arguments(args)  # registers the generated configs too
+        if "--version" in args:
+            from metaopt import __version__
+
+            print(f"metaopt {__version__}")
+            return
+        parsed = _hydra_arguments(args)
+        if parsed.help:
+            print(help_text(parsed), end="")
+            return
+        args = check_arguments(args)  # registers the generated configs too
         conf = config_dir()
     except MetaoptError as exc:
         _fail(str(exc))
@@ -419,4 +622,8 @@ def main(argv: list[str] | None = None) -> None:
     import hydra
 
     sys.argv = [sys.argv[0], *args]
-    hydra.main(config_path=str(conf), config_name="config", version_base="1.3")(_task)()
+    run = hydra.main(config_path=str(conf), config_name="config", version_base="1.3")(_task)
+    if parsed.shell_completion:
+        _shell_completion(run, parsed.overrides)
+    else:
+        run()

@@ -11,6 +11,7 @@ budget: 10000
 job_timeout: 1800
 progress: false
 hydra:
+  mode: MULTIRUN  # a sweep: runs as one without -m too
   sweep:
     dir: multirun/paper_comparison
   sweeper:

@@ -24,6 +24,7 @@ budget: 20000
 job_timeout: 1800
 progress: false
 hydra:
+  mode: MULTIRUN  # a sweep: runs as one without -m too
   sweep:
     dir: multirun/paper_tables
     subdir: ${hydra:runtime.choices.experiment/paper_cell}/${hydra.job.override_dirname}  # e.g. paper_accel_pso/seed=0

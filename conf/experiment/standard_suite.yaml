@@ -8,6 +8,7 @@ budget: 20000
 job_timeout: 1800
 progress: false
 hydra:
+  mode: MULTIRUN  # a sweep: runs as one without -m too
   sweep:
     dir: multirun/standard_suite
   sweeper:
