@@ -8,6 +8,7 @@ defaults:
   - override hydra/launcher: local    # sweeps run in parallel; hydra/launcher=slurm for a cluster
   - override hydra/callbacks: report  # a sweep ends with ranking tables and plots in <sweep dir>/report
   - override hydra/job_logging: metaopt  # <run dir>/metaopt.log only when the job logs something
+  - override hydra/hydra_logging: metaopt  # Hydra's, without the report figures' font chatter
 
 seed: 0               # non-negative integer; the only source of randomness of the run
 budget: 10000         # exact number of objective evaluations

@@ -8,3 +8,7 @@ defaults:
 handlers:
   file:
     delay: true
+
+loggers:
+  fontTools:  # a job that saves PDF figures: no line per font table
+    level: WARNING
