@@ -106,8 +106,9 @@ def _plugin_of(group: str, path: Path) -> str:
         return path.stem
     if "name" in node:
         return str(node["name"])
+    extends = re.compile(rf"/?{SIGNATURE_GROUP}/{group}/([^@\s]+)(@_here_)?")
     for entry in node.get("defaults") or []:
-        m = re.fullmatch(rf"/?{SIGNATURE_GROUP}/{group}/([^@\s]+)(@_here_)?", entry.strip()) if isinstance(entry, str) else None
+        m = extends.fullmatch(entry.strip()) if isinstance(entry, str) else None
         if m:
             return m.group(1)
     return path.stem
@@ -539,7 +540,7 @@ def help_text(args: Any) -> str:
     )
     lists = "\n".join(f"  {group + ':':<11} {names}" for group, names in groups.items())
     configs = "\n".join(f"  {d}" for d in dirs)
-    return f"""metaopt {__version__}: metaheuristic optimisation, one job = one problem, one optimizer, one seed, one budget.
+    return f"""metaopt {__version__}: metaheuristic optimisation; a job: one problem, optimizer, seed and budget.
 
 usage:
   {prog} problem=NAME optimizer=NAME [seed=N] [budget=N] [KEY=VALUE ...]   one job

@@ -11,12 +11,12 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import run_cli
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 import metaopt
+from conftest import run_cli
 from metaopt.cli import check_arguments, config_dir, main, register_generated_configs
 from metaopt.errors import MetaoptError
 
@@ -39,7 +39,8 @@ def test_shell_completion_is_hydras_for_the_console_script(capsys, monkeypatch):
     script = cli(capsys, monkeypatch, "-sc", "install=bash", program="/usr/local/bin/metaopt")
     assert "hydra_bash_completion()" in script
     assert script.rstrip().endswith("-F hydra_bash_completion metaopt")
-    query = cli(capsys, monkeypatch, "-sc", "query=bash", program="/usr/local/bin/metaopt", comp_line="metaopt problem=ros")
+    console = "/usr/local/bin/metaopt"
+    query = cli(capsys, monkeypatch, "-sc", "query=bash", program=console, comp_line="metaopt problem=ros")
     assert query.split() == ["problem=rosenbrock"]
     # the generated configs compose: a plugin's parameters complete; signature/ is not offered
     line = "metaopt problem=imu_accel problem.mo"
@@ -80,7 +81,7 @@ def test_experiment_without_plus_is_appended_to_the_defaults_list():
         cfg = compose("config", overrides=cell)
     GlobalHydra.instance().clear()
     assert (cfg.problem.name, cfg.problem.model, cfg.optimizer.name) == ("imu_accel", "tri9", "lm")
-    with pytest.raises(MetaoptError, match="unknown experiment 'paper_tabels'. Did you mean paper_tables"):
+    with pytest.raises(MetaoptError, match=r"unknown experiment 'paper_tabels'\. Did you mean paper_tables"):
         check_arguments(["experiment=paper_tabels"])
 
 
@@ -165,9 +166,9 @@ def test_a_user_config_dir_is_checked_and_composed(user_conf):
     assert check_arguments(["--config-dir", d, "experiment=mine"]) == ["--config-dir", d, "+experiment=mine"]
     check_arguments(["--config-dir", d, "problem=mine", "problem.dim=5", "optimizer=pso"])
     check_arguments(["-m", f"hydra.searchpath=[file://{d}]", "problem=mine,sphere", "problem.rotate=true"])
-    with pytest.raises(MetaoptError, match="problem 'sphere' has no parameter 'dimm'. Did you mean dim"):
+    with pytest.raises(MetaoptError, match=r"problem 'sphere' has no parameter 'dimm'\. Did you mean dim"):
         check_arguments(["--config-dir", d, "experiment=mine", "problem.dimm=2"])
-    with pytest.raises(MetaoptError, match="unknown problem 'mien'. Did you mean mine"):
+    with pytest.raises(MetaoptError, match=r"unknown problem 'mien'\. Did you mean mine"):
         check_arguments(["-cd", d, "problem=mien"])
     with pytest.raises(MetaoptError, match="unknown problem 'mine'"):
         check_arguments(["problem=mine"])  # without the directory
