@@ -1,6 +1,8 @@
 # metaopt: one job = one problem, one optimizer, one seed, one evaluation budget.
 #   python -m metaopt problem=imu_accel optimizer=hod seed=1 budget=20000
 #   python -m metaopt -m optimizer=pso,hod problem=rastrigin,sphere seed='range(10)'
+#   python -m metaopt experiment=paper_tables budget=2000   # a prepared sweep (conf/experiment): no -m needed
+#   python -m metaopt --help     # problems, optimizers, experiments, settings; --config-dir DIR for your own configs
 defaults:
   - problem: rastrigin
   - optimizer: pso

@@ -7,7 +7,11 @@ what differs, and a plugin without a YAML file gets the generated config as it i
 Before Hydra starts, the command line is read with Hydra's own override parser and
 checked against the config tree (config-group options, settings, plugin parameters, in
 an experiment's sweep too), so a mistake is one clear line with the closest matches,
-not a traceback. ``python -m metaopt list`` lists every registered problem and optimiser.
+not a traceback; the configs of ``--config-dir DIR`` and ``hydra.searchpath`` are checked as
+metaopt's own. ``experiment=NAME`` needs no ``+`` (a group the defaults list lacks is appended), a
+sweep experiment (``hydra.mode: MULTIRUN``) no ``-m``. ``--help`` and ``--version`` are metaopt's
+(Hydra's help: ``--hydra-help``); Hydra's shell completion works for ``python -m metaopt`` too.
+``python -m metaopt list`` lists every registered problem and optimiser.
 """
 
 from __future__ import annotations
