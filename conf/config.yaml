@@ -1,12 +1,16 @@
 # metaopt: one job = one problem, one optimizer, one seed, one evaluation budget.
 #   python -m metaopt problem=imu_accel optimizer=hod seed=1 budget=20000
 #   python -m metaopt -m optimizer=pso,hod problem=rastrigin,sphere seed='range(10)'
+#   python -m metaopt experiment=paper_tables budget=2000   # a prepared sweep (conf/experiment): no -m needed
+#   python -m metaopt --help     # problems, optimizers, experiments, settings; --config-dir DIR for your own configs
 defaults:
   - problem: rastrigin
   - optimizer: pso
   - _self_
   - override hydra/launcher: local    # sweeps run in parallel; hydra/launcher=slurm for a cluster
   - override hydra/callbacks: report  # a sweep ends with ranking tables and plots in <sweep dir>/report
+  - override hydra/job_logging: metaopt  # <run dir>/metaopt.log only when the job logs something
+  - override hydra/hydra_logging: metaopt  # Hydra's, without the report figures' font chatter
 
 seed: 0               # non-negative integer; the only source of randomness of the run
 budget: 10000         # exact number of objective evaluations
@@ -32,6 +36,7 @@ hydra:
     # hydra.sweep.dir finds finished jobs and runs only the missing ones
     subdir: ${hydra.job.override_dirname}
   job:
+    name: metaopt   # the log file's and the SLURM job's name (else Hydra's: the module, cli)
     chdir: false
     config:
       override_dirname:
