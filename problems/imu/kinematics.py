@@ -18,7 +18,9 @@ import numpy as np
 
 from metaopt.space import FloatArray
 
-_CHUNK_STEPS = 100_000  # candidates x steps per chunk: cache-sized arrays bound the memory of a batch
+_CHUNK_STEPS = 16_384  # candidates x steps per chunk of Motions.rotations: cache-sized buffers, reused
+_BLOCK = 16  # steps multiplied on the flat layout before the padded tree (a power of 2)
+_LEVELS = 4  # log2(_BLOCK)
 
 
 # -- quaternion kernels (Hamilton convention, q = (w, x, y, z), component-first arrays (4, ...)) ----
@@ -51,28 +53,27 @@ def rk4_step_propagators(w0: FloatArray, w1: FloatArray, dt: FloatArray) -> Floa
     ``w0``, ``w1`` (3, ...): body rates (rad/s) at the start and end of each step, linearly
     interpolated (midpoint ``m = (w0 + w1)/2``); ``dt`` (...) step lengths in s. The equation
     is linear in ``q``, so the RK4 step from any ``q`` is ``q (x) Phi``. ``dt = 0`` gives the
-    identity. The four stages from the identity, written with dot and cross products
-    (``(s, v) (x) (0, w) = (-v.w, s w + v x w)``, ``a = w0``, ``c = w1``, ``h = dt``)::
+    identity. With pure quaternions ``A = (0, a)/2``, ``M = (0, m)/2``, ``C = (0, c)/2``
+    (``a = w0``, ``c = w1``, ``h = dt``) the four stages from the identity are ``k1 = A``,
+    ``k2 = (1 + h A/2) M``, ``k3 = (1 + h k2/2) M``, ``k4 = (1 + h k3) C``; since
+    ``M M = -|m|^2/4``, ``A + C = 2 M`` and ``a x m = m x c = (a x c)/2``, their sum
+    ``Phi = 1 + (h/6) (k1 + 2 k2 + 2 k3 + k4)`` is, with ``s = a + c`` and ``x = a x c``::
 
-        k1 = (0, a/2)
-        k2 = (-(h/8) a.m, m/2 + (h/8) a x m)
-        k3 = (-(h/8) |m|^2, s3 m/2 + (h^2/32) (a x m) x m),    s3 = 1 - (h^2/16) a.m
-        p4 = 1 + h k3 = (s4, v4);  k4 = (-v4.c / 2, (s4 c + v4 x c) / 2)
-        Phi = 1 + (h/6) (k1 + 2 k2 + 2 k3 + k4)
+        Phi = (1 - (h^2/32) |s|^2 + (h^4/1536) |s|^2 (a.c),
+               (h/4 - (h^3/384) |s|^2) s + (h^2/24 - (h^4/1536) |s|^2) x)
+
+    (39 arithmetic operations a step instead of about 100 for the stages one by one).
     """
     h = np.asarray(dt, dtype=float)
     a, c = w0, w1
-    m = 0.5 * (a + c)
-    am, mm = _dot(a, m), _dot(m, m)
-    axm = _cross(a, m)
-    axm_m = _cross(axm, m)
+    s = a + c
+    x = _cross(a, c)
+    ss, ac = _dot(s, s), _dot(a, c)
     h2 = h * h
-    s3 = 1.0 - (h2 / 16.0) * am
-    s4 = 1.0 - (h2 / 8.0) * mm
-    v4 = (0.5 * h * s3) * m + (h2 * h / 32.0) * axm_m
-    scalar = (h / 6.0) * (-(h / 4.0) * (am + mm) - 0.5 * _dot(v4, c))
-    vector = (h / 6.0) * (0.5 * a + m + (h / 4.0) * axm + s3 * m + (h2 / 16.0) * axm_m + 0.5 * (s4 * c + _cross(v4, c)))
-    return np.concatenate([(1.0 + scalar)[None], vector])
+    scalar = 1.0 - (h2 / 32.0) * ss + (h2 * h2 / 1536.0) * ss * ac
+    alpha = h / 4.0 - (h2 * h / 384.0) * ss
+    beta = h2 / 24.0 - (h2 * h2 / 1536.0) * ss
+    return np.concatenate([scalar[None], alpha * s + beta * x])
 
 
 def chain_product(Phi: FloatArray) -> FloatArray:
@@ -111,6 +112,38 @@ def direction_residual_degrees(e: FloatArray) -> FloatArray:
     return np.degrees(2.0 * np.arcsin(np.clip(chord / 2.0, 0.0, 1.0)))
 
 
+class _Workspace:
+    """Reused buffers of one chunk shape (``nc`` candidates, ``L`` steps) of :meth:`Motions.rotations`."""
+
+    def __init__(self, nc: int, L: int, levels: int) -> None:
+        self.W = np.empty((nc, 3, L + 1))  # rates at the L + 1 nodes
+        self.S = np.empty((3, nc, L))  # s = a + c, then the vector part
+        self.X = np.empty((3, nc, L))  # x = a x c
+        self.SS = np.empty((nc, L))
+        self.AC = np.empty((nc, L))
+        self.T = np.empty((nc, L))
+        self.phi = np.empty((4, nc, L))
+        self.levels = [np.empty((4, nc, L >> (k + 1))) for k in range(levels)]
+        self.tmp = [np.empty((nc, L >> (k + 1))) for k in range(levels)]
+
+
+def _quat_multiply_into(p: FloatArray, q: FloatArray, out: FloatArray, tmp: FloatArray) -> None:
+    """``out = p (x) q`` for quaternion arrays (4, ...) without new arrays (``tmp``: one component's shape)."""
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    terms = (
+        ((pw, qw, 1.0), (px, qx, -1.0), (py, qy, -1.0), (pz, qz, -1.0)),
+        ((pw, qx, 1.0), (px, qw, 1.0), (py, qz, 1.0), (pz, qy, -1.0)),
+        ((pw, qy, 1.0), (px, qz, -1.0), (py, qw, 1.0), (pz, qx, 1.0)),
+        ((pw, qz, 1.0), (px, qy, 1.0), (py, qx, -1.0), (pz, qw, 1.0)),
+    )
+    for o, row in zip(out, terms, strict=True):
+        np.multiply(row[0][0], row[0][1], out=o)
+        for u, v, sign in row[1:]:
+            np.multiply(u, v, out=tmp)
+            (np.add if sign > 0 else np.subtract)(o, tmp, out=o)
+
+
 class Motions:
     """The integration steps of every transition between consecutive static intervals.
 
@@ -118,10 +151,19 @@ class Motions:
     interval ``p + 1``: steps ``j -> j + 1`` for ``j`` in ``[stops[p] - 1, starts[p+1] - 1]``.
     Steps are stored flat (``start``, ``end``, ``dt``: (M,)) with their padded positions
     (``row``, ``col``) in a (P, L) layout, ``L`` the longest transition.
+
+    :meth:`rotations` uses a blocked layout instead: each transition's ``c`` steps padded
+    with identity steps (``dt = 0``) to a multiple of ``_BLOCK`` (at least ``c + 1``, so the
+    step from a transition's last node to the next transition's first is padding); the
+    rates at consecutive nodes are then two views of one array, the first ``log2 _BLOCK``
+    rounds of the ordered product run on the flat layout in cache-sized chunks with
+    buffers kept between calls, and only the block products (1/16 of the steps) go to the
+    padded (P, L) tree.
     """
 
     def __init__(self, t: FloatArray, starts: np.ndarray, stops: np.ndarray) -> None:
         self._args = (t, starts, stops)
+        t = np.asarray(t, dtype=float)
         first = stops[:-1] - 1
         last = starts[1:]
         counts = last - first
@@ -132,32 +174,105 @@ class Motions:
         self.col = np.arange(int(counts.sum())) - np.repeat(offsets, counts)
         self.start = first[self.row] + self.col
         self.end = self.start + 1
-        self.dt = np.asarray(t, dtype=float)[self.end] - np.asarray(t, dtype=float)[self.start]
+        self.dt = t[self.end] - t[self.start]
+        # blocked layout of rotations()
+        B = _BLOCK
+        blocks = (counts + B) // B  # blocks * B >= counts + 1
+        nodes = blocks * B
+        row = np.repeat(np.arange(self.n), nodes)
+        i = np.arange(int(nodes.sum())) - np.repeat(np.concatenate([[0], np.cumsum(nodes)[:-1]]), nodes)
+        node = first[row] + np.minimum(i, counts[row])
+        self._node = np.append(node, node[-1])  # (Mp + 1,) sample index of every node
+        h = np.where(i < counts[row], np.diff(t[self._node]), 0.0)  # padding steps: dt = 0, the identity
+        h2 = h * h
+        self._coef = (h2 / 32.0, h2 * h2 / 1536.0, h / 4.0, h2 * h / 384.0, h2 / 24.0)
+        self._block_row = np.repeat(np.arange(self.n), blocks)
+        self._block_col = np.arange(int(blocks.sum())) - np.repeat(
+            np.concatenate([[0], np.cumsum(blocks)[:-1]]), blocks
+        )
+        self._blocks = int(blocks.max())
+        self._workspaces: dict[tuple[int, int], _Workspace] = {}
 
     def first(self, count: int) -> Motions:
         """The first ``count`` transitions only (a cheaper cost for coarse scans)."""
         t, starts, stops = self._args
         return Motions(t, starts[: count + 1], stops[: count + 1])
 
+    def _workspace(self, nc: int, L: int) -> _Workspace:
+        ws = self._workspaces.get((nc, L))
+        if ws is None:
+            if len(self._workspaces) > 8:  # a few chunk shapes recur (1 candidate, a stencil, a scan)
+                self._workspaces.clear()
+            ws = self._workspaces[(nc, L)] = _Workspace(nc, L, _LEVELS)
+        return ws
+
+    def _block_products(self, W: FloatArray, j0: int, j1: int, ws: _Workspace) -> FloatArray:
+        """Products (4, nc, L / _BLOCK) of the RK4 steps ``j0 .. j1`` from rates ``W`` (nc, 3, L + 1) at the nodes."""
+        a, c = W[:, :, :-1], W[:, :, 1:]
+        k2, k4, k1, k3, kb = (k[j0:j1] for k in self._coef)
+        S, X, SS, AC, T, out = ws.S, ws.X, ws.SS, ws.AC, ws.T, ws.phi
+        for i in range(3):
+            np.add(a[:, i], c[:, i], out=S[i])
+        for i, (j, k) in enumerate(((1, 2), (2, 0), (0, 1))):
+            np.multiply(a[:, j], c[:, k], out=X[i])
+            np.multiply(a[:, k], c[:, j], out=T)
+            np.subtract(X[i], T, out=X[i])
+        np.multiply(S[0], S[0], out=SS)
+        np.multiply(a[:, 0], c[:, 0], out=AC)
+        for i in (1, 2):
+            np.multiply(S[i], S[i], out=T)
+            np.add(SS, T, out=SS)
+            np.multiply(a[:, i], c[:, i], out=T)
+            np.add(AC, T, out=AC)
+        # scalar part 1 - |s|^2 (h^2/32 - (h^4/1536) a.c); vector part alpha s + beta x
+        np.multiply(AC, k4, out=T)
+        np.subtract(k2, T, out=T)
+        np.multiply(T, SS, out=T)
+        np.subtract(1.0, T, out=out[0])
+        np.multiply(SS, k3, out=T)
+        np.subtract(k1, T, out=T)  # alpha
+        np.multiply(SS, k4, out=AC)
+        np.subtract(kb, AC, out=AC)  # beta
+        for i in range(3):
+            np.multiply(S[i], T, out=out[1 + i])
+            np.multiply(X[i], AC, out=X[i])
+            np.add(out[1 + i], X[i], out=out[1 + i])
+        cur = out
+        for level, (nxt, tmp) in enumerate(zip(ws.levels, ws.tmp, strict=True)):
+            _quat_multiply_into(cur[..., 0::2], cur[..., 1::2], nxt, tmp)
+            cur = nxt
+            if level == 1:  # products of 4 steps to unit length: absurd rates (a scale scan) stay finite
+                sq = T[:, : tmp.shape[1]]
+                np.multiply(cur[0], cur[0], out=tmp)
+                for i in (1, 2, 3):
+                    np.multiply(cur[i], cur[i], out=sq)
+                    np.add(tmp, sq, out=tmp)
+                np.sqrt(tmp, out=tmp)
+                np.divide(cur, tmp, out=cur)
+        return cur
+
     def rotations(self, K: FloatArray, b: FloatArray, gyro: FloatArray) -> FloatArray:
         """Rotations ``R_k`` (n, P, 3, 3) of every candidate ``K`` (n, 3, 3), bias ``b`` (n, 3) over every motion."""
+        K = np.asarray(K, dtype=float)
         n = K.shape[0]
-        out = np.empty((n, self.n, 3, 3))
-        y0, y1 = gyro[self.start].T, gyro[self.end].T  # (3, M)
-        step = max(1, _CHUNK_STEPS // max(1, self.start.size))
-        for c0 in range(0, n, step):  # chunks of candidates bound the memory, all vectorised inside
-            Kc, bc = K[c0 : c0 + step], b[c0 : c0 + step]
-            Kb = np.einsum("nij,nj->ni", Kc, bc)[:, :, None]
-            w0 = np.moveaxis(Kc @ y0 - Kb, 1, 0)  # (3, n, M), each component contiguous
-            w1 = np.moveaxis(Kc @ y1 - Kb, 1, 0)
-            phi = rk4_step_propagators(
-                np.ascontiguousarray(w0), np.ascontiguousarray(w1), np.broadcast_to(self.dt, w0.shape[1:])
-            )
-            padded = np.zeros((4, Kc.shape[0], self.n, self.length))
-            padded[0] = 1.0
-            padded[:, :, self.row, self.col] = phi
-            out[c0 : c0 + step] = quat_to_matrix(chain_product(padded))
-        return out
+        Y = np.ascontiguousarray(np.asarray(gyro, dtype=float)[self._node].T)  # (3, Mp + 1)
+        Kb = np.einsum("nij,nj->ni", K, np.asarray(b, dtype=float))[:, :, None]
+        Mp = Y.shape[1] - 1
+        nc = min(n, max(1, _CHUNK_STEPS // (64 * _BLOCK)))  # candidates per chunk
+        L = max(_BLOCK, _CHUNK_STEPS // nc // _BLOCK * _BLOCK)  # steps per chunk, whole blocks
+        Q = np.empty((4, n, Mp // _BLOCK))
+        for c0 in range(0, n, nc):
+            Kc, kb = K[c0 : c0 + nc], Kb[c0 : c0 + nc]
+            for j0 in range(0, Mp, L):
+                j1 = min(Mp, j0 + L)
+                ws = self._workspace(Kc.shape[0], j1 - j0)
+                np.matmul(Kc, Y[:, j0 : j1 + 1], out=ws.W)
+                np.subtract(ws.W, kb, out=ws.W)
+                Q[:, c0 : c0 + nc, j0 // _BLOCK : j1 // _BLOCK] = self._block_products(ws.W, j0, j1, ws)
+        padded = np.zeros((4, n, self.n, self._blocks))
+        padded[0] = 1.0
+        padded[:, :, self._block_row, self._block_col] = Q
+        return quat_to_matrix(chain_product(padded))
 
 
 def gravity_residuals(R: FloatArray, u: FloatArray) -> FloatArray:
