@@ -182,17 +182,52 @@ class ImuGyro(Problem):
         """Isotropic gyro scale minimising the gravity cost (no misalignment, still-period bias).
 
         A log grid over 10 decades (6 per decade) on the first 8 transitions finds the basin;
-        two linear grids on all transitions refine it to 0.1 %. Vectorised over the grid.
+        Gauss-Newton steps in ``log s`` on all transitions refine it (forward-difference
+        derivative, the point and its neighbour in one batch of 2; a step is kept where it
+        lowers the cost, else halved; ``s`` stays within one grid spacing of the grid's best)
+        until a step is below 1e-7. About 6 batches of 2 candidates instead of two linear
+        grids of 36 and 21 candidates to 0.1 % (the scan was half the in-process time).
         """
-        best = 1.0
-        grids = (np.logspace(-8, 2, 61), np.linspace(0.7, 1.4, 36), np.linspace(0.98, 1.02, 21))
-        for i, grid in enumerate(grids):
-            s = grid if i == 0 else best * grid
-            P = np.zeros((s.size, 12))
-            P[:, 0:3] = self.gyro_bias0
-            P[:, 3:6] = s[:, None]
-            best = float(s[np.argmin(self._gravity_cost(P, first=8 if i == 0 else None))])
-        return best
+        grid = np.logspace(-8, 2, 61)
+        cost = self._gravity_cost(self._isotropic(grid), first=8)
+        best = float(grid[np.argmin(np.where(np.isfinite(cost), cost, np.inf))])
+        spacing = np.log(grid[1] / grid[0])
+        u_lo, u_hi = np.log(best) - spacing, np.log(best) + spacing
+        eps = 1e-6
+
+        def probe(u: float) -> tuple[float, FloatArray, FloatArray]:
+            e = self._gravity_e(self._isotropic(np.exp([u, u + eps]))).reshape(2, -1)
+            return float(e[0] @ e[0]), e[0], (e[1] - e[0]) / eps
+
+        u = np.log(best)
+        c, r, d = probe(u)
+        for _ in range(40):
+            step = -float(d @ r) / max(float(d @ d), 1e-300)
+            for _ in range(8):  # halve until the cost drops
+                u_new = float(np.clip(u + step, u_lo, u_hi))
+                if u_new == u:
+                    break
+                c_new, r_new, d_new = probe(u_new)
+                if c_new < c:
+                    break
+                step *= 0.5
+            else:
+                break
+            if u_new == u or c_new >= c:
+                break
+            moved = abs(u_new - u)
+            u, c, r, d = u_new, c_new, r_new, d_new
+            if moved < 1e-7:
+                break
+        return float(np.exp(u))
+
+    def _isotropic(self, s: FloatArray) -> FloatArray:
+        """paper12 parameters (n, 12) of isotropic scales ``s`` (n,), no misalignment, still-period bias."""
+        s = np.asarray(s, dtype=float)
+        P = np.zeros((s.size, 12))
+        P[:, 0:3] = self.gyro_bias0
+        P[:, 3:6] = s[:, None]
+        return P
 
     # -- the objective ----------------------------------------------------------------------
     def _params12(self, X: FloatArray) -> FloatArray:
