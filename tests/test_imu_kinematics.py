@@ -94,3 +94,19 @@ def test_scale_start_is_the_one_dimensional_minimum():
         g = grid if i == 0 else best * grid
         best = float(g[np.argmin(p._gravity_cost(p._isotropic(g), first=8 if i == 0 else None))])
     assert abs(s / best - 1) < 1.5e-3
+
+
+@pytest.mark.parametrize("chunk", [256, 16_384])
+def test_shared_bias_features_give_the_same_rotations(long_motions, monkeypatch, chunk):
+    """The matrix-product path (one bias for every candidate, as method gravity and the scale scan)."""
+    t, gyro, starts, stops = long_motions
+    monkeypatch.setattr(kinematics, "_CHUNK_STEPS", chunk)
+    mot = Motions(t, starts, stops)
+    rng = np.random.default_rng(8)
+    n = 19
+    K = rng.uniform(1.9e-4, 2.1e-4, (n, 3))[:, :, None] * (np.eye(3) + rng.normal(0, 0.05, (n, 3, 3)))
+    b0 = 32000 + rng.normal(0, 5, 3)
+    b = np.tile(b0, (n, 1))
+    R = mot.rotations(K, b, gyro, mot.step_features(gyro, b0))
+    np.testing.assert_allclose(R, mot.rotations(K, b, gyro), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(R, _reference_rotations(mot, K, b, gyro), rtol=0, atol=1e-13)

@@ -141,6 +141,7 @@ class ImuGyro(Problem):
         noise = still.std(axis=0)
         # 3. motions between consecutive static intervals
         self._motions = Motions(t, st.starts, st.stops)
+        self._features: dict[int | None, tuple[Motions, FloatArray]] = {}  # per transition count, for the bias b0
         self.nominal_scale = self._scan_scale()
 
         names: tuple[str, ...] = PAPER12_NAMES
@@ -237,8 +238,17 @@ class ImuGyro(Problem):
 
     def _gravity_e(self, P12: FloatArray, first: int | None = None) -> FloatArray:
         K, b = paper_K(P12)
-        motions = self._motions if first is None else self._motions.first(first)
-        return gravity_residuals(motions.rotations(K, b, self._gyro), self._u[: motions.n + 1])
+        if np.all(b == self.gyro_bias0):  # the still-period bias (method gravity, the scan): precomputed sums
+            got = self._features.get(first)
+            if got is None:
+                motions = self._motions if first is None else self._motions.first(first)
+                got = self._features[first] = (motions, motions.step_features(self._gyro, self.gyro_bias0))
+            motions, features = got
+            R = motions.rotations(K, b, self._gyro, features)
+        else:
+            motions = self._motions if first is None else self._motions.first(first)
+            R = motions.rotations(K, b, self._gyro)
+        return gravity_residuals(R, self._u[: motions.n + 1])
 
     def _gravity_cost(self, P12: FloatArray, first: int | None = None) -> FloatArray:
         e = self._gravity_e(P12, first)

@@ -21,6 +21,7 @@ from metaopt.space import FloatArray
 _CHUNK_STEPS = 16_384  # candidates x steps per chunk of Motions.rotations: cache-sized buffers, reused
 _BLOCK = 16  # steps multiplied on the flat layout before the padded tree (a power of 2)
 _LEVELS = 4  # log2(_BLOCK)
+_SYM = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))  # the 6 entries of a symmetric 3 x 3 matrix
 
 
 # -- quaternion kernels (Hamilton convention, q = (w, x, y, z), component-first arrays (4, ...)) ----
@@ -123,6 +124,8 @@ class _Workspace:
         self.AC = np.empty((nc, L))
         self.T = np.empty((nc, L))
         self.phi = np.empty((4, nc, L))
+        self.SV = np.empty((nc, 3, L))  # s and x of the shared-bias path (candidate-first, from matmuls)
+        self.XV = np.empty((nc, 3, L))
         self.levels = [np.empty((4, nc, L >> (k + 1))) for k in range(levels)]
         self.tmp = [np.empty((nc, L >> (k + 1))) for k in range(levels)]
 
@@ -206,11 +209,11 @@ class Motions:
             ws = self._workspaces[(nc, L)] = _Workspace(nc, L, _LEVELS)
         return ws
 
-    def _block_products(self, W: FloatArray, j0: int, j1: int, ws: _Workspace) -> FloatArray:
-        """Products (4, nc, L / _BLOCK) of the RK4 steps ``j0 .. j1`` from rates ``W`` (nc, 3, L + 1) at the nodes."""
+    def _sums_from_rates(self, W: FloatArray, ws: _Workspace) -> tuple[list[FloatArray], list[FloatArray]]:
+        """``s = a + c``, ``x = a x c`` (3 arrays (nc, L) each) into ``ws.S``, ``ws.X``, and ``|s|^2``, ``a.c`` into
+        ``ws.SS``, ``ws.AC``, from the rates ``W`` (nc, 3, L + 1) at a chunk's nodes."""
         a, c = W[:, :, :-1], W[:, :, 1:]
-        k2, k4, k1, k3, kb = (k[j0:j1] for k in self._coef)
-        S, X, SS, AC, T, out = ws.S, ws.X, ws.SS, ws.AC, ws.T, ws.phi
+        S, X, SS, AC, T = ws.S, ws.X, ws.SS, ws.AC, ws.T
         for i in range(3):
             np.add(a[:, i], c[:, i], out=S[i])
         for i, (j, k) in enumerate(((1, 2), (2, 0), (0, 1))):
@@ -224,6 +227,13 @@ class Motions:
             np.add(SS, T, out=SS)
             np.multiply(a[:, i], c[:, i], out=T)
             np.add(AC, T, out=AC)
+        return list(S), list(X)
+
+    def _block_products(self, S: list[FloatArray], X: list[FloatArray], j0: int, j1: int, ws: _Workspace) -> FloatArray:
+        """Products (4, nc, L / _BLOCK) of the RK4 steps ``j0 .. j1`` from their sums (``s``, ``x`` and, in ``ws.SS``,
+        ``ws.AC``, ``|s|^2`` and ``a.c``)."""
+        k2, k4, k1, k3, kb = (k[j0:j1] for k in self._coef)
+        SS, AC, T, out = ws.SS, ws.AC, ws.T, ws.phi
         # scalar part 1 - |s|^2 (h^2/32 - (h^4/1536) a.c); vector part alpha s + beta x
         np.multiply(AC, k4, out=T)
         np.subtract(k2, T, out=T)
@@ -251,24 +261,62 @@ class Motions:
                 np.divide(cur, tmp, out=cur)
         return cur
 
-    def rotations(self, K: FloatArray, b: FloatArray, gyro: FloatArray) -> FloatArray:
-        """Rotations ``R_k`` (n, P, 3, 3) of every candidate ``K`` (n, 3, 3), bias ``b`` (n, 3) over every motion."""
+    def step_features(self, gyro: FloatArray, b: FloatArray) -> FloatArray:
+        """Candidate-independent sums (18, Mp) of every step for one gyro bias ``b`` (3,), for :meth:`rotations`.
+
+        With ``z = y - b`` at a step's two samples and ``a = K z0``, ``c = K z1``:
+        ``a + c = K (z0 + z1)``, ``a x c = cof(K) (z0 x z1)`` (``cof(K)`` the cofactor
+        matrix), ``|a + c|^2`` and ``a.c`` are linear in the 6 entries of ``Q = K^T K``. The
+        rows: ``z0 + z1`` (3), ``z0 x z1`` (3), the 6 products of ``z0 + z1`` and the 6 of
+        ``z0``, ``z1`` weighting ``[Q_xx, Q_yy, Q_zz, Q_xy, Q_xz, Q_yz]``.
+        """
+        Z = np.asarray(gyro, dtype=float)[self._node] - np.asarray(b, dtype=float)
+        z0, z1 = Z[:-1].T, Z[1:].T
+        sig = z0 + z1
+        rows = [sig, _cross(z0, z1)]
+        rows.append(np.stack([sig[i] * sig[j] * (1.0 if i == j else 2.0) for i, j in _SYM]))
+        rows.append(np.stack([z0[i] * z1[i] if i == j else z0[i] * z1[j] + z0[j] * z1[i] for i, j in _SYM]))
+        return np.ascontiguousarray(np.concatenate(rows))
+
+    def rotations(
+        self, K: FloatArray, b: FloatArray, gyro: FloatArray, features: FloatArray | None = None
+    ) -> FloatArray:
+        """Rotations ``R_k`` (n, P, 3, 3) of every candidate ``K`` (n, 3, 3), bias ``b`` (n, 3) over every motion.
+
+        ``features``: :meth:`step_features` of ``gyro`` for the bias every row of ``b`` equals
+        (the same rotations from a few matrix products instead of 22 operations a step).
+        """
         K = np.asarray(K, dtype=float)
         n = K.shape[0]
-        Y = np.ascontiguousarray(np.asarray(gyro, dtype=float)[self._node].T)  # (3, Mp + 1)
-        Kb = np.einsum("nij,nj->ni", K, np.asarray(b, dtype=float))[:, :, None]
-        Mp = Y.shape[1] - 1
+        Mp = self._coef[0].size
         nc = min(n, max(1, _CHUNK_STEPS // (64 * _BLOCK)))  # candidates per chunk
         L = max(_BLOCK, _CHUNK_STEPS // nc // _BLOCK * _BLOCK)  # steps per chunk, whole blocks
         Q = np.empty((4, n, Mp // _BLOCK))
+        if features is None:
+            Y = np.ascontiguousarray(np.asarray(gyro, dtype=float)[self._node].T)  # (3, Mp + 1)
+            Kb = np.einsum("nij,nj->ni", K, np.asarray(b, dtype=float))[:, :, None]
+        else:
+            cols = [K[:, :, i] for i in range(3)]
+            cof = np.stack([np.cross(cols[1], cols[2]), np.cross(cols[2], cols[0]), np.cross(cols[0], cols[1])], -1)
+            G = np.einsum("nki,nkj->nij", K, K)
+            q6 = np.stack([G[:, i, j] for i, j in _SYM], axis=1)  # (n, 6)
         for c0 in range(0, n, nc):
-            Kc, kb = K[c0 : c0 + nc], Kb[c0 : c0 + nc]
+            Kc = K[c0 : c0 + nc]
             for j0 in range(0, Mp, L):
                 j1 = min(Mp, j0 + L)
                 ws = self._workspace(Kc.shape[0], j1 - j0)
-                np.matmul(Kc, Y[:, j0 : j1 + 1], out=ws.W)
-                np.subtract(ws.W, kb, out=ws.W)
-                Q[:, c0 : c0 + nc, j0 // _BLOCK : j1 // _BLOCK] = self._block_products(ws.W, j0, j1, ws)
+                if features is None:
+                    np.matmul(Kc, Y[:, j0 : j1 + 1], out=ws.W)
+                    np.subtract(ws.W, Kb[c0 : c0 + nc], out=ws.W)
+                    S, X = self._sums_from_rates(ws.W, ws)
+                else:
+                    F = features[:, j0:j1]
+                    np.matmul(Kc, F[0:3], out=ws.SV)
+                    np.matmul(cof[c0 : c0 + nc], F[3:6], out=ws.XV)
+                    np.matmul(q6[c0 : c0 + nc], F[6:12], out=ws.SS)
+                    np.matmul(q6[c0 : c0 + nc], F[12:18], out=ws.AC)
+                    S, X = [ws.SV[:, i] for i in range(3)], [ws.XV[:, i] for i in range(3)]
+                Q[:, c0 : c0 + nc, j0 // _BLOCK : j1 // _BLOCK] = self._block_products(S, X, j0, j1, ws)
         padded = np.zeros((4, n, self.n, self._blocks))
         padded[0] = 1.0
         padded[:, :, self._block_row, self._block_col] = Q
