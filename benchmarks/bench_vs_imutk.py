@@ -9,7 +9,8 @@ Side by side, interleaved, ``--repeats`` times (medians), on the shared Xsens re
    problem.gravity=9.81744 optimizer=lm`` (the gyro problem calibrates the accelerometer
    first, so this one command writes both sections of ``calibration.yaml``), the
    accelerometer-only command ``problem=imu_accel_tri9 optimizer=lm`` of the README, and
-   ``python -m metaopt --help`` (the start-up: interpreter, imports, Hydra);
+   a 1-evaluation ``problem=sphere optimizer=random_search`` job (the start-up: interpreter,
+   plugin imports, Hydra, writing a result; its share of the complete command is printed);
 3. metaopt in-process from the files: ``get_problem("imu_gyro", method="gravity", ...)``
    (loading, static detection, accelerometer fit, gyro set-up) and ``minimize(..., "lm")``
    from the box centre, as the command line runs it;
@@ -124,7 +125,13 @@ def cli_commands(acc: Path, gyro: Path, rundir: Path) -> dict[str, list[str]]:
     return {
         "complete": ["problem=imu_gyro_gravity", *data, *lm, f"hydra.run.dir={rundir / 'complete'}"],
         "accel": ["problem=imu_accel_tri9", *data[:1], data[2], *lm, f"hydra.run.dir={rundir / 'accel'}"],
-        "startup": ["--help"],
+        "startup": [
+            "problem=sphere",
+            "optimizer=random_search",
+            "budget=1",
+            "progress=false",
+            f"hydra.run.dir={rundir / 'startup'}",
+        ],
     }
 
 
@@ -296,7 +303,7 @@ def main() -> None:
         ),
         row("metaopt accelerometer command (imu_accel_tri9 + lm)", "accel", "imutk", "ratio to IMU-TK's whole process"),
         row(
-            "python -m metaopt --help (start-up)",
+            "python -m metaopt, a 1-evaluation sphere job (start-up)",
             "startup",
             "complete",
             "ratio: share of the complete command",
