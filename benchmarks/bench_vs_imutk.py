@@ -139,17 +139,18 @@ def inprocess(acc: Path, gyro: Path) -> dict[str, Any]:
     """The complete calibration from the files in this process: set-up and lm fit timed."""
     import metaopt
 
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     g = metaopt.get_problem("imu_gyro", method="gravity", gravity=GRAVITY, data=str(acc), gyro_data=str(gyro))
     t1 = time.perf_counter()
     r = metaopt.minimize(g, metaopt.get_optimizer("lm"), budget=10_000, seed=0)
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     ang = g.direction_residuals_deg(r.x)
     return {
         "problem": g,
         "setup": t1 - t0,
         "fit": t2 - t1,
         "total": t2 - t0,
+        "cpu": c2 - c0,
         "evals": r.n_evals,
         "eval_time": r.eval_time,
         "gyro_rms_deg": float(np.sqrt(np.mean(ang**2))),
@@ -225,7 +226,7 @@ def scaling(lengths: list[int], repeats: int, folder: Path) -> str:
         rs = runs[n]
         g = rs[0]["problem"]
         steps = int(g._motions.start.size)
-        med = {k: statistics.median(r[k] for r in rs) for k in ("total", "setup", "fit", "eval_time")}
+        med = {k: statistics.median(r[k] for r in rs) for k in ("total", "cpu", "setup", "fit", "eval_time")}
         evals = rs[0]["evals"]
         rows.append(
             [
@@ -233,6 +234,7 @@ def scaling(lengths: list[int], repeats: int, folder: Path) -> str:
                 g._motions.n,
                 f"{steps:,}",
                 f"{med['total']:.2f}",
+                f"{med['cpu']:.2f}",
                 f"{med['setup']:.2f}",
                 f"{med['fit']:.2f}",
                 evals,
@@ -246,6 +248,7 @@ def scaling(lengths: list[int], repeats: int, folder: Path) -> str:
         "transitions",
         "motion steps",
         "complete s",
+        "CPU s",
         "set-up s",
         "lm fit s",
         "lm evals",
@@ -270,7 +273,7 @@ def main() -> None:
     work = Path(tempfile.mkdtemp(prefix="bench_vs_imutk_"))
     cmds = cli_commands(acc, gyro, work)
     t: dict[str, list[float]] = {k: [] for k in ("imutk", "calib", "complete", "accel", "startup", "inproc")}
-    parts: dict[str, list[float]] = {"setup": [], "fit": []}
+    parts: dict[str, list[float]] = {"setup": [], "fit": [], "cpu": []}
     last: dict[str, Any] = {}
     inprocess(acc, gyro)  # warm the imports and caches of this process once
     for i in range(args.repeats):
@@ -284,6 +287,7 @@ def main() -> None:
         t["inproc"].append(last["total"])
         parts["setup"].append(last["setup"])
         parts["fit"].append(last["fit"])
+        parts["cpu"].append(last["cpu"])
     med = {k: statistics.median(v) for k, v in t.items()}
     ps = {k: statistics.median(v) for k, v in parts.items()}
 
@@ -312,8 +316,8 @@ def main() -> None:
             "metaopt in-process from the files",
             "inproc",
             "calib",
-            f"set-up {ps['setup']:.3f} s + lm fit {ps['fit']:.3f} s ({last['evals']} evaluations); "
-            "ratio to calibrateAccGyro",
+            f"set-up {ps['setup']:.3f} s + lm fit {ps['fit']:.3f} s ({last['evals']} evaluations), "
+            f"CPU {ps['cpu']:.3f} s; ratio to calibrateAccGyro",
         ),
     ]
     g = last["problem"]
