@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import lapack
 from scipy.optimize import least_squares
 
 from metaopt.space import FloatArray
@@ -32,10 +33,18 @@ from problems.imu.model import SYM_INDEX, gram, params_to_Kb
 
 
 def features(Z: FloatArray) -> FloatArray:
-    """The 10 features ``f(z)`` (N, 10) of centred samples ``Z`` (N, 3)."""
+    """The 10 features ``f(z)`` (N, 10) of centred samples ``Z`` (N, 3).
+
+    Column-major (Fortran order), the layout LAPACK's QR works in, so :meth:`NormMoments.from_samples`
+    factors it in place without the transposed copy ``numpy.linalg.qr`` makes.
+    """
     Z = np.asarray(Z, dtype=float)
-    quad = np.stack([Z[:, i] * Z[:, j] for i, j in SYM_INDEX], axis=1)
-    return np.concatenate([quad, Z, np.ones((Z.shape[0], 1))], axis=1)
+    F = np.empty((Z.shape[0], 10), order="F")
+    for k, (i, j) in enumerate(SYM_INDEX):
+        np.multiply(Z[:, i], Z[:, j], out=F[:, k])
+    F[:, 6:9] = Z
+    F[:, 9] = 1.0
+    return F
 
 
 def coefficients(K: FloatArray, b: FloatArray, center: FloatArray, gravity: float) -> FloatArray:
@@ -71,9 +80,16 @@ class NormMoments:
         """Moments of samples ``Y`` (N, 3), in raw units. One O(N) pass and a QR of (N, 10)."""
         Y = np.asarray(Y, dtype=float)
         c = Y.mean(axis=0)
-        F = features(Y - c) / np.sqrt(Y.shape[0])
-        R = np.linalg.qr(F, mode="r")
-        return cls(center=c, R=np.asarray(R), n_samples=int(Y.shape[0]))
+        F = features(Y - c)
+        F /= np.sqrt(Y.shape[0])
+        if F.shape[0] < F.shape[1]:
+            R = np.asarray(np.linalg.qr(F, mode="r"))
+        else:  # LAPACK dgeqrf in place on the column-major features (what numpy.linalg.qr calls, after a copy)
+            qr, _, _, info = lapack.dgeqrf(F, overwrite_a=1)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"dgeqrf failed (info={info})")
+            R = np.triu(qr[: F.shape[1]])
+        return cls(center=c, R=R, n_samples=int(Y.shape[0]))
 
     def residuals(self, K: FloatArray, b: FloatArray, gravity: float) -> FloatArray:
         """``R theta`` (n, 10); their sum of squares is the mean squared norm residual."""
