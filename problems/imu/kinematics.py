@@ -193,7 +193,7 @@ class Motions:
         self._block_col = np.arange(int(blocks.sum())) - np.repeat(
             np.concatenate([[0], np.cumsum(blocks)[:-1]]), blocks
         )
-        self._blocks = int(blocks.max())
+        self._blocks = 1 << int(np.ceil(np.log2(int(blocks.max()))))  # columns of the padded tree: a power of 2
         self._workspaces: dict[tuple[int, int], _Workspace] = {}
 
     def first(self, count: int) -> Motions:
@@ -317,10 +317,15 @@ class Motions:
                     np.matmul(q6[c0 : c0 + nc], F[12:18], out=ws.AC)
                     S, X = [ws.SV[:, i] for i in range(3)], [ws.XV[:, i] for i in range(3)]
                 Q[:, c0 : c0 + nc, j0 // _BLOCK : j1 // _BLOCK] = self._block_products(S, X, j0, j1, ws)
-        padded = np.zeros((4, n, self.n, self._blocks))
-        padded[0] = 1.0
-        padded[:, :, self._block_row, self._block_col] = Q
-        return quat_to_matrix(chain_product(padded))
+        cur = np.zeros((4, n, self.n, self._blocks))
+        cur[0] = 1.0
+        cur[:, :, self._block_row, self._block_col] = Q
+        while cur.shape[-1] > 1:  # the pairwise tree over each transition's block products, in time order
+            nxt = np.empty((*cur.shape[:-1], cur.shape[-1] // 2))
+            _quat_multiply_into(cur[..., 0::2], cur[..., 1::2], nxt, np.empty(nxt.shape[1:]))
+            cur = nxt
+        q = cur[..., 0]
+        return quat_to_matrix(q / np.sqrt(np.sum(q * q, axis=0)))  # block products are unit: normalise once
 
 
 def gravity_residuals(R: FloatArray, u: FloatArray) -> FloatArray:
