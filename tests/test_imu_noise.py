@@ -231,3 +231,17 @@ def test_other_bad_input_raises():
     gap = ImuRecording(t=t, acc=np.ones((t.size, 3)), gyro=None, acc_units="m/s^2", gyro_units=None, source="gap")
     with pytest.raises(MetaoptError, match=r"gap of 0\.11 s"):
         noise_model(gap, None)
+
+
+def test_the_allan_deviation_equals_allantools_oadev():
+    """The estimator written in problems/imu/noise.py gives allantools' numbers to rounding."""
+    allantools = pytest.importorskip("allantools", reason="allantools is a test dependency ([test] extra)")
+    from problems.imu.noise import octave_taus, overlapping_adev
+
+    rng = np.random.default_rng(3)
+    y = rng.normal(size=6000) + 0.02 * np.cumsum(rng.normal(size=6000))  # white noise and a random walk
+    taus = octave_taus(y.size, 100.0)
+    tau, ref, _, _ = allantools.oadev(y - y.mean(), rate=100.0, data_type="freq", taus=taus)
+    ours = overlapping_adev(y - y.mean(), 100.0, np.rint(taus * 100.0).astype(np.int64))
+    np.testing.assert_allclose(tau, taus)
+    np.testing.assert_allclose(ours, ref, rtol=1e-12)

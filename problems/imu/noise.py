@@ -14,7 +14,7 @@ Method, per axis of each sensor:
    (``m/s^2``, ``rad/s``) and are used as they are. The mean of each axis is removed before
    the deviation is computed, for numerical hygiene only.
 2. **Allan deviation.** The overlapping Allan deviation of each SI axis (rate data,
-   ``allantools.oadev(..., data_type="freq")``) at octave-spaced averaging times
+   the estimator of ``allantools.oadev(..., data_type="freq")``, :func:`overlapping_adev`) at octave-spaced averaging times
    ``tau = 2^k / rate``, ``k = 0, 1, ...``, up to a ninth of the still period's length
    ``T = N / rate``: beyond ``T/9`` fewer than nine independent averages remain and the
    estimate scatters by more than about 25 %.
@@ -76,7 +76,7 @@ RRW_READ_TAU = 3.0  # s, where the +1/2 line is read
 MAX_GAP = 1.5  # largest sample interval accepted, in median intervals
 DEG_PER_RAD = 180.0 / math.pi
 METHOD = (
-    "overlapping Allan deviation (allantools.oadev, rate data) of the SI still-period samples at octave taus "
+    "overlapping Allan deviation (the estimator of allantools.oadev, rate data) of the SI still-period samples at octave taus "
     "1/rate .. T/9; white noise: fixed -1/2 slope line fitted (least squares in log10) to the first run of "
     "octave segments of slope -1/2 +- 1/4 before the minimum, read at tau = 1 s; bias instability: minimum / "
     "0.664 (IEEE Std 952); rate random walk: fixed +1/2 slope line fitted to the taus past the minimum when "
@@ -322,7 +322,7 @@ def octave_taus(n_samples: int, rate: float) -> FloatArray:
 def allan_deviation(series: ArrayLike, rate: float) -> tuple[FloatArray, FloatArray]:
     """``(tau, adev)``: overlapping Allan deviation of a rate series (N,) at :func:`octave_taus`.
 
-    Uses ``allantools.oadev`` on the mean-removed series (rate data, ``data_type="freq"``).
+    :func:`overlapping_adev` (allantools' ``oadev`` estimator) of the mean-removed series.
     Raises :class:`MetaoptError` for non-finite samples or a series too short for ``MIN_TAUS`` taus.
     """
     x = np.asarray(series, dtype=float)
@@ -350,15 +350,25 @@ def allan_deviation(series: ArrayLike, rate: float) -> tuple[FloatArray, FloatAr
             f"s) and must number at least {MIN_TAUS}; record a still period of at least {need} samples "
             f"({need / rate:.3g} s), preferably tens of seconds, or pass a longer t_init"
         )
-    try:
-        import allantools
-    except ImportError as exc:  # pragma: no cover - a declared dependency
-        raise ImportError("problems.imu.noise needs allantools: pip install allantools") from exc
-    tau, adev, _, _ = allantools.oadev(x - x.mean(), rate=float(rate), data_type="freq", taus=taus)
-    tau, adev = np.asarray(tau, dtype=float), np.asarray(adev, dtype=float)
-    if tau.size != taus.size or not np.all(np.isfinite(adev)):  # pragma: no cover - allantools keeps these taus
-        raise MetaoptError(f"allantools.oadev returned {tau.size} taus for {taus.size} asked, or non-finite values")
-    return tau, adev
+    adev = overlapping_adev(x - x.mean(), rate, np.rint(taus * rate).astype(np.int64))
+    return taus, adev
+
+
+def overlapping_adev(y: FloatArray, rate: float, m: np.ndarray) -> FloatArray:
+    """Overlapping Allan deviation of rate samples ``y`` (N,) at averaging factors ``m`` (tau = m / rate).
+
+    The estimator of IEEE Std 1139 / allantools' ``oadev`` for frequency data: with the phase
+    ``x = [0, cumsum(y)] / rate`` (N + 1 points), ``sigma^2(tau) = sum_i (x_{i+2m} - 2 x_{i+m} +
+    x_i)^2 / (2 tau^2 (N + 1 - 2m))``. Written here rather than imported: allantools pulls in
+    scipy.stats and scipy.interpolate, about 0.7 s of import for a calibration whose whole fit
+    takes 0.2 s; tests/test_imu_noise.py checks it against allantools to rounding.
+    """
+    x = np.concatenate([[0.0], np.cumsum(np.asarray(y, dtype=float))]) / float(rate)
+    out = np.empty(m.size)
+    for j, mj in enumerate(m.tolist()):
+        d = x[2 * mj :] - 2.0 * x[mj:-mj] + x[: -2 * mj]
+        out[j] = np.sqrt(np.dot(d, d) / (2.0 * (mj / rate) ** 2 * d.size))
+    return out
 
 
 def _line_at(tau: FloatArray, adev: FloatArray, slope: float, at: float) -> float:

@@ -59,7 +59,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import chi2
+from scipy.special import chdtrc, chdtri  # chi-square tails, without scipy.stats' import cost
 
 from metaopt.errors import MetaoptError, check_choice
 from metaopt.plain import to_plain
@@ -239,7 +239,7 @@ def floor_threshold(dof: float) -> float:
     """
     if not dof > 0:
         return FLOOR_RATIO
-    return float(max(FLOOR_RATIO, np.sqrt(chi2.ppf(FLOOR_QUANTILE, dof) / dof)))
+    return float(max(FLOOR_RATIO, np.sqrt(chdtri(dof, 1.0 - FLOOR_QUANTILE) / dof)))
 
 
 def _word(residual: float, floor: float, baseline: float, threshold: float) -> str:
@@ -541,7 +541,7 @@ def _g_sensitivity(problem: ImuGyro, fit: _GyroFit) -> tuple[FloatArray | None, 
     c0 = np.sum(means * n_k[:, None], axis=0) / n_k.sum()
     rss0 = np.sum((means - c0) ** 2 * n_k[:, None], axis=0)
     drop = float(np.sum((rss0 - rss1) / fit.sd_gyro**2))
-    pval = float(chi2.sf(drop, 9))
+    pval = float(chdtrc(9, drop))
     gmax = float(np.max(np.abs(coef[1:])))
     if pval >= G_SENSITIVITY_P:
         return None, pval, gmax
