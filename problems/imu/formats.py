@@ -31,12 +31,15 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
+
+if TYPE_CHECKING:  # pandas is imported where a file is read: a synthetic run never needs it
+    import pandas as pd
 
 FORMATS = ("auto", "txt", "csv", "xsens", "xlsx")
 KEYS = ("t", "ax", "ay", "az", "gx", "gy", "gz")
@@ -171,6 +174,8 @@ def _resolve(names: list[str], keys: tuple[str, ...], path: Path) -> dict[str, s
 # -- numeric extraction --------------------------------------------------------------------
 def _numeric(frame: pd.DataFrame, cols: Mapping[str, object], path: Path) -> dict[str, FloatArray]:
     """Float arrays of the chosen columns; non-numeric cells are an error naming column and row."""
+    import pandas as pd
+
     out: dict[str, FloatArray] = {}
     bad: list[str] = []
     for key, col in cols.items():
@@ -267,6 +272,8 @@ def _sep_of(line: str) -> str:
 
 
 def _read_text(path: Path, *, skip: int, names: list[str] | None, sep: str) -> pd.DataFrame:
+    import pandas as pd
+
     try:
         return pd.read_csv(
             path,
@@ -415,6 +422,8 @@ def read_xsens(
 
 
 def _xsens_time(frame: pd.DataFrame, path: Path, rate: float | None) -> FloatArray:
+    import pandas as pd
+
     if "SampleTimeFine" in frame.columns:
         stf = pd.to_numeric(frame["SampleTimeFine"], errors="coerce").to_numpy(dtype=float)
         if np.isfinite(stf).any():
@@ -437,6 +446,8 @@ def read_xlsx(
     path: Path, columns: Mapping[str, object] | None = None, role: str = "main", sheet: int | str = 0
 ) -> Columns:
     """First (or ``sheet``) worksheet of an Excel file; header row optional."""
+    import pandas as pd
+
     try:
         frame = pd.read_excel(path, sheet_name=sheet, header=0, engine="openpyxl")
     except ImportError:  # pragma: no cover - openpyxl is a declared dependency of the xlsx path

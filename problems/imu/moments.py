@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import lapack
-from scipy.optimize import least_squares
 
 from metaopt.space import FloatArray
 from problems.imu.bounds import data_bounds
@@ -108,6 +107,8 @@ def calibrate_accelerometer(acc_static: FloatArray, gravity: float) -> tuple[Flo
     bounds) from its centre, on the 10 moment residuals (O(1) per evaluation). ``gravity``
     is the local gravity in m/s^2.
     """
+    from scipy.optimize import least_squares  # imported on use: scipy.optimize is slow to import
+
     lo, hi = data_bounds(acc_static, gravity, 9)
     mom = NormMoments.from_samples(acc_static)
     width = hi - lo

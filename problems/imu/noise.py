@@ -13,8 +13,8 @@ Method, per axis of each sensor:
    Allan deviation ignores a constant). Without ``K`` the samples must already be in SI
    (``m/s^2``, ``rad/s``) and are used as they are. The mean of each axis is removed before
    the deviation is computed, for numerical hygiene only.
-2. **Allan deviation.** The overlapping Allan deviation of each SI axis (rate data,
-   the estimator of ``allantools.oadev(..., data_type="freq")``, :func:`overlapping_adev`) at octave-spaced averaging times
+2. **Allan deviation.** The overlapping Allan deviation of each SI axis (rate data, the
+   estimator of ``allantools.oadev(..., data_type="freq")``, :func:`overlapping_adev`) at octave-spaced averaging times
    ``tau = 2^k / rate``, ``k = 0, 1, ...``, up to a ninth of the still period's length
    ``T = N / rate``: beyond ``T/9`` fewer than nine independent averages remain and the
    estimate scatters by more than about 25 %.
@@ -76,7 +76,8 @@ RRW_READ_TAU = 3.0  # s, where the +1/2 line is read
 MAX_GAP = 1.5  # largest sample interval accepted, in median intervals
 DEG_PER_RAD = 180.0 / math.pi
 METHOD = (
-    "overlapping Allan deviation (the estimator of allantools.oadev, rate data) of the SI still-period samples at octave taus "
+    "overlapping Allan deviation (the estimator of allantools.oadev, rate data) of the SI still-period samples at "
+    "octave taus "
     "1/rate .. T/9; white noise: fixed -1/2 slope line fitted (least squares in log10) to the first run of "
     "octave segments of slope -1/2 +- 1/4 before the minimum, read at tau = 1 s; bias instability: minimum / "
     "0.664 (IEEE Std 952); rate random walk: fixed +1/2 slope line fitted to the taus past the minimum when "
