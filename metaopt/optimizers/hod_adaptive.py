@@ -1,0 +1,240 @@
+"""Adaptive HOD: the paper's social influence, a disintegrating force that follows the society's spread.
+
+This is **not** the seed paper's HOD (that is :mod:`metaopt.optimizers.hod`, kept as
+published). The social influence (Eq. 21-22) is the paper's; the noise of Eq. 23 is
+replaced, and an opinion is only given up for a better one. Every individual holds an
+opinion ``O_i`` with its value ``F_i``; each generation it forms a trial opinion ``T_i``
+and adopts it if it is at least as good::
+
+    SR_j    = dense rank of F, best = highest number, worst = 1             (paper)
+    w_ij    = SR_j / d_ij,   d_ij = ||O_i - O_j||                             (Eq. 21, paper)
+    T_i     = O_i + sum_j (O_j - O_i) w_ij / sum_j w_ij + xi_i,   j != i     (Eq. 22, paper)
+    T_b     = O_b + xi_b     for the best individual(s) b (no drift)
+    q_i     = (SR_i - 1) / (max SR - 1)  in [0, 1]                            (rank position)
+    phi_i   = mean_{j != i} exp(-|q_i - q_j| / tau)                           (rank-gap consensus)
+    s_k     = max(std_i O_ik, eps_k),  the society's spread in dimension k
+    xi_ik   ~ N(0, sigma_ik^2),   sigma_ik = S_t phi_i s_k                    (replaces Eq. 23)
+    (O_i, F_i) <- (T_i, f(T_i))   if f(T_i) <= F_i                             (selection)
+    S_{t+1} = S_t exp(a (p_t - p*) / (1 - p*)),  p_t = share of trials adopted (success rule)
+
+What it changes from the paper and why:
+
+* **Noise proportional to the spread.** The paper's ``sigma_i = S sum_j exp(-|f_i - f_j|)``
+  grows to ``S (n - 1)`` as the fitness values agree, so the disintegrating force is
+  largest exactly when the society has converged and the reachable precision is set by
+  ``S`` (measured: 24x the noise floor on the IMU accelerometer problem). Here the noise
+  is a multiple ``S_t`` of the society's spread per dimension: large while opinions
+  disagree, vanishing as they agree, scaled per dimension (a diagonal step-size
+  adaptation, as in evolution strategies) and independent of the coordinates' units.
+* **Rank gaps instead of fitness gaps.** ``|f_i - f_j|`` depends on the units of ``f``
+  (``S`` had to be re-tuned per problem). The rank positions ``q`` keep the paper's idea
+  (an individual whose fitness is close to many others' is pushed harder) without a
+  scale; ``phi_i`` lies in ``[exp(-1/tau), 1]``.
+* **Selection.** In the paper every opinion moves every generation, good move or bad, so
+  the society keeps no memory of where it was good, and a spread-following noise with a
+  fixed ``S`` either collapses the society before it arrives (measured: shifted 10-D
+  Sphere stalls at 20 with ``S`` = 1.5) or keeps it from converging (``S`` = 4): the
+  spread shrinks at a rate set by the dynamics, not by progress. With selection the
+  society is the set of the best opinions each individual has held, so the spread
+  shrinks only as better opinions are found closer together (the mechanism of DE).
+  A ``+inf`` value (NaN or inf objective) is never adopted over a finite one.
+* **Success rule for S.** Which ``S`` balances the averaging's contraction depends on
+  the dimension and the landscape; Rechenberg's rule (the step grows when more than a
+  share ``p*`` of the trials succeed, shrinks otherwise; here in the smooth form of
+  Kern et al. 2004) tunes it on line, so ``strength`` is only the start value.
+  ``adaptation = 0`` keeps ``S`` fixed. ``S_t`` is kept in ``[1e-3, 20]``.
+* **The best individual(s) search around themselves** (the paper freezes them): their
+  trial is their opinion plus noise, no drift toward the worse.
+* ``eps_k = spread_floor * (upper_k - lower_k)`` keeps the noise from being exactly zero
+  when every opinion coincides.
+
+As :mod:`metaopt.optimizers.hod` (full topology): synchronous update from one snapshot,
+``d_ij = 0`` pairs skipped, ``+inf`` ranked worst, opinions uniform in the box
+(individual 0 at ``x0``), every trial clipped to the box. The first generation evaluates
+the initial opinions.
+
+Defaults: ``popsize = 50`` (as ``hod``), ``strength = 2.5`` (about the fixed ``S`` that
+neither collapses nor stalls on 10-D Sphere), ``tau = 0.25``, ``p* = 0.2``, ``a = 1``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from metaopt.errors import MetaoptError
+from metaopt.optimizer import Optimizer
+from metaopt.optimizers.hod import BoolArray, influence_weights, opinion_distances, opinion_drift, social_rank
+from metaopt.registry import register_optimizer
+from metaopt.space import FloatArray
+
+NoiseShape = Literal["covariance", "diagonal"]
+
+S_MIN, S_MAX = 1e-3, 20.0
+"""The adapted strength ``S_t`` is kept within these limits."""
+
+
+# -- pure kernels -------------------------------------------------------------------------
+def rank_positions(rank: FloatArray) -> FloatArray:
+    """``q_i = (SR_i - 1) / (max SR - 1)`` ``(n,)`` in ``[0, 1]`` (1 = best); all 0 when every rank is equal."""
+    top = float(rank.max())
+    if top <= 1.0:
+        return np.zeros_like(rank)
+    return (rank - 1.0) / (top - 1.0)
+
+
+def rank_gap_consensus(q: FloatArray, tau: float) -> FloatArray:
+    """``phi_i = mean_{j != i} exp(-|q_i - q_j| / tau)`` ``(n,)``; 1 for a single individual."""
+    n = q.size
+    if n < 2:
+        return np.ones(n)
+    E = np.exp(-np.abs(q[:, None] - q[None, :]) / tau)
+    return (E.sum(axis=1) - 1.0) / (n - 1)  # the diagonal term exp(0) = 1 removed
+
+
+def society_spread(O: FloatArray, floor: FloatArray) -> FloatArray:
+    """``max(std_i O_ik, floor_k)`` ``(d,)``: the population's spread per dimension, never below ``floor``."""
+    return np.maximum(O.std(axis=0), floor)
+
+
+def spread_sigma(phi: FloatArray, spread: FloatArray, strength: float) -> FloatArray:
+    """``sigma_ik = S phi_i s_k`` ``(n, d)``."""
+    return strength * phi[:, None] * spread[None, :]
+
+
+def covariance_noise(O: FloatArray, floor: FloatArray, z: FloatArray) -> FloatArray:
+    """``L z_i`` ``(n, d)`` with ``L L^T = Cov(O) + diag(floor^2)`` (population covariance, ``ddof = 0``).
+
+    ``z`` ``(n, d)`` standard normal. Falls back to the diagonal (per-dimension spread) if the
+    Cholesky factorisation fails (a covariance that is not positive definite in floating point).
+    """
+    C = np.cov(O, rowvar=False, bias=True).reshape(O.shape[1], O.shape[1]) + np.diag(floor * floor)
+    try:
+        L = np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:
+        return z * np.sqrt(np.maximum(np.diag(C), 0.0))
+    return z @ L.T
+
+
+def success_rule(S: float, success: float, target: float, adaptation: float) -> float:
+    """``S exp(a (p - p*) / (1 - p*))``, kept in ``[S_MIN, S_MAX]``."""
+    return float(np.clip(S * np.exp(adaptation * (success - target) / (1.0 - target)), S_MIN, S_MAX))
+
+
+def adopt_better(
+    O: FloatArray, F: FloatArray, T: FloatArray, f: FloatArray
+) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """Greedy selection: ``(O_i, F_i) <- (T_i, f_i)`` where ``f_i <= F_i``; returns new ``(O, F, adopted)``.
+
+    ``+inf`` never replaces a finite ``F_i`` (``inf <= finite`` is False); an ``+inf`` trial
+    may replace an ``+inf`` opinion, so an individual in a non-finite region keeps moving.
+    """
+    adopted = f <= F
+    return np.where(adopted[:, None], T, O), np.where(adopted, f, F), adopted
+
+
+def trial_opinions(
+    O: FloatArray, drift: FloatArray, xi: FloatArray, best: BoolArray, lower: FloatArray, upper: FloatArray
+) -> FloatArray:
+    """``T_i = O_i + drift_i + xi_i``, no drift for ``best``, clipped to the box; all ``(n, d)``."""
+    step = np.where(best[:, None], 0.0, drift) + xi
+    return np.clip(O + step, lower, upper)
+
+
+# -- the optimiser ------------------------------------------------------------------------
+@register_optimizer("hod_adaptive")
+class HODAdaptive(Optimizer):
+    """HOD with spread-following noise, rank gaps, selection and a success rule for ``S``.
+
+    Parameters
+    ----------
+    popsize
+        Number of individuals ``n`` (at least 2).
+    strength
+        ``S_0``: the initial noise as a multiple of the society's spread per dimension.
+    tau
+        Width of the rank-gap kernel ``exp(-|q_i - q_j| / tau)`` (rank positions in ``[0, 1]``).
+    target_success
+        ``p*``: the share of adopted trials at which ``S`` stays put.
+    adaptation
+        ``a``: the rate of the success rule; 0 keeps ``S`` fixed at ``strength``.
+    spread_floor
+        Lower limit of the spread, as a fraction of the box width per dimension.
+
+    Run state after :meth:`setup`: ``O`` ``(n, d)`` opinions held and ``F`` ``(n,)`` their
+    values (``+inf`` before the first tell), ``T`` the trials to evaluate next, ``S`` the
+    current strength; after each tell ``sigma`` ``(n, d)``, ``spread`` ``(d,)``,
+    ``adopted`` ``(n,)`` and ``success`` (the share adopted).
+    """
+
+    def __init__(
+        self,
+        popsize: int = 50,
+        strength: float = 2.5,
+        tau: float = 0.1,
+        target_success: float = 0.2,
+        adaptation: float = 1.0,
+        noise: NoiseShape = "covariance",
+        spread_floor: float = 1e-12,
+    ) -> None:
+        self.popsize = popsize
+        self.noise = noise
+        self.strength = strength
+        self.tau = tau
+        self.target_success = target_success
+        self.adaptation = adaptation
+        self.spread_floor = spread_floor
+
+    def _setup(self) -> None:
+        n = self.popsize
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 2:
+            raise MetaoptError(f"hod_adaptive: popsize must be an integer of at least 2, got {n!r}")
+        if not self.strength > 0:
+            raise MetaoptError(f"hod_adaptive: strength must be positive, got {self.strength!r}")
+        if not self.tau > 0:
+            raise MetaoptError(f"hod_adaptive: tau must be positive, got {self.tau!r}")
+        if not 0 < self.target_success < 1:
+            raise MetaoptError(f"hod_adaptive: target_success must lie in (0, 1), got {self.target_success!r}")
+        if not self.adaptation >= 0:
+            raise MetaoptError(f"hod_adaptive: adaptation must be non-negative, got {self.adaptation!r}")
+        if self.noise not in ("covariance", "diagonal"):
+            raise MetaoptError(f"hod_adaptive: noise must be 'covariance' or 'diagonal', got {self.noise!r}")
+        if not self.spread_floor >= 0:
+            raise MetaoptError(f"hod_adaptive: spread_floor must be non-negative, got {self.spread_floor!r}")
+        n = int(n)
+        self._neighbours = ~np.eye(n, dtype=bool)
+        self._floor = float(self.spread_floor) * (self.upper - self.lower)
+        self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
+        if self.x0 is not None:
+            self.O[0] = self.x0
+        self.F = np.full(n, np.inf)
+        self.T = self.O.copy()  # the first generation evaluates the initial opinions
+        self.S = float(self.strength)
+        self.spread = society_spread(self.O, self._floor)
+        self.sigma = np.zeros((n, self.dim))
+        self.adopted = np.zeros(n, dtype=bool)
+        self.success = float("nan")
+        self.generation = 0
+
+    def _ask(self) -> FloatArray:
+        return self.T.copy()  # a caller that edits the array cannot corrupt the society
+
+    def _tell(self, X: FloatArray, f: FloatArray) -> None:
+        self.O, self.F, self.adopted = adopt_better(self.O, self.F, X, f)
+        if self.generation > 0:  # the first generation is the initial society, not trials
+            self.success = float(np.mean(self.adopted & np.isfinite(f)))
+            self.S = success_rule(self.S, self.success, float(self.target_success), float(self.adaptation))
+        self.generation += 1
+        rank = social_rank(self.F)  # SR_j
+        W = influence_weights(rank, opinion_distances(self.O), self._neighbours)  # Eq. 21
+        self.spread = society_spread(self.O, self._floor)
+        phi = rank_gap_consensus(rank_positions(rank), float(self.tau))
+        self.sigma = spread_sigma(phi, self.spread, self.S)  # marginal standard deviations of xi
+        z = self.rng.standard_normal(self.O.shape)
+        if self.noise == "covariance":
+            xi = (self.S * phi)[:, None] * covariance_noise(self.O, self._floor, z)
+        else:
+            xi = self.sigma * z
+        best = self.F == self.F.min()
+        self.T = trial_opinions(self.O, opinion_drift(self.O, W), xi, best, self.lower, self.upper)
