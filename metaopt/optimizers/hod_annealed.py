@@ -101,7 +101,8 @@ class HODAnnealed(Optimizer):
             raise MetaoptError(f"hod_annealed: popsize must be an integer of at least 2, got {n!r}")
         if not (self.strength > 0 and self.strength_end > 0):
             raise MetaoptError(
-                f"hod_annealed: strength and strength_end must be positive, got {self.strength!r}, {self.strength_end!r}"
+                "hod_annealed: strength and strength_end must be positive, "
+                f"got {self.strength!r}, {self.strength_end!r}"
             )
         if not self.tau > 0:
             raise MetaoptError(f"hod_annealed: tau must be positive, got {self.tau!r}")
@@ -128,4 +129,6 @@ class HODAnnealed(Optimizer):
         self.sigma = self.S * phi[:, None] * self._width[None, :]
         z = self.rng.standard_normal(X.shape)
         # opinion_update scales z by a per-individual sigma: pass sigma * z with unit sigma
-        self.O = opinion_update(X, opinion_drift(X, W), np.ones(len(X)), self.sigma * z, moving_mask(f), self.lower, self.upper)
+        self.O = opinion_update(
+            X, opinion_drift(X, W), np.ones(len(X)), self.sigma * z, moving_mask(f), self.lower, self.upper
+        )
