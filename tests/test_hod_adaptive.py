@@ -153,3 +153,15 @@ def test_diagonal_noise_and_fixed_strength_run() -> None:
     a = minimize(get_problem("sphere", dim=5), HODAdaptive(noise="diagonal"), budget=3000, seed=1)
     b = minimize(get_problem("sphere", dim=5), HODAdaptive(noise="diagonal"), budget=3000, seed=1)
     assert a.f == b.f and np.array_equal(a.history, b.history)
+
+
+def test_config_mirrors_signature() -> None:
+    from pathlib import Path
+
+    import yaml
+
+    conf = yaml.safe_load(
+        (Path(__file__).resolve().parents[1] / "conf" / "optimizer" / "hod_adaptive.yaml").read_text()
+    )
+    assert conf.pop("name") == "hod_adaptive"
+    assert conf == HODAdaptive.default_params()
