@@ -53,8 +53,19 @@ As :mod:`metaopt.optimizers.hod` (full topology): synchronous update from one sn
 (individual 0 at ``x0``), every trial clipped to the box. The first generation evaluates
 the initial opinions.
 
+**Covariance noise.** ``noise="covariance"`` (default) draws ``xi_i = S_t phi_i L z_i``
+with ``L L^T`` the society's covariance (plus ``diag(eps^2)``), so the noise follows
+correlated valleys; its marginal standard deviations are the ``sigma_ik`` above.
+``noise="diagonal"`` draws per dimension as written above. Measured on the IMU
+accelerometer problem with the paper's sqrt cost (tri9, 20,000 evaluations, seeds 0-2):
+diagonal noise stalled at 38-61x the floor, covariance noise reached 1.08, 31, 71x
+(``tau = 0.25``) and 1.002x on all three (``tau = 0.1``).
+
 Defaults: ``popsize = 50`` (as ``hod``), ``strength = 2.5`` (about the fixed ``S`` that
-neither collapses nor stalls on 10-D Sphere), ``tau = 0.25``, ``p* = 0.2``, ``a = 1``.
+neither collapses nor stalls on 10-D Sphere; the success rule takes over from there),
+``tau = 0.1`` (the sqrt-cost figures above; ``tau = 0.05`` also reached 1.001-1.002x but
+left shifted 10-D Rastrigin at 23-36 after 20,000 evaluations against 6-14 at 0.1),
+``p* = 0.2`` (Rechenberg's 1/5), ``a = 1``.
 """
 
 from __future__ import annotations
