@@ -49,12 +49,10 @@ def trace(problem: Any, name: str, budget: int, seed: int) -> dict[str, np.ndarr
         n_evals += len(f)
         b = min(b, float(f.min()))
         opt.tell(X, f)
-        if name == "hod":
-            s = noise_sigma(f, float(opt.strength), ~np.eye(len(f), dtype=bool))
-            spread = X.std(axis=0).mean()
-        else:
-            s = opt.sigma
-            spread = opt.spread.mean()
+        # hod: Eq. 23 recomputed from the values just told; the variants keep the sigma they used
+        s = noise_sigma(f, float(opt.strength), ~np.eye(len(f), dtype=bool)) if name == "hod" else opt.sigma
+        # hod_adaptive: the spread of the opinions held (its noise scale); else of the population told
+        spread = opt.spread.mean() if hasattr(opt, "spread") else X.std(axis=0).mean()
         sig.append(float(np.mean(s)))
         spr.append(float(spread))
         best.append(b)
@@ -94,7 +92,7 @@ def main(argv: list[str] | None = None) -> None:
             tr["best"] = tr["best"] - f_opt
             traces[label][name] = tr
             n = len(tr["best"])
-            for g in sorted({0, 9, 49, 99, n // 2, n - 1}):
+            for g in sorted(g for g in {0, 9, 49, 99, n // 2, n - 1} if g < n):
                 rows.append(
                     [
                         name,
