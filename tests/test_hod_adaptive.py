@@ -14,7 +14,9 @@ from metaopt.optimizers.hod_adaptive import (
     S_MIN,
     HODAdaptive,
     adopt_better,
+    consensus_table,
     covariance_noise,
+    ordinal_rank,
     rank_gap_consensus,
     rank_positions,
     society_spread,
@@ -165,3 +167,14 @@ def test_config_mirrors_signature() -> None:
     )
     assert conf.pop("name") == "hod_adaptive"
     assert conf == HODAdaptive.default_params()
+
+
+def test_consensus_table_equals_the_formula_for_distinct_ranks() -> None:
+    rank = np.random.default_rng(3).permutation(np.arange(1.0, 21.0))
+    np.testing.assert_allclose(
+        consensus_table(20, 0.1)[rank.astype(int) - 1], rank_gap_consensus(rank_positions(rank), 0.1), rtol=1e-14
+    )
+
+
+def test_ordinal_rank_breaks_ties_by_index() -> None:
+    assert ordinal_rank(np.array([3.0, 1.0, 3.0, np.inf, 0.5])).tolist() == [2, 1, 3, 4, 0]

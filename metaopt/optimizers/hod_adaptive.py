@@ -10,7 +10,7 @@ and adopts it if it is at least as good::
     w_ij    = SR_j / d_ij,   d_ij = ||O_i - O_j||                             (Eq. 21, paper)
     T_i     = O_i + sum_j (O_j - O_i) w_ij / sum_j w_ij + xi_i,   j != i     (Eq. 22, paper)
     T_b     = O_b + xi_b     for the best individual(s) b (no drift)
-    q_i     = (SR_i - 1) / (max SR - 1)  in [0, 1]                            (rank position)
+    q_i     = (n - 1 - k_i) / (n - 1)  in [0, 1],  k_i = ordinal rank of F_i (0 = best, ties by index)
     phi_i   = mean_{j != i} exp(-|q_i - q_j| / tau)                           (rank-gap consensus)
     s_k     = max(std_i O_ik, eps_k),  the society's spread in dimension k
     xi_ik   ~ N(0, sigma_ik^2),   sigma_ik = S_t phi_i s_k                    (replaces Eq. 23)
@@ -29,7 +29,9 @@ What it changes from the paper and why:
 * **Rank gaps instead of fitness gaps.** ``|f_i - f_j|`` depends on the units of ``f``
   (``S`` had to be re-tuned per problem). The rank positions ``q`` keep the paper's idea
   (an individual whose fitness is close to many others' is pushed harder) without a
-  scale; ``phi_i`` lies in ``[exp(-1/tau), 1]``.
+  scale; ``phi_i`` lies in ``[exp(-1/tau), 1]``. The positions come from the ordinal rank
+  (ties broken by index; the drift's ``SR`` stays the paper's dense rank), so ``phi`` is a
+  lookup in a table computed once per run, not an ``(n, n)`` exponential per generation.
 * **Selection.** In the paper every opinion moves every generation, good move or bad, so
   the society keeps no memory of where it was good, and a spread-following noise with a
   fixed ``S`` either collapses the society before it arrives (measured: shifted 10-D
@@ -70,9 +72,11 @@ left shifted 10-D Rastrigin at 23-36 after 20,000 evaluations against 6-14 at 0.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
+from numpy.typing import NDArray
 
 from metaopt.errors import MetaoptError
 from metaopt.optimizer import Optimizer
@@ -95,6 +99,13 @@ def rank_positions(rank: FloatArray) -> FloatArray:
     return (rank - 1.0) / (top - 1.0)
 
 
+def ordinal_rank(f: FloatArray) -> NDArray[np.intp]:
+    """``k`` ``(n,)``: position of each value in the stable ascending order of ``f`` (0 = best, ties by index)."""
+    k = np.empty(f.size, dtype=np.intp)
+    k[np.argsort(f, kind="stable")] = np.arange(f.size)
+    return k
+
+
 def rank_gap_consensus(q: FloatArray, tau: float) -> FloatArray:
     """``phi_i = mean_{j != i} exp(-|q_i - q_j| / tau)`` ``(n,)``; 1 for a single individual."""
     n = q.size
@@ -114,23 +125,47 @@ def spread_sigma(phi: FloatArray, spread: FloatArray, strength: float) -> FloatA
     return strength * phi[:, None] * spread[None, :]
 
 
-def covariance_noise(O: FloatArray, floor: FloatArray, z: FloatArray) -> FloatArray:
-    """``L z_i`` ``(n, d)`` with ``L L^T = Cov(O) + diag(floor^2)`` (population covariance, ``ddof = 0``).
+def covariance_factor(O: FloatArray, floor: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+    """``(spread, L)``: :func:`society_spread` of ``O`` and ``L`` with ``L L^T = Cov(O) + diag(floor^2)``.
 
-    ``z`` ``(n, d)`` standard normal. Falls back to the diagonal (per-dimension spread) if the
-    Cholesky factorisation fails (a covariance that is not positive definite in floating point).
+    Population covariance (``ddof = 0``); ``L`` is ``None`` when the Cholesky factorisation
+    fails (a covariance that is not positive definite in floating point).
     """
-    C = np.cov(O, rowvar=False, bias=True).reshape(O.shape[1], O.shape[1]) + np.diag(floor * floor)
+    n, d = O.shape
+    Oc = O - O.sum(axis=0) * (1.0 / n)
+    C = Oc.T @ Oc
+    C *= 1.0 / n
+    var = C.diagonal().copy()
+    C.flat[:: d + 1] += floor * floor  # the diagonal
+    spread = np.sqrt(np.maximum(var, 0.0, out=var), out=var)
+    np.maximum(spread, floor, out=spread)
     try:
-        L = np.linalg.cholesky(C)
+        return spread, np.linalg.cholesky(C)
     except np.linalg.LinAlgError:
-        return z * np.sqrt(np.maximum(np.diag(C), 0.0))
-    return z @ L.T
+        return spread, None
+
+
+def covariance_noise(O: FloatArray, floor: FloatArray, z: FloatArray) -> FloatArray:
+    """``L z_i`` ``(n, d)`` for ``z`` ``(n, d)`` standard normal, ``L`` of :func:`covariance_factor`.
+
+    Falls back to the diagonal (``z`` times the per-dimension spread) when ``L`` is ``None``.
+    """
+    spread, L = covariance_factor(O, floor)
+    return z * spread if L is None else z @ L.T
+
+
+def consensus_table(n: int, tau: float) -> FloatArray:
+    """:func:`rank_gap_consensus` of the ``n`` positions ``q = k / (n - 1)``, indexed by ``n - 1 - k``.
+
+    With ordinal ranks ``k`` the positions are always these ``n`` values, so ``phi`` is a
+    table lookup instead of an ``(n, n)`` exponential per generation.
+    """
+    return rank_gap_consensus(np.arange(n, dtype=float) / max(n - 1, 1), tau)
 
 
 def success_rule(S: float, success: float, target: float, adaptation: float) -> float:
     """``S exp(a (p - p*) / (1 - p*))``, kept in ``[S_MIN, S_MAX]``."""
-    return float(np.clip(S * np.exp(adaptation * (success - target) / (1.0 - target)), S_MIN, S_MAX))
+    return min(max(S * math.exp(adaptation * (success - target) / (1.0 - target)), S_MIN), S_MAX)
 
 
 def adopt_better(
@@ -149,8 +184,10 @@ def trial_opinions(
     O: FloatArray, drift: FloatArray, xi: FloatArray, best: BoolArray, lower: FloatArray, upper: FloatArray
 ) -> FloatArray:
     """``T_i = O_i + drift_i + xi_i``, no drift for ``best``, clipped to the box; all ``(n, d)``."""
-    step = np.where(best[:, None], 0.0, drift) + xi
-    return np.clip(O + step, lower, upper)
+    T = O + xi
+    T += drift * (~best)[:, None]
+    np.minimum(T, upper, out=T)
+    return np.maximum(T, lower, out=T)
 
 
 # -- the optimiser ------------------------------------------------------------------------
@@ -216,6 +253,7 @@ class HODAdaptive(Optimizer):
         n = int(n)
         self._neighbours = ~np.eye(n, dtype=bool)
         self._floor = float(self.spread_floor) * (self.upper - self.lower)
+        self._phi_table = consensus_table(n, float(self.tau))
         self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
         if self.x0 is not None:
             self.O[0] = self.x0
@@ -223,10 +261,16 @@ class HODAdaptive(Optimizer):
         self.T = self.O.copy()  # the first generation evaluates the initial opinions
         self.S = float(self.strength)
         self.spread = society_spread(self.O, self._floor)
-        self.sigma = np.zeros((n, self.dim))
+        self._phi = np.zeros(n)
+        self._S_used = 0.0
         self.adopted = np.zeros(n, dtype=bool)
         self.success = float("nan")
         self.generation = 0
+
+    @property
+    def sigma(self) -> FloatArray:
+        """``sigma_ik`` ``(n, d)`` of the last generation: the marginal standard deviations of ``xi``."""
+        return spread_sigma(self._phi, self.spread, self._S_used)
 
     def _ask(self) -> FloatArray:
         return self.T.copy()  # a caller that edits the array cannot corrupt the society
@@ -234,18 +278,19 @@ class HODAdaptive(Optimizer):
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
         self.O, self.F, self.adopted = adopt_better(self.O, self.F, X, f)
         if self.generation > 0:  # the first generation is the initial society, not trials
-            self.success = float(np.mean(self.adopted & np.isfinite(f)))
+            self.success = np.count_nonzero(self.adopted & (f < np.inf)) / len(f)
             self.S = success_rule(self.S, self.success, float(self.target_success), float(self.adaptation))
         self.generation += 1
         rank = social_rank(self.F)  # SR_j
         W = influence_weights(rank, opinion_distances(self.O), self._neighbours)  # Eq. 21
-        self.spread = society_spread(self.O, self._floor)
-        phi = rank_gap_consensus(rank_positions(rank), float(self.tau))
-        self.sigma = spread_sigma(phi, self.spread, self.S)  # marginal standard deviations of xi
+        phi = self._phi_table[len(rank) - 1 - ordinal_rank(self.F)]  # phi_i by lookup: q_i from the ordinal rank
         z = self.rng.standard_normal(self.O.shape)
         if self.noise == "covariance":
-            xi = (self.S * phi)[:, None] * covariance_noise(self.O, self._floor, z)
+            self.spread, L = covariance_factor(self.O, self._floor)
+            xi = (self.S * phi)[:, None] * (z @ L.T) if L is not None else spread_sigma(phi, self.spread, self.S) * z
         else:
-            xi = self.sigma * z
+            self.spread = society_spread(self.O, self._floor)
+            xi = spread_sigma(phi, self.spread, self.S) * z
+        self._phi, self._S_used = phi, self.S
         best = self.F == self.F.min()
         self.T = trial_opinions(self.O, opinion_drift(self.O, W), xi, best, self.lower, self.upper)
