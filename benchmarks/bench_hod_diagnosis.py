@@ -108,11 +108,17 @@ def main(argv: list[str] | None = None) -> None:
         parts.append(text)
         print(text, flush=True)
     parts.append(
-        "sigma: mean noise standard deviation of the next move (unit cube; for hod Eq. 23 with S = 0.1, which "
-        "tends to S (n - 1) = 4.9 as the values agree); spread: mean over dimensions of the population's "
-        "standard deviation (for hod_adaptive of the opinions held). In hod the noise grows as the society "
-        "agrees (sigma/spread explodes) and the best stalls; hod_adaptive keeps sigma a multiple of the "
-        "spread (the success rule sets the multiple), hod_annealed lets sigma decay on a fixed schedule.\n"
+        "sigma: mean noise standard deviation of the next move (unit cube); for hod Eq. 23 with S = 0.1, "
+        "sigma_i = S sum_j exp(-|f_i - f_j|), which tends to S (n - 1) = 4.9 as the values agree. spread: mean "
+        "over dimensions of the population's standard deviation (for hod_adaptive: of the opinions held).\n\n"
+        "Reading: in hod the noise is tiny while the values differ by much more than 1 (IMU, generation 1) and "
+        "grows as they agree, so it settles where the noise keeps them just apart: sigma stays at about a tenth "
+        "of the box and the spread with it, and the best stops improving once the noise is larger than the "
+        "distance still to go. The level is set by S and by the scale of f, not by progress. hod_adaptive keeps "
+        "sigma a fixed multiple of the spread (the success rule sets it) and both shrink together "
+        "geometrically while the best follows; hod_annealed's sigma decays on its schedule and the spread "
+        "follows it, so its precision is bounded by the schedule (IMU: it slows down before reaching the "
+        "minimum).\n"
     )
     if args.png:
         import matplotlib
