@@ -140,11 +140,13 @@ def gyro_part(files: dict[str, str], acc_x: Any, seeds: int, budget: int, optimi
     return text + table(cols, rows)
 
 
-def suite_part(seeds: int, dims: tuple[int, ...], per_dim: int, optimizers: tuple[str, ...]) -> str:
+def suite_part(
+    seeds: int, dims: tuple[int, ...], per_dim: int, optimizers: tuple[str, ...], functions: tuple[str, ...]
+) -> str:
     records = []
     for dim in dims:
         budget = per_dim * dim
-        for fn in SUITE_FUNCTIONS:
+        for fn in functions:
             prob = metaopt.get_problem(fn, dim=dim)
             f_opt = float(prob.f_opt) if prob.f_opt is not None else 0.0
             for opt in optimizers:
@@ -164,7 +166,7 @@ def suite_part(seeds: int, dims: tuple[int, ...], per_dim: int, optimizers: tupl
     tests = rank_tests(matrix)
     rows = [[s, *(f"{matrix.loc[s, o]:.3g}" for o in optimizers)] for s in matrix.index]
     text = (
-        f"## Standard suite: {len(SUITE_FUNCTIONS)} shifted functions x dims {list(dims)}, "
+        f"## Standard suite: {len(functions)} shifted functions x dims {list(dims)}, "
         f"budget {per_dim} x dim, {seeds} seeds\n\nMedian final error f - f_opt over seeds:\n\n"
     )
     text += table(["setting", *optimizers], rows)
@@ -199,6 +201,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--suite-seeds", type=int, default=15)
     parser.add_argument("--suite-dims", default="10,30", help="comma-separated")
     parser.add_argument("--budget-per-dim", type=int, default=1000)
+    parser.add_argument("--suite-functions", default=",".join(SUITE_FUNCTIONS), help="comma-separated subset")
     parser.add_argument("--quick", action="store_true", help="2 seeds, small budgets: a smoke run")
     parser.add_argument("--out", help="also write the Markdown to this file")
     args = parser.parse_args(argv)
@@ -218,7 +221,8 @@ def main(argv: list[str] | None = None) -> None:
         parts.append(gyro_part(files, lm_accel(files)[1], args.gyro_seeds, gyro_budget, opts))
     if args.part in ("suite", "all"):
         dims = tuple(int(d) for d in args.suite_dims.split(","))
-        parts.append(suite_part(args.suite_seeds, dims, args.budget_per_dim, SUITE_OPTIMIZERS))
+        functions = tuple(f for f in args.suite_functions.split(",") if f)
+        parts.append(suite_part(args.suite_seeds, dims, args.budget_per_dim, SUITE_OPTIMIZERS, functions))
     print("\n".join(parts[1:]), flush=True)
     write_output(parts, args.out)
 
