@@ -178,3 +178,14 @@ def test_consensus_table_equals_the_formula_for_distinct_ranks() -> None:
 
 def test_ordinal_rank_breaks_ties_by_index() -> None:
     assert ordinal_rank(np.array([3.0, 1.0, 3.0, np.inf, 0.5])).tolist() == [2, 1, 3, 4, 0]
+
+
+def test_one_sort_gives_the_paper_social_rank_and_the_ordinal_rank() -> None:
+    from metaopt.optimizers.hod import social_rank
+    from metaopt.optimizers.hod_adaptive import dense_and_ordinal_rank
+
+    rng = np.random.default_rng(5)
+    for f in (rng.integers(0, 6, 40).astype(float), rng.normal(size=40), np.array([np.inf, 1.0, np.inf, 2.0])):
+        rank, k = dense_and_ordinal_rank(f)
+        np.testing.assert_array_equal(rank, social_rank(f))
+        np.testing.assert_array_equal(k, ordinal_rank(f))

@@ -80,7 +80,7 @@ from numpy.typing import NDArray
 
 from metaopt.errors import MetaoptError
 from metaopt.optimizer import Optimizer
-from metaopt.optimizers.hod import BoolArray, influence_weights, opinion_distances, opinion_drift, social_rank
+from metaopt.optimizers.hod import BoolArray, influence_weights, opinion_distances, opinion_drift
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -104,6 +104,22 @@ def ordinal_rank(f: FloatArray) -> NDArray[np.intp]:
     k = np.empty(f.size, dtype=np.intp)
     k[np.argsort(f, kind="stable")] = np.arange(f.size)
     return k
+
+
+def dense_and_ordinal_rank(f: FloatArray) -> tuple[FloatArray, NDArray[np.intp]]:
+    """``(SR, k)`` from one stable sort: :func:`~metaopt.optimizers.hod.social_rank` and :func:`ordinal_rank`."""
+    n = f.size
+    order = np.argsort(f, kind="stable")
+    fs = f[order]
+    new = np.empty(n, dtype=np.intp)
+    new[0] = 0
+    np.not_equal(fs[1:], fs[:-1], out=new[1:], casting="unsafe")
+    dense = np.cumsum(new)  # 0 for the smallest value, +1 at each new distinct value
+    rank = np.empty(n)
+    rank[order] = dense[-1] + 1 - dense
+    k = np.empty(n, dtype=np.intp)
+    k[order] = np.arange(n)
+    return rank, k
 
 
 def rank_gap_consensus(q: FloatArray, tau: float) -> FloatArray:
@@ -281,9 +297,9 @@ class HODAdaptive(Optimizer):
             self.success = np.count_nonzero(self.adopted & (f < np.inf)) / len(f)
             self.S = success_rule(self.S, self.success, float(self.target_success), float(self.adaptation))
         self.generation += 1
-        rank = social_rank(self.F)  # SR_j
+        rank, k = dense_and_ordinal_rank(self.F)  # SR_j (as social_rank) and the ordinal rank
         W = influence_weights(rank, opinion_distances(self.O), self._neighbours)  # Eq. 21
-        phi = self._phi_table[len(rank) - 1 - ordinal_rank(self.F)]  # phi_i by lookup: q_i from the ordinal rank
+        phi = self._phi_table[len(rank) - 1 - k]  # phi_i by lookup: q_i from the ordinal rank
         z = self.rng.standard_normal(self.O.shape)
         if self.noise == "covariance":
             self.spread, L = covariance_factor(self.O, self._floor)
