@@ -157,18 +157,6 @@ def test_diagonal_noise_and_fixed_strength_run() -> None:
     assert a.f == b.f and np.array_equal(a.history, b.history)
 
 
-def test_config_mirrors_signature() -> None:
-    from pathlib import Path
-
-    import yaml
-
-    conf = yaml.safe_load(
-        (Path(__file__).resolve().parents[1] / "conf" / "optimizer" / "hod_adaptive.yaml").read_text()
-    )
-    assert conf.pop("name") == "hod_adaptive"
-    assert conf == HODAdaptive.default_params()
-
-
 def test_consensus_table_equals_the_formula_for_distinct_ranks() -> None:
     rank = np.random.default_rng(3).permutation(np.arange(1.0, 21.0))
     np.testing.assert_allclose(

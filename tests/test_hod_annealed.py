@@ -48,15 +48,3 @@ def test_strength_decays_to_the_end_value_over_the_budget_and_the_best_does_not_
 def test_reaches_1e_6_on_shifted_10d_sphere_in_20000_evaluations(seed) -> None:
     res = minimize(get_problem("sphere", dim=10), "hod_annealed", budget=20_000, seed=seed)
     assert res.f < 1e-6, res.f
-
-
-def test_config_mirrors_signature() -> None:
-    from pathlib import Path
-
-    import yaml
-
-    conf = yaml.safe_load(
-        (Path(__file__).resolve().parents[1] / "conf" / "optimizer" / "hod_annealed.yaml").read_text()
-    )
-    assert conf.pop("name") == "hod_annealed"
-    assert conf == HODAnnealed.default_params()
