@@ -1,5 +1,5 @@
 # @package _global_
-# The seed paper's comparison, PSO against HOD, with the baselines beside them, many seeds:
+# The seed paper's comparison, PSO against HOD, with the convergent HOD variants and the baselines beside them, many seeds:
 # on the IMU calibration problems (the paper's 12-parameter accelerometer fitness, and the
 # identifiable accelerometer and gyroscope formulations) and on shifted standard functions.
 # The report at the end (<sweep dir>/report/report.md) says which optimiser ranks where.
@@ -17,5 +17,5 @@ hydra:
   sweeper:
     params:
       problem: imu_accel,imu_accel_tri9,imu_gyro_gravity,rastrigin,sphere,rosenbrock,ackley,griewank,schwefel
-      optimizer: pso,hod,pyswarms_gbest,ng_cma,ng_de,pymoo_de,scipy_de,random_search
+      optimizer: pso,hod,hod_adaptive,hod_annealed,pyswarms_gbest,ng_cma,ng_de,pymoo_de,scipy_de,random_search
       seed: range(10)

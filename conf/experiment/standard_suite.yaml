@@ -15,5 +15,5 @@ hydra:
     params:
       problem: sphere,ellipsoid,bent_cigar,rastrigin,rosenbrock,ackley,griewank,schwefel,styblinski_tang
       problem.dim: 10,30
-      optimizer: pso,hod,random_search,pyswarms_gbest,pyswarms_lbest,ng_cma,ng_de,ng_pso,ng_oneplusone,ng_ngopt,pymoo_ga,pymoo_de,pymoo_pso,pymoo_cmaes,nelder_mead,lbfgsb,scipy_de,dual_annealing
+      optimizer: pso,hod,hod_adaptive,hod_annealed,random_search,pyswarms_gbest,pyswarms_lbest,ng_cma,ng_de,ng_pso,ng_oneplusone,ng_ngopt,pymoo_ga,pymoo_de,pymoo_pso,pymoo_cmaes,nelder_mead,lbfgsb,scipy_de,dual_annealing
       seed: range(15)
