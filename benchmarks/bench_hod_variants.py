@@ -23,7 +23,7 @@ hyperparameters), g = 9.81744 m/s^2.
 
 Usage::
 
-    python benchmarks/bench_hod_variants.py --part accel --seeds 10 --out benchmarks/results/hod_variants_imu.md
+    python benchmarks/bench_hod_variants.py --part accel --seeds 10 --out benchmarks/results/hod_variants_accel.md
     python benchmarks/bench_hod_variants.py --part gyro --gyro-seeds 2 --out ...
     python benchmarks/bench_hod_variants.py --part suite --suite-seeds 15 --out ...
     python benchmarks/bench_hod_variants.py --quick        # a short run of every part
