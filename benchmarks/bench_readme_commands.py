@@ -27,6 +27,7 @@ BUILT_IN = [
     ("main command: paper's HOD on the paper's cost", ["problem=imu_accel", "optimizer=hod"]),
     ("the same, polished", ["problem=imu_accel", "optimizer=hod", "polish=lm"]),
     ("paper's PSO, polished", ["problem=imu_accel", "optimizer=pso", "polish=lm"]),
+    ("convergent HOD variant", ["problem=imu_accel", "optimizer=hod_adaptive"]),
     ("identifiable accelerometer by LM", ["problem=imu_accel_tri9", "optimizer=lm"]),
     ("accelerometer + gyroscope by LM", ["problem=imu_gyro_gravity", "optimizer=lm"]),
 ]
