@@ -81,3 +81,15 @@ def test_the_verdict_judges_a_poor_fit_from_python_too():
     rep = p.solution_report(minimize(p, "hod", budget=3000, seed=1).x)
     assert rep.acceptable() is False and rep.verdict is not None
     assert rep.headline() is not None and rep.headline().split(":")[0] in ("NOT CONVERGED", "WORSE THAN NO CALIBRATION")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "args",
+    [["optimizer=hod", "polish=lm"], ["optimizer=hod_adaptive"]],
+    ids=["hod+polish", "hod_adaptive"],
+)
+def test_the_readme_commands_that_reach_the_floor_do(tmp_path, args):
+    p = run_cli("problem=imu_accel", *args, "hydra.run.dir=run", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.splitlines()[0].startswith("verdict    AT THE NOISE FLOOR"), p.stdout.splitlines()[0]
