@@ -24,8 +24,8 @@ class MetaoptSlurmConf(SlurmQueueConf):
     fit is an error before anything is submitted.
     """
 
-    _target_: str = "hydra_plugins.metaopt_slurm.launcher.MetaoptSlurmLauncher"
-    timeout_min: Optional[int] = None  # type: ignore[assignment]  # noqa: UP045
+    _target_: str = "hydra_plugins.metaopt_slurm._launcher.MetaoptSlurmLauncher"
+    timeout_min: Optional[int] = None  # noqa: UP045 (see the note on annotations above)
     name: str = "metaopt"
     # seconds SLURM sends USR2 before its time limit (submitit's warning); within the margin
     signal_delay_s: int = 60
@@ -35,6 +35,4 @@ class MetaoptSlurmConf(SlurmQueueConf):
     poll_s: float = 30.0
 
 
-ConfigStore.instance().store(
-    group="hydra/launcher", name="metaopt_slurm", node=MetaoptSlurmConf(), provider="metaopt"
-)
+ConfigStore.instance().store(group="hydra/launcher", name="metaopt_slurm", node=MetaoptSlurmConf(), provider="metaopt")
