@@ -41,6 +41,13 @@ alive() { [ -f "$1" ] && kill -0 "$(cat "$1")" 2>/dev/null; }
 
 stop() {
   local name pidfile pid
+  if alive "$DIR/slurmctld.pid"; then  # end this cluster's jobs first, so no job step outlives slurmd
+    SLURM_CONF=$CONF scancel --full --user="$(id -un)" 2>/dev/null || true
+    for _ in $(seq 50); do
+      [ -z "$(SLURM_CONF=$CONF squeue -h -t running,completing -o %i 2>/dev/null)" ] && break
+      sleep 0.2
+    done
+  fi
   for name in slurmd slurmctld munged; do
     pidfile=$DIR/$name.pid
     alive "$pidfile" || continue
@@ -50,8 +57,6 @@ stop() {
     kill -0 "$pid" 2>/dev/null && kill -9 "$pid" 2>/dev/null || true
     rm -f "$pidfile"
   done
-  # job steps the cluster left (slurmstepd of cancelled jobs); only those of this cluster's spool
-  pkill -f "slurmstepd.*$DIR/" 2>/dev/null || true
   log "stopped the cluster in $DIR"
 }
 

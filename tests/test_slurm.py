@@ -143,7 +143,8 @@ def _squeue(env, job: str, state: str) -> list[str]:
 @pytest.mark.slow
 def test_sweep_runs_on_slurm_and_builds_its_report(slurm, tmp_path):
     sweep = tmp_path / "sweep"
-    p = _sweep(slurm, sweep, "problem=sphere", "optimizer=pso,hod", "seed=0,1,2", "budget=500")
+    setup = "hydra.launcher.setup=[echo setup-line-ran]"  # shell lines before the job, as for `module load`
+    p = _sweep(slurm, sweep, "problem=sphere", "optimizer=pso,hod", "seed=0,1,2", "budget=500", setup)
     out = p.stdout + p.stderr
     assert p.returncode == 0, out
     records = _records(sweep)
@@ -154,6 +155,8 @@ def test_sweep_runs_on_slurm_and_builds_its_report(slurm, tmp_path):
     assert "pso" in report and "hod" in report
     script = next((sweep / ".submitit").glob("*/*_submission.sh")).read_text()
     assert "--job-name=metaopt" in script and "--time=63" in script, script  # 3600 s + 180 s margin
+    logs = [p.read_text() for p in (sweep / ".submitit").glob("*/*_log.out")]
+    assert len(logs) == 6 and all("setup-line-ran" in log for log in logs), logs
 
 
 @pytest.mark.slow

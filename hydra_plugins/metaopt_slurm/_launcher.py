@@ -366,7 +366,7 @@ class MetaoptSlurmLauncher(SlurmLauncher):
         if tail:
             err = _tail(p.job.paths.stderr)
             if err:
-                message += f"; last stderr line: {err}"
+                message += f"; job log: {err}"
         if p.outdir is None or p.config is None:
             log.warning(f"metaopt slurm: job #{p.idx} failed ({message}); its directory is unknown, nothing written")
             return
@@ -392,11 +392,13 @@ def _read_record(outdir: Path) -> Any:
 
 
 def _tail(path: Path) -> str:
+    """The job log's line that says why SLURM ended it (``*** JOB 12 ... CANCELLED AT ... ***``), else its last line."""
     try:
         lines = [line.strip() for line in path.read_text(errors="replace").splitlines() if line.strip()]
     except OSError:
         return ""
-    return lines[-1][:300] if lines else ""
+    said = [line for line in lines if "***" in line]
+    return (said[-1] if said else lines[-1] if lines else "")[:300]
 
 
 def _last_error_line(text: str) -> str:
