@@ -277,8 +277,9 @@ class MetaoptSlurmLauncher(SlurmLauncher):
         squeue_failing = False
         while True:
             now = time.monotonic()
-            for p in todo:
-                if p.outcome is None and p.job.paths.result_pickle.exists():
+            for p in todo:  # a pending job has no result: spare a shared filesystem the look
+                look = p.state != "PENDING" or squeue_failing
+                if p.outcome is None and look and p.job.paths.result_pickle.exists():
                     self._collect(p)
             if now - last_poll >= interval:
                 code, out = _run(["squeue", "-h", "-r", "--states=all", "-j", array_id, "-o", "%i|%T"])
@@ -291,8 +292,11 @@ class MetaoptSlurmLauncher(SlurmLauncher):
                 last_poll = now
                 interval = min(poll_s, interval * 1.5)
             for p in todo:
-                if p.outcome is None and not p.job.paths.result_pickle.exists():
-                    self._maybe_lost(p, now)
+                if p.outcome is None and p.ended_at is not None:
+                    if p.job.paths.result_pickle.exists():  # ended since the look above
+                        self._collect(p)
+                    else:
+                        self._maybe_lost(p, now)
             ok = n_done + sum(p.outcome == "ok" for p in todo)
             failed = sum(p.outcome == "failed" for p in todo)
             waiting = [p for p in todo if p.outcome is None]
