@@ -170,6 +170,8 @@ class MetaoptSlurmLauncher(SlurmLauncher):
         import submitit
         from submitit.core.utils import FailedJobError
 
+        from metaopt import cli
+
         assert self.config is not None and self.hydra_context is not None
         sweep_dir = Path(str(self.config.hydra.sweep.dir))
         sweep_dir.mkdir(parents=True, exist_ok=True)
@@ -190,20 +192,18 @@ class MetaoptSlurmLauncher(SlurmLauncher):
 
         params = dict(self.params)
         own = {k: params.pop(k) for k in _OWN_KEYS if k in params}
-        from metaopt.cli import SWEEP_JOB_TIMEOUT
-
         timeout_min, timeouts = time_limits(
             [(p.config or {}).get("job_timeout", "auto") for p in todo],
             timeout_min=params.get("timeout_min"),
             startup_s=float(own.get("startup_s", 120)),
             signal_delay_s=float(params.get("signal_delay_s", 120)),
-            auto_s=SWEEP_JOB_TIMEOUT,
+            auto_s=float(getattr(cli, "SWEEP_JOB_TIMEOUT", 3600.0)),  # what the task makes of auto
         )
         params["timeout_min"] = timeout_min
         for p, t in zip(todo, timeouts, strict=True):
             if t is not None:
                 p.overrides = [o for o in p.overrides if o.split("=", 1)[0].lstrip("+~") != "job_timeout"]
-                p.overrides.append(f"job_timeout={t:g}")
+                p.overrides.append(f"job_timeout={int(t) if float(t).is_integer() else t}")
 
         executor = submitit.AutoExecutor(
             cluster="slurm",
