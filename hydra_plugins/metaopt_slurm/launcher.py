@@ -1,0 +1,7 @@
+"""Makes Hydra's plugin scan find the launcher: the scan skips ``_launcher``, where its code is
+(so the scan, which re-executes the modules it visits, leaves that one alone), but registers the
+class it finds here under its own name, ``hydra_plugins.metaopt_slurm._launcher.MetaoptSlurmLauncher``."""
+
+from hydra_plugins.metaopt_slurm._launcher import MetaoptSlurmLauncher
+
+__all__ = ["MetaoptSlurmLauncher"]
