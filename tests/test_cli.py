@@ -304,7 +304,7 @@ def test_plugin_without_yaml_is_composable_with_its_defaults():
     ("launcher", "target"),
     [
         ("local", "hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher"),
-        ("slurm", "hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher"),
+        ("slurm", "hydra_plugins.metaopt_slurm._launcher.MetaoptSlurmLauncher"),
     ],
 )
 def test_launcher_presets_compose(launcher, target):
