@@ -60,6 +60,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
+from metaopt.plain import to_plain
 from metaopt.space import FloatArray
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording
@@ -230,7 +231,7 @@ class SensorNoise:
             "duration_s": float(self.duration),
         }
         for a in self.axes:
-            white: dict[str, Any] = {"value": _plain(a.white_density), "unit": u["white"]}
+            white: dict[str, Any] = {"value": to_plain(a.white_density), "unit": u["white"]}
             if a.white_density is not None:
                 white["datasheet"] = {
                     "value": _white_datasheet(self.sensor, a.white_density),
@@ -248,7 +249,7 @@ class SensorNoise:
             }
             if a.bias_instability_note:
                 bias["note"] = a.bias_instability_note
-            rrw: dict[str, Any] = {"value": _plain(a.rate_random_walk), "unit": u["rrw"]}
+            rrw: dict[str, Any] = {"value": to_plain(a.rate_random_walk), "unit": u["rrw"]}
             if a.rate_random_walk is not None:
                 rrw["fit_tau_s"] = [float(v) for v in a.rrw_fit_tau or ()]
             if a.rate_random_walk_note:
@@ -301,7 +302,7 @@ class NoiseModel:
             "still_period": {
                 "source": self.source,
                 "t_start_s": float(self.t_start),
-                "t_init_s": _plain(self.t_init),
+                "t_init_s": to_plain(self.t_init),
                 "duration_s": float(first.duration),
                 "n_samples": int(first.n_samples),
                 "rate_hz": float(first.rate),
@@ -702,10 +703,6 @@ def _tex_unit(unit: str) -> str:
 
 
 # -- helpers -------------------------------------------------------------------------------
-def _plain(v: float | None) -> float | None:
-    return None if v is None or not math.isfinite(v) else float(v)
-
-
 def _white_datasheet(sensor: str, n: float) -> float:
     """ug/sqrt(Hz) (accelerometer, the unit g) or deg/sqrt(h) (gyroscope) from the SI density."""
     return n / STANDARD_GRAVITY * 1e6 if sensor == "accelerometer" else n * DEG_PER_RAD * 60.0
