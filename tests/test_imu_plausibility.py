@@ -245,3 +245,17 @@ def test_apply_refuses_a_calibration_that_makes_the_residual_worse_unless_forced
     assert not out.exists()
     report = run([str(bad), str(synthetic_files["acc"]), "--out", str(out), "--force"])
     assert out.exists() and "written" in report
+
+
+def test_slow_gyro_data_in_deg_s_are_not_taken_for_rad_s(tmp_path):
+    rec, truth = make_synthetic(seed=0, t_init=50.0, motion_duration=(7.0, 10.0))  # slow, gentle motions
+    si = (rec.acc - truth.acc_bias) @ truth.acc_K().T
+    deg = np.degrees((rec.gyro - truth.gyro_bias) @ truth.gyro_K().T)
+    assert np.abs(deg).max() < 35.0  # slow enough to pass as rad/s by magnitude alone
+    path = write_txt(tmp_path / "deg.txt", rec.t, si, deg, fmt="%.10g")
+    from metaopt import get_problem
+
+    with pytest.raises(MetaoptError, match="look like deg/s"):
+        get_problem("imu_gyro_gravity", data=str(path), acc_units="m/s^2", gyro_units="rad/s", gravity=9.81744)
+    p = get_problem("imu_gyro_gravity", data=str(path), acc_units="m/s^2", gyro_units="deg/s", gravity=9.81744)
+    assert abs(p.nominal_scale - 1.0) < 0.05

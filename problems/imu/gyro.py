@@ -143,6 +143,7 @@ class ImuGyro(Problem):
         self._motions = Motions(t, st.starts, st.stops)
         self._features: dict[int | None, tuple[Motions, FloatArray]] = {}  # per transition count, for the bias b0
         self.nominal_scale = self._scan_scale()
+        _check_gyro_unit(self.nominal_scale, rec.gyro_units, str(options.gyro_data or options.data))
 
         names: tuple[str, ...] = PAPER12_NAMES
         if self.method == "paper":
@@ -348,6 +349,19 @@ class ImuGyro(Problem):
             **truth_fields,
             **quality,
         )
+
+
+def _check_gyro_unit(scale: float, units: str | None, source: str) -> None:
+    """Refuse SI gyro data whose best isotropic scale says they are in another unit (deg/s taken for rad/s)."""
+    if units != "rad/s":
+        return
+    for factor, unit in ((np.pi / 180.0, "deg/s"), (180.0 / np.pi, "a unit 57 times smaller than rad/s")):
+        if abs(scale / factor - 1.0) < 0.1:
+            raise MetaoptError(
+                f"{source}: the gyroscope samples were read as rad/s, but the rotations between the static poses "
+                f"match them only when scaled by {scale:.4g} (about {factor:.4g}): they look like {unit}; pass "
+                "gyro_units='deg/s' (problem.gyro_units=deg/s), or check the unit in the file's header"
+            )
 
 
 __all__ = ["ImuGyro"]
