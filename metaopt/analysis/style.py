@@ -79,6 +79,9 @@ KNOWN: dict[str, tuple[str, int, int, int]] = {
     "pymoo_de": ("DE (pymoo)", 3, 5, 2),
     "scipy_de": ("DE (SciPy)", 7, 6, 2),
     "pyswarms_gbest": ("Global-best PSO (PySwarms)", 5, 7, 1),
+    # the convergent HOD variants: HOD's colour, their own markers and line styles
+    "hod_adaptive": ("HOD, adaptive (not the paper's)", 0, 8, 1),
+    "hod_annealed": ("HOD, annealed (not the paper's)", 0, 6, 3),
     # the others
     "lm": ("Levenberg-Marquardt", 2, 3, 0),
     "nelder_mead": ("Nelder-Mead (SciPy)", 3, 4, 1),
