@@ -17,6 +17,7 @@ sweep experiment (``hydra.mode: MULTIRUN``) no ``-m``. ``--help`` and ``--versio
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import inspect
 import io
 import itertools
@@ -25,6 +26,7 @@ import os
 import re
 import sys
 import textwrap
+import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -43,6 +45,12 @@ if TYPE_CHECKING:
 GROUPS = {"problem": problems, "optimizer": optimizers}
 SIGNATURE_GROUP = "signature"  # ConfigStore group signature/<group>/<plugin>: {name, every constructor default}
 SWEEP_JOB_TIMEOUT = 3600.0  # seconds, for job_timeout=auto in a multirun
+_STARTED = time.time()
+_UNKNOWN = object()
+# the run directory of a single run as it was before Hydra started: resolved path -> its entries (None: absent)
+_RUN_DIR_BEFORE: dict[str, frozenset[str] | None] = {}
+_CREATED_TOP: dict[str, Path] = {}  # parent of a run directory -> the highest of its parents that did not exist
+_MAX_DIRNAME = 200  # bytes of a job directory's name; a longer one is cut and ends in a hash
 
 
 def config_dir() -> Path:
@@ -354,20 +362,130 @@ class _CommandLine:
 
     def check_keys(self, settings: set[str]) -> None:
         """Unknown settings and unknown plugin parameters, with the closest matches."""
-        plugins: dict[str, list[str]] = {}  # computed when a plugin parameter is set (it may compose every cell)
         for o in self.overrides.values():
-            if o.is_hydra_override() or self.is_group(o) or o.is_add() or o.is_force_add():
-                continue  # ``+key=value`` adds a key on purpose; the job's constructor checks it
+            if o.is_hydra_override() or self.is_group(o):
+                continue  # a ``+key=value`` is checked too: a job has no use for a key nothing reads
             head, _, rest = o.key_or_group.partition(".")
             if head in GROUPS and rest:
                 param = rest.split(".", 1)[0]
-                plugins = plugins or self.plugins()
-                for name in plugins[head]:
+                for name in self.cached_plugins()[head]:
                     if param != "name":
                         GROUPS[head].check_parameters(name, [param])
             elif head not in settings:
                 hint = did_you_mean(head, settings)
                 raise MetaoptError(f"unknown setting {head!r}.{hint} Settings: {', '.join(sorted(settings))}")
+
+    def cached_plugins(self) -> dict[str, list[str]]:
+        """:meth:`plugins`, computed once (it may compose every cell of a sweep)."""
+        if not hasattr(self, "_plugins"):
+            self._plugins = self.plugins()
+        return self._plugins
+
+    def check_types(self) -> None:
+        """Every value set on the command line (each of a sweep too) has the type its constructor's
+        signature (or :func:`metaopt.minimize`'s) gives it: ``problem.lower=abc`` is one line here."""
+        from metaopt.job import check_value, plugin_types, setting_types
+
+        settings = setting_types()
+        for o in self.overrides.values():
+            if o.key_or_group == "hydra.launcher.n_jobs" and self.multirun:
+                for v in _values(o):
+                    _check_n_jobs(v)
+            if o.is_hydra_override() or self.is_group(o) or o.is_delete():
+                continue
+            values = _values(o)
+            head, _, rest = o.key_or_group.partition(".")
+            if head in GROUPS and rest and "." not in rest and rest != "name":
+                for name in self.cached_plugins()[head]:
+                    found = plugin_types(head, name)
+                    if found is not None and rest in found[1]:
+                        for v in values:
+                            check_value(f"{head} {found[0]!r} parameter {rest}", v, found[1][rest])
+            elif not rest and head in settings:
+                for v in values:
+                    check_value(head, v, settings[head])
+
+
+def _values(o: Override) -> list[Any]:
+    """The typed values an override sets (each of a discrete sweep); [] for an interval."""
+    if o.is_discrete_sweep():
+        return list(o.sweep_iterator())
+    if o.is_sweep_override():
+        return []
+    return [o.value()]
+
+
+def _check_composed(cfg: Any, multirun: bool) -> None:
+    """The first job's config as composed (YAML defaults, experiment values) has the right types,
+    and a sweep's launcher settings make sense."""
+    from omegaconf import OmegaConf
+
+    from metaopt.job import check_job_config
+
+    config: dict[str, Any] = {}
+    for key in cfg:
+        if key == "hydra":
+            continue
+        try:
+            config[str(key)] = OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
+        except Exception:  # an interpolation only the job can resolve: the job checks it
+            return
+    check_job_config(config)
+    if multirun:
+        n_jobs = OmegaConf.select(cfg, "hydra.launcher.n_jobs", default=None)
+        if n_jobs is not None:
+            _check_n_jobs(n_jobs)
+
+
+def _check_n_jobs(n_jobs: Any) -> None:
+    if isinstance(n_jobs, str) and "${" in n_jobs:
+        return
+    if not isinstance(n_jobs, int) or isinstance(n_jobs, bool) or n_jobs == 0:
+        raise MetaoptError(
+            f"hydra.launcher.n_jobs must be a non-zero integer (jobs in parallel; -1: one per core), got {n_jobs!r}"
+        )
+
+
+def _note_run_dir(loader: ConfigLoader, overrides: list[str], config_name: str = "config") -> None:
+    """Remember whether a single run's directory exists before Hydra creates it, and what it holds:
+    after bad input only what this run added is removed (:func:`_remove_if_only_hydra_files`)."""
+    from hydra.types import RunMode
+
+    try:
+        cfg = loader.load_configuration(config_name, overrides, run_mode=RunMode.RUN)
+        run_dir = Path(str(cfg.hydra.run.dir)).resolve()
+    except Exception:  # a directory name only Hydra can resolve: nothing is known about it
+        return
+    _RUN_DIR_BEFORE[str(run_dir)] = frozenset(os.listdir(run_dir)) if run_dir.is_dir() else None
+    top = run_dir
+    while not top.parent.exists():
+        top = top.parent
+    if top != run_dir:  # the parents that Hydra will create (by the parent: ${now} may tick in between)
+        _CREATED_TOP[str(run_dir.parent)] = top
+
+
+def safe_dirname(name: Any) -> str:
+    """A job's sub-directory name that stays inside the sweep directory (the resolver
+    ``metaopt_dirname`` of ``hydra.sweep.subdir``): path separators and ``..`` of path-valued
+    overrides (``problem.data=../../acc.txt``) are replaced, and a changed or over-long name ends
+    in a short hash of the original, so two jobs never share a directory."""
+    text = str(name)
+    safe = text.replace("/", "_").replace("\\", "_").replace("..", "__")
+    if safe.startswith("."):
+        safe = "_" + safe[1:]
+    if safe != text or len(safe.encode()) > _MAX_DIRNAME:
+        digest = hashlib.sha256(text.encode()).hexdigest()[:8]
+        safe = safe.encode()[: _MAX_DIRNAME - 9].decode(errors="ignore") + "-" + digest
+    return safe
+
+
+def _register_resolvers() -> None:
+    from omegaconf import OmegaConf
+
+    OmegaConf.register_new_resolver("metaopt_dirname", safe_dirname, replace=True)
+
+
+_register_resolvers()  # at import: a launcher's worker process resolves the job directory too
 
 
 def _hydra_arguments(argv: list[str]) -> Any:
@@ -440,6 +558,10 @@ def check_arguments(argv: list[str]) -> list[str]:
             line.add_sweep({str(k): v for k, v in params.items()})
             line.check_options()
         line.check_keys({str(k) for k in cfg if k != "hydra"})
+        line.check_types()
+        _check_composed(cfg, line.multirun)
+        if not line.multirun:
+            _note_run_dir(line.loader, [f"+{a}" if a in appended else a for a in args.overrides], line.config_name)
     return [f"+{a}" if a in appended else a for a in argv]
 
 
@@ -469,22 +591,41 @@ def _task(cfg: Any) -> float:
     from hydra.types import RunMode
     from omegaconf import OmegaConf
 
-    from metaopt.job import already_done, previous_record, quality_failure, run_job_guarded
+    from metaopt.job import (
+        already_done,
+        check_job_config,
+        clean_stale_temporaries,
+        previous_record,
+        quality_failure,
+        run_job_guarded,
+        write_failure,
+    )
 
     hc = HydraConfig.get()
     outdir = Path(hc.runtime.output_dir)
-    config = OmegaConf.to_container(cfg, resolve=True)
-    assert isinstance(config, dict)
     multirun = hc.mode == RunMode.MULTIRUN
+    config: Any = None
+    try:
+        config = OmegaConf.to_container(cfg, resolve=True)
+        assert isinstance(config, dict)
+        check_job_config(config)  # type: ignore[arg-type]
+    except Exception as exc:
+        message = str(exc) if isinstance(exc, MetaoptError) else f"the config cannot be resolved: {_one_line(exc)}"
+        if multirun:  # the sweep goes on; the failure is recorded
+            write_failure(config if isinstance(config, dict) else {}, outdir, message)
+            return math.nan
+        _remove_if_only_hydra_files(outdir, hc.job.name)
+        _fail(message)
     if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run need not fork
         config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
-    if already_done(outdir, config):  # type: ignore[arg-type]
+    clean_stale_temporaries(outdir)  # left by a job killed during a write
+    if already_done(outdir, config, say=True):  # type: ignore[arg-type]
         print(f"skipped: {outdir} already holds this job's result")
         return objective(previous_record(outdir))
     try:
         record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)  # type: ignore[arg-type]
     except MetaoptError as exc:
-        _remove_if_only_hydra_files(outdir)
+        _remove_if_only_hydra_files(outdir, hc.job.name)
         _fail(str(exc))
     if not multirun and not record.ok:
         raise SystemExit(1)
@@ -495,12 +636,52 @@ def _task(cfg: Any) -> float:
     return objective(record)
 
 
-def _remove_if_only_hydra_files(outdir: Path) -> None:
-    """After bad input, leave no run directory that looks like a result."""
+def _remove_if_only_hydra_files(outdir: Path, job_name: str = "cli") -> None:
+    """After bad input, leave no run directory that looks like a result, and remove only what this
+    run created: the ``.hydra`` directory and the ``<job>.log`` Hydra wrote, when neither was there
+    before, and the run directory itself only when it did not exist before and is left empty.
+
+    A directory the user named (``hydra.run.dir=.``) and everything that was in it stay."""
     import shutil
 
-    if outdir.is_dir() and all(p.name == ".hydra" or p.suffix == ".log" for p in outdir.iterdir()):
-        shutil.rmtree(outdir, ignore_errors=True)
+    if not outdir.is_dir():
+        return
+    before = _RUN_DIR_BEFORE.get(str(outdir.resolve()), _UNKNOWN)
+    if before is _UNKNOWN:  # not known before Hydra started: only what was written since this process started
+        fresh = {".hydra", f"{job_name}.log"}
+        if {p.name for p in outdir.iterdir()} - fresh:
+            return
+        if not all(_written_since_start(p) for p in outdir.iterdir()):
+            return
+        before = None
+    existed = before is not None
+    ours = [outdir / ".hydra", outdir / f"{job_name}.log"]
+    for p in ours:
+        if existed and p.name in before:  # type: ignore[operator]
+            continue
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+        elif p.is_file():
+            p.unlink(missing_ok=True)
+    if not existed:
+        d = outdir.resolve()
+        top = _CREATED_TOP.get(str(d.parent), d)
+        while True:  # only empty directories: anything else written there stays
+            try:
+                d.rmdir()
+            except OSError:
+                break
+            if d == top or top not in d.parents:
+                break
+            d = d.parent
+
+
+def _written_since_start(p: Path) -> bool:
+    paths = [p, *p.rglob("*")] if p.is_dir() else [p]
+    try:
+        return all(q.stat().st_mtime >= _STARTED - 1 for q in paths)
+    except OSError:
+        return False
 
 
 def _program() -> str:
