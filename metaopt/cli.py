@@ -621,6 +621,8 @@ def _task(cfg: Any) -> float:
     clean_stale_temporaries(outdir)  # left by a job killed during a write
     if already_done(outdir, config, say=True):  # type: ignore[arg-type]
         print(f"skipped: {outdir} already holds this job's result")
+        if multirun:
+            _touch(outdir / "result.json")  # counted among this sweep's jobs at its end (metaopt.analysis.callback)
         return objective(previous_record(outdir))
     try:
         record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)  # type: ignore[arg-type]
@@ -634,6 +636,13 @@ def _task(cfg: Any) -> float:
         print(f"error: {failure}", file=sys.stderr)
         raise SystemExit(3)
     return objective(record)
+
+
+def _touch(path: Path) -> None:
+    try:
+        os.utime(path)
+    except OSError:
+        pass
 
 
 def _remove_if_only_hydra_files(outdir: Path, job_name: str = "cli") -> None:

@@ -126,7 +126,8 @@ def test_multirun_sweep_writes_every_job_and_resumes(tmp_path):
 def test_failed_job_in_a_sweep_is_recorded_and_the_sweep_goes_on(tmp_path):
     sweep = tmp_path / "sweep"
     p = run_cli("-m", "problem=sphere", "problem.dim=0,2", "budget=100", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
-    assert p.returncode == 0, p.stderr
+    assert p.returncode == 1, p.stderr  # the sweep ran every job, and says that one failed
+    assert p.stderr.strip().splitlines()[-1].startswith("1 of 2 jobs failed")
     records = {r.parent.name: json.loads(r.read_text()) for r in sweep.glob("*/result.json")}
     statuses = sorted(r["status"] for r in records.values())
     assert statuses == ["failed", "ok"]

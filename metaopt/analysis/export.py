@@ -47,6 +47,7 @@ are left out (the return value counts them).
 from __future__ import annotations
 
 import json
+import io
 import os
 import re
 from pathlib import Path
@@ -139,7 +140,9 @@ def write_tidy(runs: pd.DataFrame, out: str | os.PathLike[str]) -> tuple[list[Pa
     except ImportError:
         return paths, "pyarrow is not installed: the tidy table is written as CSV only (pip install pyarrow)"
     pq = out_dir / "results_tidy.parquet"
-    table.to_parquet(pq, index=False)
+    buf = io.BytesIO()
+    table.to_parquet(buf, index=False)
+    write_atomic(pq, buf.getvalue())  # as every file of a report: whole or not at all
     paths.append(pq)
     return paths, None
 

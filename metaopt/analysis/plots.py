@@ -71,9 +71,25 @@ def save(
         # fixed metadata: the same figure gives the same file bytes (no creation date)
         meta = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None}}[f]
         with matplotlib.rc_context(PAPER_RC):
-            fig.savefig(p, dpi=dpi, format=f, bbox_inches="tight" if tight else None, metadata=meta)
+            save_figure_atomic(fig, p, dpi=dpi, format=f, bbox_inches="tight" if tight else None, metadata=meta)
         out.append(p)
     return out
+
+
+def save_figure_atomic(fig: Any, path: str | Path, **savefig: Any) -> Path:
+    """``fig.savefig(path, **savefig)`` through :func:`metaopt.result.write_atomic`: the figure is
+    rendered in memory and renamed into place, so a killed job never leaves half a PNG. Every figure
+    file of metaopt is written here."""
+    import io
+
+    from metaopt.result import write_atomic
+
+    p = Path(path)
+    savefig.setdefault("format", p.suffix.lstrip(".").lower() or "png")
+    buf = io.BytesIO()
+    fig.savefig(buf, **savefig)
+    write_atomic(p, buf.getvalue())
+    return p
 
 
 def log_grid(n: int, points: int = 200) -> np.ndarray:
