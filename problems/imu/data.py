@@ -27,6 +27,7 @@ from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.formats import Columns, read_columns
+from problems.imu.static import check_outliers
 
 ACC_UNITS = ("counts", "m/s^2")  # stored units; "g" and "mg" are accepted on input and converted
 GYRO_UNITS = ("counts", "rad/s")  # stored units; "deg/s" is accepted on input and converted
@@ -293,11 +294,22 @@ def resolve_gyro_units(gyro: FloatArray, stated: str | None, where: str) -> tupl
     raise MetaoptError(f"gyro_units={stated!r} is not known; use 'counts', 'rad/s' or 'deg/s' (or None to infer)")
 
 
+def _bad_values(*arrays: FloatArray) -> str:
+    """What the non-finite values of ``arrays`` are: NaN (or missing), infinite, or both."""
+    nan = any(bool(np.isnan(a).any()) for a in arrays)
+    inf = any(bool(np.isinf(a).any()) for a in arrays)
+    if nan and inf:
+        return "NaN, missing or infinite values"
+    return "infinite values (inf)" if inf else "NaN or missing values"
+
+
 def _check_finite_and_time(t: FloatArray, triads: list[FloatArray], where: str) -> None:
+    if t.shape[0] == 0:
+        raise MetaoptError(f"{where}: no data rows (a header only, or an empty recording); load a recording with samples")
     n_bad, first = first_nan_rows(t, *triads)
     if n_bad:
         raise MetaoptError(
-            f"{where}: {n_bad} row(s) contain NaN or missing values, the first at data row {first + 1}; "
+            f"{where}: {n_bad} row(s) contain {_bad_values(t, *triads)}, the first at data row {first + 1}; "
             "remove or fill these rows before loading"
         )
     i = first_non_increasing(t)
@@ -348,6 +360,10 @@ def _validated(
             f"{source}: only {t.size} samples; at least {min_samples} are needed (static detection uses a "
             "101-sample window and intervals of 100 samples): load a longer recording"
         )
+    try:
+        check_outliers(t, acc)  # before any statistic of the samples overflows on it
+    except MetaoptError as exc:
+        raise MetaoptError(f"{source}: {exc}") from None
     acc, acc_u = resolve_acc_units(acc, acc_units, gravity, source)
     _check_axes(acc, "accelerometer", source, acc_u, check_saturation)
     gyro_u = None

@@ -172,6 +172,9 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
     o = options
     truth = None
     if o.data == "synthetic":
+        for key in ("gyro_data", "columns", "acc_units", "gyro_units", "rate"):
+            if getattr(o, key) is not None:  # a file option without a file: it would be silently ignored
+                raise MetaoptError(f"{key}={getattr(o, key)!r} applies to a recording file, but data='synthetic'; give data=<file>")
         # the synthetic initial still period lasts t_init, the period the detector assumes
         rec, truth = make_synthetic(seed=int(o.data_seed), t_init=float(o.t_init))
         g = resolve_gravity(o, truth)
@@ -205,10 +208,11 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
             static = found[int(np.argmin(costs))]
         else:
             static = detect_static(rec.t, rec.acc, k=float(o.static_k), **detect)
-    except MetaoptError as exc:
+    except MetaoptError as exc:  # named by its data source: which of several files has no static poses
+        message = f"{rec.source}: {exc}" if not str(exc).startswith(str(rec.source)) else str(exc)
         if require_static:
-            raise
-        err = str(exc)
+            raise MetaoptError(message) from None
+        err = message
     if static is not None:  # the wrong file in the wrong place is refused before any fit
         check_static_poses(rec.acc, static, "accelerometer", str(o.data))
         if rec.gyro is not None:

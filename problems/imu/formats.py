@@ -81,7 +81,7 @@ def _first_lines(path: Path, n: int = 64) -> list[str]:
             f"{path}: binary file (a MATLAB .mat or other binary format), not text; "
             "export the samples as text (t x y z per line) or CSV and load that"
         )
-    lines = head.decode("utf-8", errors="replace").splitlines()
+    lines = head.decode("utf-8-sig", errors="replace").splitlines()  # a UTF-8 BOM (Excel, Notepad) is no part of the text
     return [ln for ln in lines[:n] if ln.strip()]
 
 
@@ -230,6 +230,15 @@ def _pick(
                     f"{path}: columns[{key!r}] = {val!r} is not a column of the file (its columns: {names})"
                 )
             chosen[key] = match[0]
+    by_column: dict[str, list[str]] = {}
+    for key, col in chosen.items():
+        by_column.setdefault(str(col), []).append(key)
+    for col, keys in by_column.items():
+        if len(keys) > 1:
+            raise MetaoptError(
+                f"{path}: columns= maps {', '.join(keys)} to the same column {col!r}; "
+                "each of t, ax, ay, az (gx, gy, gz) needs a column of its own"
+            )
     if not positional:
         guessed = _resolve(names, (*wanted, *optional), path)
         by_name = {str(c): c for c in frame.columns}
@@ -301,7 +310,7 @@ def _header_index(lines: list[str], path: Path) -> int:
 
 def _count_skipped(path: Path, header_line: str) -> int:
     """Number of physical lines up to and including the header line (blank lines count)."""
-    with path.open("r", encoding="utf-8", errors="replace") as fh:
+    with path.open("r", encoding="utf-8-sig", errors="replace") as fh:
         for n, line in enumerate(fh, start=1):
             if line.strip() and line.rstrip("\r\n") == header_line:
                 return n

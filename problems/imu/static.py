@@ -166,7 +166,31 @@ def _check_inputs(t: ArrayLike, acc: ArrayLike, t_init: float, window: int) -> t
             f"t_init={t_init} s must be positive and shorter than the recording ({duration:.1f} s): "
             "set it to the length of the initial still period (about 30-50 s)"
         )
+    check_outliers(tt, x)
     return tt, x
+
+
+OUTLIER_SPREADS = 1e3  # a sample this many times the central range away from it is no measurement
+
+
+def check_outliers(t: FloatArray, x: FloatArray) -> None:
+    """Refuse an accelerometer sample far outside the range of all others (a corrupt row, ``1e300``):
+    its variance would swamp every window around it and the detector would report no static interval
+    instead. (Gravity spans the range of an accelerometer's samples in every pose, so no real sample
+    lies a thousand ranges away.)"""
+    lo, hi = np.nanpercentile(x, [0.1, 99.9], axis=0)
+    spread = np.maximum(hi - lo, np.finfo(float).tiny)
+    with np.errstate(over="ignore", invalid="ignore"):
+        far = (x < lo - OUTLIER_SPREADS * spread) | (x > hi + OUTLIER_SPREADS * spread)
+    rows = np.flatnonzero(far.any(axis=1))
+    if rows.size:
+        i = int(rows[0])
+        j = int(np.flatnonzero(far[i])[0])
+        raise MetaoptError(
+            f"{rows.size} outlier sample(s), the first at data row {i + 1} (t = {float(t[i]):.9g} s): axis "
+            f"{'xyz'[j]} = {float(x[i, j]):.6g}, while 99.8 % of the samples lie in [{float(lo[j]):.6g}, "
+            f"{float(hi[j]):.6g}]; remove or fix those rows (a corrupt export or a transmission error)"
+        )
 
 
 def _intervals(s: FloatArray, s_init: float, k: float, min_length: int) -> StaticIntervals:
