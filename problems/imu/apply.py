@@ -120,7 +120,7 @@ def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t
         )
     except MetaoptError as exc:
         st = None
-        notes.append(f"no static statistics: {exc}")
+        notes.append(f"no static statistics for {rec.source}: {exc}")
     before = after = direction = None
     method = ""
     if st is not None:  # a recording of the other sensor (or in mixed units) is refused here
