@@ -384,7 +384,7 @@ class _CommandLine:
     def check_types(self) -> None:
         """Every value set on the command line (each of a sweep too) has the type its constructor's
         signature (or :func:`metaopt.minimize`'s) gives it: ``problem.lower=abc`` is one line here."""
-        from metaopt.job import check_value, plugin_types, setting_types
+        from metaopt.job import check_job_timeout, check_value, plugin_types, setting_types
 
         settings = setting_types()
         for o in self.overrides.values():
@@ -404,6 +404,8 @@ class _CommandLine:
             elif not rest and head in settings:
                 for v in values:
                     check_value(head, v, settings[head])
+                    if head == "job_timeout":
+                        check_job_timeout(v)
 
 
 def _values(o: Override) -> list[Any]:

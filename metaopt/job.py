@@ -187,8 +187,12 @@ def check_job_config(config: dict[str, Any]) -> None:
         elif key in settings:
             check_value(key, value, settings[key])
         # any other key is an experiment's own variable (data: in paper_tables), read through interpolations
-    timeout = config.get("job_timeout")
-    if isinstance(timeout, int | float) and not (timeout > 0 and timeout == timeout):
+    check_job_timeout(config.get("job_timeout"))
+
+
+def check_job_timeout(timeout: Any) -> None:
+    """``job_timeout`` is a positive number of seconds, ``auto`` or null."""
+    if isinstance(timeout, int | float) and not isinstance(timeout, bool) and not (timeout > 0 and timeout == timeout):
         raise MetaoptError(f"job_timeout must be a positive number of seconds, 'auto' or null, got {shown(timeout)}")
 
 

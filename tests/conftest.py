@@ -29,3 +29,17 @@ def xsens():
     if not (d / "xsens_acc.mat").is_file():
         pytest.skip(f"shared Xsens recording not found at {d} (set METAOPT_XSENS_DIR)")
     return d
+
+
+def pytest_terminal_summary(terminalreporter):
+    """One line for the bad-input catalogue of tests/test_bad_inputs.py, when it ran."""
+    name = "test_bad_inputs.py::test_catalogue"
+    outcome = {}
+    for key in ("passed", "failed", "error", "skipped"):
+        for r in terminalreporter.stats.get(key, []):
+            if name in getattr(r, "nodeid", "") and (r.when == "call" or r.outcome != "passed"):
+                outcome[r.nodeid] = key if outcome.get(r.nodeid) in (None, "passed") else outcome[r.nodeid]
+    if outcome:
+        bad = sum(v != "passed" for v in outcome.values())
+        verdict = "all handled" if not bad else f"{bad} not handled"
+        terminalreporter.write_line(f"bad-input catalogue: {len(outcome)} cases, {verdict}")
