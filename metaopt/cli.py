@@ -429,7 +429,9 @@ def _check_composed(cfg: Any, multirun: bool) -> None:
         if key == "hydra":
             continue
         try:
-            config[str(key)] = OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
+            config[str(key)] = (
+                OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
+            )
         except Exception:  # an interpolation only the job can resolve: the job checks it
             return
     check_job_config(config)
@@ -610,7 +612,7 @@ def _task(cfg: Any) -> float:
     try:
         config = OmegaConf.to_container(cfg, resolve=True)
         assert isinstance(config, dict)
-        check_job_config(config)  # type: ignore[arg-type]
+        check_job_config(config)
     except Exception as exc:
         message = str(exc) if isinstance(exc, MetaoptError) else f"the config cannot be resolved: {_one_line(exc)}"
         if multirun:  # the sweep goes on; the failure is recorded
@@ -621,13 +623,13 @@ def _task(cfg: Any) -> float:
     if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run need not fork
         config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
     clean_stale_temporaries(outdir)  # left by a job killed during a write
-    if already_done(outdir, config, say=True):  # type: ignore[arg-type]
+    if already_done(outdir, config, say=True):
         print(f"skipped: {outdir} already holds this job's result")
         if multirun:
             _touch(outdir / "result.json")  # counted among this sweep's jobs at its end (metaopt.analysis.callback)
         return objective(previous_record(outdir))
     try:
-        record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)  # type: ignore[arg-type]
+        record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)
     except MetaoptError as exc:
         _remove_if_only_hydra_files(outdir, hc.job.name)
         _fail(str(exc))

@@ -69,7 +69,7 @@ def parameter_types(fn: Any) -> dict[str, Any]:
             continue
         if isinstance(ann, str):
             try:
-                ann = eval(ann, namespace)  # noqa: S307 - the project's own annotations
+                ann = eval(ann, namespace)
             except Exception:
                 continue
         out[p.name] = ann
@@ -129,7 +129,7 @@ def describe_type(tp: Any) -> str:
     if tp in names:
         return names[tp]
     if tp in (list, tuple) or origin in (list, tuple, collections.abc.Sequence):
-        inner = describe_type(args[0]) if args and args[-1] is not Ellipsis or len(args) == 2 else "values"
+        inner = describe_type(args[0]) if (args and args[-1] is not Ellipsis) or len(args) == 2 else "values"
         return f"a list of {inner.removeprefix('a ').removeprefix('an ')}s" if args else "a list"
     if tp is dict or origin in (dict, collections.abc.Mapping):
         return "a mapping"
@@ -177,7 +177,8 @@ def check_plugin_values(group: str, node: dict[str, Any]) -> None:
 
 
 def check_job_config(config: dict[str, Any]) -> None:
-    """Refuse, before anything runs or is written, a job config with a value of the wrong type (types from the constructors' and :func:`metaopt.minimize`'s signatures)."""
+    """Refuse, before anything runs or is written, a job config with a value of the wrong type
+    (types from the constructors' and :func:`metaopt.minimize`'s signatures)."""
     settings = setting_types()
     for key, value in config.items():
         if key in ("problem", "optimizer", "hydra"):
@@ -235,7 +236,9 @@ def stale_inputs(outdir: Path, config: dict[str, Any]) -> str | None:
     changed = sorted(k for k in now.keys() | before.keys() if now.get(k) != before.get(k))
     if not changed:
         return None
-    return "changed since the last run: " + ", ".join(f"{k} ({(now.get(k) or before[k]).split(' sha256:')[0]})" for k in changed)
+    return "changed since the last run: " + ", ".join(
+        f"{k} ({(now.get(k) or before[k]).split(' sha256:')[0]})" for k in changed
+    )
 
 
 def clean_stale_temporaries(outdir: Path) -> list[Path]:
@@ -462,4 +465,9 @@ __all__ = [
     "already_done",
     "check_job_config",
     "clean_stale_temporaries",
-    "input_fingerprint", "run_job", "run_job_guarded", "summary", "write_failure"]
+    "input_fingerprint",
+    "run_job",
+    "run_job_guarded",
+    "summary",
+    "write_failure",
+]

@@ -91,7 +91,12 @@ CATALOGUE = [
     Case("header-only-csv", "job", ("data=header.csv",), "header.csv: no data rows"),
     Case("header-only-xlsx", "job", ("data=header.xlsx",), "header.xlsx: no data rows"),
     Case("header-only-xsens", "job", ("data=header_xsens.txt", "format=xsens"), "header_xsens.txt: no data rows"),
-    Case("same-column-3-axes", "job", ("data=good.csv", "columns=ax:ax,ay:ax,az:ax"), "maps ax, ay, az to the same column"),
+    Case(
+        "same-column-3-axes",
+        "job",
+        ("data=good.csv", "columns=ax:ax,ay:ax,az:ax"),
+        "maps ax, ay, az to the same column",
+    ),
     Case("outlier-1e300", "job", ("data=outlier.csv",), "outlier.csv: 1 outlier sample(s), the first at data row 6001"),
     Case("inf-is-not-nan", "job", ("data=inf.csv",), "inf.csv: 1 row(s) contain infinite values (inf)"),
     Case("static-names-file", "job", ("data=nostatic.csv",), "nostatic.csv: static-interval detection found"),

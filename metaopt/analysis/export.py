@@ -46,8 +46,8 @@ are left out (the return value counts them).
 
 from __future__ import annotations
 
-import json
 import io
+import json
 import os
 import re
 from pathlib import Path

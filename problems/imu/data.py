@@ -305,7 +305,9 @@ def _bad_values(*arrays: FloatArray) -> str:
 
 def _check_finite_and_time(t: FloatArray, triads: list[FloatArray], where: str) -> None:
     if t.shape[0] == 0:
-        raise MetaoptError(f"{where}: no data rows (a header only, or an empty recording); load a recording with samples")
+        raise MetaoptError(
+            f"{where}: no data rows (a header only, or an empty recording); load a recording with samples"
+        )
     n_bad, first = first_nan_rows(t, *triads)
     if n_bad:
         raise MetaoptError(

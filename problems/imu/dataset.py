@@ -174,7 +174,9 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
     if o.data == "synthetic":
         for key in ("gyro_data", "columns", "acc_units", "gyro_units", "rate"):
             if getattr(o, key) is not None:  # a file option without a file: it would be silently ignored
-                raise MetaoptError(f"{key}={getattr(o, key)!r} applies to a recording file, but data='synthetic'; give data=<file>")
+                raise MetaoptError(
+                    f"{key}={getattr(o, key)!r} applies to a recording file, but data='synthetic'; give data=<file>"
+                )
         # the synthetic initial still period lasts t_init, the period the detector assumes
         rec, truth = make_synthetic(seed=int(o.data_seed), t_init=float(o.t_init))
         g = resolve_gravity(o, truth)

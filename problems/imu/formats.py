@@ -81,7 +81,7 @@ def _first_lines(path: Path, n: int = 64) -> list[str]:
             f"{path}: binary file (a MATLAB .mat or other binary format), not text; "
             "export the samples as text (t x y z per line) or CSV and load that"
         )
-    lines = head.decode("utf-8-sig", errors="replace").splitlines()  # a UTF-8 BOM (Excel, Notepad) is no part of the text
+    lines = head.decode("utf-8-sig", errors="replace").splitlines()  # without a UTF-8 BOM (Excel, Notepad)
     return [ln for ln in lines[:n] if ln.strip()]
 
 
