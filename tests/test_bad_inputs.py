@@ -24,7 +24,7 @@ from metaopt.errors import MetaoptError
 @dataclass(frozen=True)
 class Case:
     id: str
-    kind: str  # cli: metaopt.cli before Hydra; job: the job before it writes; report: metaopt.report; run: subprocess
+    kind: str  # cli: metaopt.cli before Hydra; job: the job before it writes; api: minimize; report; run: subprocess
     args: tuple[str, ...]
     fragment: str
     code: int = 2
@@ -107,6 +107,10 @@ CATALOGUE = [
     Case("report-seed", "report", ("seed=x",), "field 'seed' must be an integer or null, got 'x'"),
     Case("report-wall-time", "report", ("wall_time=x",), "field 'wall_time' must be a number or null"),
     Case("report-budget", "report", ("budget=b",), "field 'budget' must be an integer or null"),
+    # metaopt.minimize from Python (already refused on main; kept in the catalogue)
+    Case("complex-objective", "api", ("complex",), "returned complex objective values"),
+    Case("x0-nan", "api", ("x0-nan",), "x0 must be finite"),
+    Case("native-out-of-box", "api", ("out-of-box",), "asked 1 coordinate"),
     # real runs: Hydra made the run directory; after the error only what this run created is gone
     Case("run-dir-is-cwd", "run", ("seed=-1", "hydra.run.dir=."), "seed must be a non-negative integer"),
     Case("run-default-dir", "run", (*IMU, "problem.data=header.csv"), "header.csv: no data rows"),
@@ -168,6 +172,18 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
         with pytest.raises(MetaoptError) as err:
             check_job_config(config)
             run_job(config, work / "out")
+        message, code = str(err.value), 2
+    elif case.kind == "api":
+        from test_run_validation import Counting, Leaky
+
+        from metaopt import minimize
+
+        what = case.args[0]
+        prob = Counting(out=(lambda f: f + 1e-3j) if what == "complex" else None)
+        opt = Leaky() if what == "out-of-box" else "random_search"
+        x0 = [0.0, np.nan, 0.0] if what == "x0-nan" else None
+        with pytest.raises(MetaoptError) as err:
+            minimize(prob, opt, budget=50, seed=0, space="native", x0=x0)
         message, code = str(err.value), 2
     elif case.kind == "report":
         from metaopt import report

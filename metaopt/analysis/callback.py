@@ -72,7 +72,10 @@ class ReportCallback(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         self._build_report(config)
-        failed, total = sweep_failures(Path(str(config.hydra.sweep.dir)), getattr(self, "started", None))
+        started = getattr(self, "started", None)
+        if started is None:  # not a sweep that Hydra ran (a direct call): which jobs were its own is unknown
+            return
+        failed, total = sweep_failures(Path(str(config.hydra.sweep.dir)), started)
         if failed:
             print(
                 f"{failed} of {total} jobs failed (their result.json holds the message); "

@@ -19,6 +19,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from metaopt.errors import MetaoptError
+from metaopt.job import shown
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording, load_recording
 from problems.imu.moments import calibrate_accelerometer
@@ -146,7 +147,7 @@ def resolve_gravity(options: DataOptions, truth: ImuTruth | None) -> float:
         return float(truth.gravity) if truth is not None else STANDARD_GRAVITY
     g = _number(gravity, "gravity")
     if not (np.isfinite(g) and g > 0):
-        raise MetaoptError(f"gravity must be a positive number of m/s^2, got {gravity!r}")
+        raise MetaoptError(f"gravity must be a positive number of m/s^2, got {shown(gravity)}")
     return check_gravity(g) if options.check_gravity else g
 
 
@@ -154,7 +155,7 @@ def _number(value: object, name: str) -> float:
     try:
         return float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise MetaoptError(f"{name} must be a number, got {value!r}") from None
+        raise MetaoptError(f"{name} must be a number, got {shown(value)}") from None
 
 
 def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
@@ -175,7 +176,7 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
         for key in ("gyro_data", "columns", "acc_units", "gyro_units", "rate"):
             if getattr(o, key) is not None:  # a file option without a file: it would be silently ignored
                 raise MetaoptError(
-                    f"{key}={getattr(o, key)!r} applies to a recording file, but data='synthetic'; give data=<file>"
+                    f"{key}={shown(getattr(o, key))} applies to a recording file, but data='synthetic'; give data=<file>"
                 )
         # the synthetic initial still period lasts t_init, the period the detector assumes
         rec, truth = make_synthetic(seed=int(o.data_seed), t_init=float(o.t_init))
