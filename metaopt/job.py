@@ -6,7 +6,10 @@ the run options of :func:`metaopt.minimize`. With ``job_timeout`` set, the job r
 forked child process that is cut after that many seconds, so a crash or a hang (nevergrad's
 NGOpt hangs at exit under numpy >= 2.4) is recorded as a failed job, never a stalled sweep.
 A job whose directory already holds a successful ``result.json`` for the same config is
-skipped, so an interrupted sweep re-runs only what is missing.
+skipped, so an interrupted sweep re-runs only what is missing; the fingerprint covers the
+contents of the input files the problem's options name (``inputs.json``: their SHA-256), so a
+job whose recording was edited runs again, saying why. The config is type-checked against the
+constructors' signatures (:func:`check_job_config`) before anything runs or is written.
 """
 
 from __future__ import annotations
@@ -304,13 +307,17 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
     record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config)
     artifacts = problem.save_artifacts(record, outdir)
     record = record.replace(artifacts=tuple(p.name for p in artifacts))
-    write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
+    if inputs:  # the files it read, so that a re-run notices when they change (already_done)
+        write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
+    else:
+        (outdir / INPUTS_FILE).unlink(missing_ok=True)  # an earlier job's, which read files
     record.save(outdir)  # history.csv, then result.json: a result.json marks the job done
     if brief:
         print(brief_line(result))
     else:
         print(summary(record))
-        print(f"written    {', '.join(str(outdir / n) for n in (RESULT_FILE, HISTORY_FILE, *record.artifacts))}")
+        names = (RESULT_FILE, HISTORY_FILE, *record.artifacts, *([INPUTS_FILE] if inputs else []))
+        print(f"written    {', '.join(str(outdir / n) for n in names)}")
     return record
 
 

@@ -100,7 +100,7 @@ CATALOGUE = [
     Case("outlier-1e300", "job", ("data=outlier.csv",), "outlier.csv: 1 outlier sample(s), the first at data row 6001"),
     Case("inf-is-not-nan", "job", ("data=inf.csv",), "inf.csv: 1 row(s) contain infinite values (inf)"),
     Case("static-names-file", "job", ("data=nostatic.csv",), "nostatic.csv: static-interval detection found"),
-    Case("columns-without-file", "job", ("columns=ax:1",), "applies to a recording file, but data='synthetic'"),
+    Case("columns-without-file", "job", ("columns=ax:1",), "is for a recording file, but data='synthetic'"),
     Case("seed-negative", "job", ("seed=-1",), "seed must be a non-negative integer, got -1"),
     # python -m metaopt.report with a well-formed result.json of the wrong types
     Case("report-n-evals", "report", ("n_evals=abc",), "field 'n_evals' must be an integer, got 'abc'"),

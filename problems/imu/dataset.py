@@ -176,7 +176,7 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
         for key in ("gyro_data", "columns", "acc_units", "gyro_units", "rate"):
             if getattr(o, key) is not None:  # a file option without a file: it would be silently ignored
                 raise MetaoptError(
-                    f"{key}={shown(getattr(o, key))} applies to a recording file, but data='synthetic'; give data=<file>"
+                    f"{key}={shown(getattr(o, key))} is for a recording file, but data='synthetic': give data=<file>"
                 )
         # the synthetic initial still period lasts t_init, the period the detector assumes
         rec, truth = make_synthetic(seed=int(o.data_seed), t_init=float(o.t_init))
