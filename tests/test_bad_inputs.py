@@ -102,6 +102,9 @@ CATALOGUE = [
     Case("static-names-file", "job", ("data=nostatic.csv",), "nostatic.csv: static-interval detection found"),
     Case("columns-without-file", "job", ("columns=ax:1",), "is for a recording file, but data='synthetic'"),
     Case("seed-negative", "job", ("seed=-1",), "seed must be a non-negative integer, got -1"),
+    # python -m problems.imu.apply: a header-only recording was a traceback
+    Case("apply-header-only-csv", "apply", ("header.csv",), "header.csv: no data rows"),
+    Case("apply-header-only-xsens", "apply", ("header_xsens.txt",), "header_xsens.txt: no data rows"),
     # python -m metaopt.report with a well-formed result.json of the wrong types
     Case("report-n-evals", "report", ("n_evals=abc",), "field 'n_evals' must be an integer, got 'abc'"),
     Case("report-seed", "report", ("seed=x",), "field 'seed' must be an integer or null, got 'x'"),
@@ -185,6 +188,15 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
         with pytest.raises(MetaoptError) as err:
             minimize(prob, opt, budget=50, seed=0, space="native", x0=x0)
         message, code = str(err.value), 2
+    elif case.kind == "apply":
+        from problems.imu.apply import main as apply_main
+
+        monkeypatch.chdir(work)
+        with pytest.raises(SystemExit) as exit_:
+            apply_main([str(_calibration(files)), case.args[0], "--out", "calibrated.csv"])
+        code = int(exit_.value.code or 0)
+        message = capsys.readouterr().err
+        assert message.startswith("error: ") and len(message.strip().splitlines()) == 1, message
     elif case.kind == "report":
         from metaopt import report
 
@@ -205,6 +217,17 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
     assert case.fragment in message, message
     assert "\n" not in message.strip()
     assert _snapshot(work) == before  # nothing written, nothing of the user's removed
+
+
+def _calibration(d: Path) -> Path:
+    """A calibration file (a tri9 fit of the synthetic recording), made once per module."""
+    out = d.parent / (d.name + "-cal")
+    if not (out / "calibration.yaml").is_file():
+        from metaopt.job import run_job
+
+        config = {"problem": {"name": "imu_accel_tri9"}, "optimizer": {"name": "lm"}, "seed": 0, "budget": 300}
+        run_job({**config, "progress": False}, out)
+    return out / "calibration.yaml"
 
 
 def _write_record(run: Path, args: tuple[str, ...]) -> None:
