@@ -191,7 +191,7 @@ def test_cancelled_job_is_recorded_failed_and_a_rerun_submits_only_it(slurm, tmp
             proc.kill()
             subprocess.run(["scancel", "--name=metaopt"], env=env)
     out = Path(log.name).read_text()
-    assert proc.returncode == 0, out
+    assert proc.returncode == 1 and "1 of 2 jobs failed" in out, out  # the sweep went on, and says one failed
     records = _records(sweep)
     held = records["budget=300,optimizer=pso,problem=fault_hold,seed=0"]
     assert held["status"] == "failed" and held["message"].startswith("SLURM state CANCELLED"), held
@@ -227,7 +227,7 @@ def test_job_whose_python_dies_is_recorded_with_its_slurm_state(slurm, tmp_path)
         "hydra.launcher.timeout_min=10",
     )
     out = p.stdout + p.stderr
-    assert p.returncode == 0, out
+    assert p.returncode == 1 and "1 of 2 jobs failed" in out, out  # the sweep went on, and says one failed
     records = {r["config"]["problem"]["mode"]: r for r in _records(sweep).values()}
     assert records["ok"]["status"] == "ok"
     assert records["segfault"]["status"] == "failed" and "SLURM state FAILED" in records["segfault"]["message"]
