@@ -19,6 +19,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from metaopt.errors import MetaoptError
+from metaopt.job import shown
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording, load_recording
 from problems.imu.moments import calibrate_accelerometer
@@ -146,7 +147,7 @@ def resolve_gravity(options: DataOptions, truth: ImuTruth | None) -> float:
         return float(truth.gravity) if truth is not None else STANDARD_GRAVITY
     g = _number(gravity, "gravity")
     if not (np.isfinite(g) and g > 0):
-        raise MetaoptError(f"gravity must be a positive number of m/s^2, got {gravity!r}")
+        raise MetaoptError(f"gravity must be a positive number of m/s^2, got {shown(gravity)}")
     return check_gravity(g) if options.check_gravity else g
 
 
@@ -154,7 +155,7 @@ def _number(value: object, name: str) -> float:
     try:
         return float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
-        raise MetaoptError(f"{name} must be a number, got {value!r}") from None
+        raise MetaoptError(f"{name} must be a number, got {shown(value)}") from None
 
 
 def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
@@ -172,6 +173,11 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
     o = options
     truth = None
     if o.data == "synthetic":
+        for key in ("gyro_data", "columns", "acc_units", "gyro_units", "rate"):
+            if getattr(o, key) is not None:  # a file option without a file: it would be silently ignored
+                raise MetaoptError(
+                    f"{key}={shown(getattr(o, key))} is for a recording file, but data='synthetic': give data=<file>"
+                )
         # the synthetic initial still period lasts t_init, the period the detector assumes
         rec, truth = make_synthetic(seed=int(o.data_seed), t_init=float(o.t_init))
         g = resolve_gravity(o, truth)
@@ -205,10 +211,11 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
             static = found[int(np.argmin(costs))]
         else:
             static = detect_static(rec.t, rec.acc, k=float(o.static_k), **detect)
-    except MetaoptError as exc:
+    except MetaoptError as exc:  # named by its data source: which of several files has no static poses
+        message = f"{rec.source}: {exc}" if not str(exc).startswith(str(rec.source)) else str(exc)
         if require_static:
-            raise
-        err = str(exc)
+            raise MetaoptError(message) from None
+        err = message
     if static is not None:  # the wrong file in the wrong place is refused before any fit
         check_static_poses(rec.acc, static, "accelerometer", str(o.data))
         if rec.gyro is not None:
