@@ -48,9 +48,8 @@ finite.
 
 from __future__ import annotations
 
+import io
 import math
-import os
-import tempfile
 from dataclasses import dataclass
 from os import PathLike
 from pathlib import Path
@@ -61,6 +60,7 @@ from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.plain import to_plain
+from metaopt.result import write_atomic
 from metaopt.space import FloatArray
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording
@@ -658,16 +658,9 @@ def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 
         )
     names = " + ".join(Path(p).name for p in model.source.split(" + "))
     fig.suptitle(f"Allan deviation of the initial still period of {names}", fontsize=10)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, dpi=dpi, format="png")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="png")
+    write_atomic(out, buf.getvalue())  # synced and renamed into place, as every file metaopt writes
     return out
 
 
