@@ -102,6 +102,10 @@ CATALOGUE = [
     Case("static-names-file", "job", ("data=nostatic.csv",), "nostatic.csv: static-interval detection found"),
     Case("columns-without-file", "job", ("columns=ax:1",), "is for a recording file, but data='synthetic'"),
     Case("seed-negative", "job", ("seed=-1",), "seed must be a non-negative integer, got -1"),
+    # found by hand after the catalogue was written: a plausible-looking number that cannot be right
+    Case("gravity-off-earth", "run", (*IMU, "problem.gravity=98.1"), "is not a value found on Earth"),
+    Case("latitude-off-earth", "run", (*IMU, "problem.latitude=200"), "must be in degrees between -90 and 90"),
+    Case("t-init-negative", "run", (*IMU, "problem.t_init=-3"), "must be the length in seconds (> 0)"),
     # python -m problems.imu.apply: a header-only recording was a traceback
     Case("apply-header-only-csv", "apply", ("header.csv",), "header.csv: no data rows"),
     Case("apply-header-only-xsens", "apply", ("header_xsens.txt",), "header_xsens.txt: no data rows"),

@@ -90,6 +90,13 @@ class DataOptions:
     height: float = 0.0
     check_gravity: bool = True
 
+    def __post_init__(self) -> None:
+        t_init = self.t_init
+        if isinstance(t_init, bool) or not isinstance(t_init, int | float) or not (0 < float(t_init) < float("inf")):
+            raise MetaoptError(
+                f"t_init={t_init!r} must be the length in seconds (> 0) of the recording's initial still period"
+            )
+
     @classmethod
     def from_kwargs(cls, kwargs: dict[str, Any], problem: str) -> DataOptions:
         """Options from a problem's keyword arguments; an unknown name is one clear error with the closest match."""
