@@ -297,13 +297,22 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
     optimizer = get_optimizer(opt_cfg.pop("name"), **opt_cfg)
     budget, seed = config["budget"], config["seed"]
     run_opts = {k: config[k] for k in _RUN_KEYS if config.get(k) is not None}
+    threads = config.get("blas_threads")
+    run_opts["blas_threads"] = None if threads is None else int(threads)  # the job's setting, not minimize's default
     desc = f"{problem.name}/{optimizer.name}"
     with progress_bar(int(budget) if isinstance(budget, int) else 0, desc, bool(config.get("progress", True))) as cb:
         result = minimize(problem, optimizer, budget=budget, seed=seed, callbacks=[cb] if cb else (), **run_opts)
     if config.get("polish"):
         from metaopt.polish import polish
 
-        result = polish(problem, result, method=config["polish"], budget=config.get("polish_budget", 2000), seed=seed)
+        result = polish(
+            problem,
+            result,
+            method=config["polish"],
+            budget=config.get("polish_budget", 2000),
+            seed=seed,
+            blas_threads=run_opts["blas_threads"],
+        )
     record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config)
     artifacts = problem.save_artifacts(record, outdir)
     record = record.replace(artifacts=tuple(p.name for p in artifacts))

@@ -19,7 +19,15 @@ from metaopt.registry import get_optimizer
 from metaopt.result import Result
 
 
-def polish(problem: Problem, result: Result, *, method: str = "lm", budget: int = 2000, seed: int = 0) -> Result:
+def polish(
+    problem: Problem,
+    result: Result,
+    *,
+    method: str = "lm",
+    budget: int = 2000,
+    seed: int = 0,
+    blas_threads: int | None = 1,
+) -> Result:
     """Run the local solver ``method`` from ``result.x`` for at most ``budget`` evaluations.
 
     ``method="lm"`` (default) is Levenberg-Marquardt without restarts (it stops when it
@@ -29,7 +37,8 @@ def polish(problem: Problem, result: Result, *, method: str = "lm", budget: int 
     Returns a Result with: ``x, f`` the better of the two runs; ``history`` both histories
     joined (best-so-far continued); ``n_evals``, ``n_iterations``, ``wall_time``,
     ``eval_time`` and ``budget`` summed; ``stop_reason`` the polish's; ``optimizer``
-    ``"<metaheuristic>+<method>"``; ``notes`` what the polish minimised. ``method="lm"`` on a
+    ``"<metaheuristic>+<method>"``; ``notes`` what the polish minimised. ``blas_threads`` as for
+    :func:`~metaopt.minimize.minimize`. ``method="lm"`` on a
     problem without residuals polishes its :meth:`~metaopt.problem.Problem.least_squares_form`
     (the IMU paper cost: its squared form) and re-evaluates the polished point on this cost
     (one evaluation more in the books).
@@ -46,7 +55,9 @@ def polish(problem: Problem, result: Result, *, method: str = "lm", budget: int 
         opt: Optimizer = get_optimizer("lm", restarts=False)
     else:
         opt = get_optimizer(method)
-    local = minimize(target, opt, budget=budget, seed=seed, x0=np.asarray(result.x, dtype=float))
+    local = minimize(
+        target, opt, budget=budget, seed=seed, x0=np.asarray(result.x, dtype=float), blas_threads=blas_threads
+    )
     before = float(result.history[-1]) if result.history.size else np.inf
     if target is problem:
         local_f, local_history, extra = float(local.f), local.history, 0

@@ -317,3 +317,31 @@ def test_launcher_presets_compose(launcher, target):
         cfg = compose("config", overrides=overrides, return_hydra_config=True)
     assert cfg.hydra.launcher._target_ == target
     assert "report" in cfg.hydra.callbacks
+
+
+BLAS_SEEN: list[int] = []
+
+
+@register_problem("test_blas_threads")
+class BlasThreads(FunctionProblem):
+    """Records the BLAS thread limit in force while it is evaluated."""
+
+    def __init__(self) -> None:
+        def f(X):
+            from threadpoolctl import threadpool_info
+
+            BLAS_SEEN.extend(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+            return np.sum(X**2, axis=1)
+
+        super().__init__(f, np.zeros(2), np.ones(2))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_jobs_blas_threads_setting_reaches_the_run_and_the_polish(tmp_path, threads):
+    from threadpoolctl import threadpool_info
+
+    if not any(i["user_api"] == "blas" for i in threadpool_info()):
+        pytest.skip("no BLAS library loaded by numpy here")
+    BLAS_SEEN.clear()
+    record = run_job_guarded(_config("test_blas_threads", blas_threads=threads), tmp_path, raise_user_errors=True)
+    assert record.ok and BLAS_SEEN and set(BLAS_SEEN) == {threads}
