@@ -42,21 +42,12 @@ from _imu_common import GRAVITY, header, table, write_output, xsens_files
 
 import metaopt
 from metaopt.analysis.ranking import rank_tests
+from problems.functions import STANDARD_FUNCTIONS
 
 TOLERANCE = 1.02
 VARIANTS = ("hod_adaptive", "hod_annealed")
 PAPER = ("hod", "pso")
-SUITE_FUNCTIONS = (
-    "sphere",
-    "ellipsoid",
-    "bent_cigar",
-    "rastrigin",
-    "rosenbrock",
-    "ackley",
-    "griewank",
-    "schwefel",
-    "styblinski_tang",
-)
+SUITE_FUNCTIONS = STANDARD_FUNCTIONS  # every shifted standard function of problems/functions
 SUITE_OPTIMIZERS = ("hod_adaptive", "pso", "pyswarms_gbest", "scipy_de", "ng_cma")
 
 

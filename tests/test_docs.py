@@ -7,7 +7,7 @@ Conventions checked here:
   ends in a file or folder name; placeholders (``<run>``) and globs end the token. Every
   such path named in the code (``.py``, ``.yaml``), ``README.md`` and ``docs/*.md`` exists.
 * A documentation file numbers its sections with second-level headings ``## N. Title``,
-  ``N`` = 1, 2, 3, ... in order. A reference ``docs/X.md section N`` (backticks allowed
+  ``N`` = 1, 2, 3, ... in order. A reference ``docs/<name>.md section N`` (backticks allowed
   around the file name) names a section that exists in that file.
 """
 
@@ -54,7 +54,7 @@ def repo_paths(text: str) -> set[str]:
 
 
 def section_refs(text: str) -> list[tuple[str, int]]:
-    """``(file name, section number)`` of every ``docs/X.md section N`` reference in ``text``."""
+    """``(file name, section number)`` of every ``docs/<name>.md section N`` reference in ``text``."""
     refs = []
     for m in SECTION_REF_RE.finditer(text):
         numbers = [int(m.group(2)), *(int(n) for n in re.findall(r"\d+", m.group(3)))]
@@ -110,9 +110,10 @@ def test_every_cited_doc_section_exists():
 
 def test_the_checks_can_fail(tmp_path):
     """The scanners see a missing file and a missing section (the checks are not vacuous)."""
-    text = "see docs/NOPE.md, ``docs/IMU.md`` section 99 and benchmarks/results/<name>.md"
-    assert repo_paths(text) == {"docs/NOPE.md", "docs/IMU.md"}
-    assert not (REPO / "docs/NOPE.md").exists()
+    missing = "docs/" + "NOPE.md"  # built here, so that this file names no missing path itself
+    text = f"see {missing}, ``docs/IMU.md`` section 99 and benchmarks/results/<name>.md"
+    assert repo_paths(text) == {missing, "docs/IMU.md"}
+    assert not (REPO / missing).exists()
     assert section_refs(text) == [("IMU.md", 99)]
     assert 99 not in doc_sections(REPO / "docs" / "IMU.md")
     assert section_refs("docs/IMU.md sections 2 and 3") == [("IMU.md", 2), ("IMU.md", 3)]
