@@ -384,7 +384,7 @@ class _CommandLine:
     def check_types(self) -> None:
         """Every value set on the command line (each of a sweep too) has the type its constructor's
         signature (or :func:`metaopt.minimize`'s) gives it: ``problem.lower=abc`` is one line here."""
-        from metaopt.job import check_job_timeout, check_value, plugin_types, setting_types
+        from metaopt.config_types import check_job_timeout, check_value, plugin_types, setting_types
 
         settings = setting_types()
         for o in self.overrides.values():
@@ -422,7 +422,7 @@ def _check_composed(cfg: Any, multirun: bool) -> None:
     and a sweep's launcher settings make sense."""
     from omegaconf import OmegaConf
 
-    from metaopt.job import check_job_config
+    from metaopt.config_types import check_job_config
 
     config: dict[str, Any] = {}
     for key in cfg:
@@ -595,9 +595,9 @@ def _task(cfg: Any) -> float:
     from hydra.types import RunMode
     from omegaconf import OmegaConf
 
+    from metaopt.config_types import check_job_config
     from metaopt.job import (
         already_done,
-        check_job_config,
         clean_stale_temporaries,
         previous_record,
         quality_failure,

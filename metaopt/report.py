@@ -87,7 +87,7 @@ def check_record_types(path: Path) -> None:
     naming the file and the field; files that are no JSON object are left to the loader (it skips them)."""
     import json
 
-    from metaopt.job import check_value, parameter_types
+    from metaopt.config_types import check_value, parameter_types
     from metaopt.result import Result
 
     try:

@@ -173,7 +173,8 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
             check_arguments([*case.args, f"hydra.run.dir={work / 'out'}", f"hydra.sweep.dir={work / 'out'}"])
         message, code = str(err.value), 2  # main() prints it as one line "error: ..." and exits 2
     elif case.kind == "job":
-        from metaopt.job import check_job_config, run_job
+        from metaopt.config_types import check_job_config
+        from metaopt.job import run_job
 
         config = _job_config(case.args, work)
         with pytest.raises(MetaoptError) as err:
@@ -261,7 +262,7 @@ def test_a_bom_csv_loads_like_a_plain_one(files):
 
 # -- the rest of issue 9: messages, sweep layout, resume, leftovers ---------------------------
 def test_numpy_scalars_are_shown_as_plain_numbers():
-    from metaopt.job import check_value, shown
+    from metaopt.config_types import check_value, shown
 
     assert shown(np.int64(2)) == "2" and shown(np.float64(0.5)) == "0.5"
     with pytest.raises(MetaoptError, match=r"must be a string, got True$"):

@@ -18,8 +18,8 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from metaopt.config_types import shown
 from metaopt.errors import MetaoptError
-from metaopt.job import shown
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data import ImuRecording, load_recording
 from problems.imu.moments import calibrate_accelerometer
