@@ -85,9 +85,9 @@ class ImuAccel(Problem):
         bounds: str = "data",
         **data: Any,
     ) -> None:
+        self._set_options(model=model, cost=cost, samples=samples, bounds=bounds)  # before any file is read
         options = DataOptions.from_kwargs(data, "imu_accel")
-        dataset = load_dataset(options, require_static=samples == "static")
-        self._build(dataset, model=model, cost=cost, samples=samples, bounds=bounds)
+        self._build(load_dataset(options, require_static=self.samples == "static"))
 
     @classmethod
     def from_dataset(
@@ -101,14 +101,17 @@ class ImuAccel(Problem):
     ) -> ImuAccel:
         """The problem on an already loaded :class:`~problems.imu.dataset.Dataset` (no file is read again)."""
         self = cls.__new__(cls)
-        self._build(dataset, model=model, cost=cost, samples=samples, bounds=bounds)
+        self._set_options(model=model, cost=cost, samples=samples, bounds=bounds)
+        self._build(dataset)
         return self
 
-    def _build(self, dataset: Dataset, *, model: str, cost: str, samples: str, bounds: str) -> None:
+    def _set_options(self, *, model: str, cost: str, samples: str, bounds: str) -> None:
         self.model = check_choice("model", model, ("paper12", "tri9"))
         self.cost = check_choice("cost", cost, ("paper", "squared", "moments"))
         self.samples = check_choice("samples", samples, ("static", "all"))
         self.bounds = check_choice("bounds", bounds, ("data", "paper"))
+
+    def _build(self, dataset: Dataset) -> None:
         if self.samples == "static" and dataset.static is None:
             raise MetaoptError(dataset.static_error or "no static intervals were found")
         self.dataset = dataset
