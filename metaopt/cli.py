@@ -17,6 +17,7 @@ sweep experiment (``hydra.mode: MULTIRUN``) no ``-m``. ``--help`` and ``--versio
 from __future__ import annotations
 
 import contextlib
+import copy
 import hashlib
 import inspect
 import io
@@ -29,7 +30,7 @@ import textwrap
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import TYPE_CHECKING, Any, NamedTuple, NoReturn
 
 import yaml
 
@@ -99,6 +100,7 @@ def register_generated_configs() -> None:
     """
     from hydra.core.config_store import ConfigStore
 
+    _share_config_store()
     cs = ConfigStore.instance()
     conf = config_dir()
     for group, registry in GROUPS.items():
@@ -108,6 +110,24 @@ def register_generated_configs() -> None:
             cs.store(group=f"{SIGNATURE_GROUP}/{group}", name=name, node=node)
             if name not in have:
                 cs.store(group=group, name=name, node=node)
+
+
+def _share_config_store() -> None:
+    """Let Hydra's config repositories share the ConfigStore instead of deep-copying it.
+
+    Hydra deep-copies its whole config repository for every composition and every group listing
+    (``CachingConfigRepository``), and with it every config in the ConfigStore (Hydra's own and
+    metaopt's generated ones): most of a composition's time. The store is only read while
+    composing, and ``ConfigStore.load`` hands out deep copies of what it holds, so sharing it
+    changes no result (``benchmarks/bench_startup.py`` measures the saving)."""
+    from hydra._internal.core_plugins.structured_config_source import StructuredConfigSource
+
+    def share_store(self: Any, memo: dict[int, Any]) -> Any:
+        clone = copy.copy(self)  # the same ConfigStore; nothing else in the source is mutable
+        memo[id(self)] = clone
+        return clone
+
+    StructuredConfigSource.__deepcopy__ = share_store  # type: ignore[attr-defined]
 
 
 def _plugin_of(group: str, path: Path) -> str:
@@ -207,6 +227,20 @@ def _key(o: Override) -> str:
 SEARCH_KEYS = ("hydra.searchpath", "hydra.mode")  # hydra settings that change what composes, and how
 
 
+def config_repository(loader: ConfigLoader, config_name: str, overrides: list[str]) -> Any:
+    """Hydra's config repository for the search path of ``config_name`` and ``overrides`` (its
+    ``hydra.searchpath``): what ``loader.get_group_options`` builds anew on every call."""
+    _, repo = loader._parse_overrides_and_create_caching_repo(config_name, overrides)  # type: ignore[attr-defined]
+    return repo
+
+
+def group_options(repo: Any, group: str) -> list[str]:
+    """The configs of ``group`` in ``repo`` (YAML files and stored configs); [] for no group."""
+    from hydra.core.object_type import ObjectType
+
+    return list(repo.get_group_options(group, ObjectType.CONFIG))
+
+
 class _CommandLine:
     """The overrides of one command line (and of its sweep), read against the config tree by Hydra's loader."""
 
@@ -216,6 +250,7 @@ class _CommandLine:
         self.config_name = config_name
         self.dirs: list[Path] = [config_dir()]  # the config directories of the search path, once composed
         self._options: dict[str, list[str]] = {}
+        self._repo: tuple[tuple[str, ...], Any] | None = None  # (search lines, Hydra's config repository)
         self._composed: tuple[list[str], dict[str, Any]] | None = None
         self.overrides = self._merge(parse_overrides(overrides, loader))
 
@@ -233,11 +268,16 @@ class _CommandLine:
         ]
 
     def options(self, group: str) -> list[str]:
-        """The options of a config group (YAML files and stored configs); [] for a config key."""
+        """The options of a config group (YAML files and stored configs); [] for a config key.
+
+        One config repository answers for every group: ``loader.get_group_options`` builds a new
+        one (reading the primary config) per call, for every key of the command line."""
+        search = tuple(self._search_lines())
+        if self._repo is None or self._repo[0] != search:
+            self._repo = (search, config_repository(self.loader, self.config_name, list(search)))
+            self._options = {}
         if group not in self._options:
-            self._options[group] = self.loader.get_group_options(
-                group, config_name=self.config_name, overrides=self._search_lines()
-            )
+            self._options[group] = group_options(self._repo[1], group)
         return self._options[group]
 
     def append_missing_groups(self) -> set[str]:
@@ -450,13 +490,11 @@ def _check_n_jobs(n_jobs: Any) -> None:
         )
 
 
-def _note_run_dir(loader: ConfigLoader, overrides: list[str], config_name: str = "config") -> None:
+def _note_run_dir(cfg: Any) -> None:
     """Remember whether a single run's directory exists before Hydra creates it, and what it holds:
-    after bad input only what this run added is removed (:func:`_remove_if_only_hydra_files`)."""
-    from hydra.types import RunMode
-
+    after bad input only what this run added is removed (:func:`_remove_if_only_hydra_files`).
+    Called with the config Hydra composed for the run, just before Hydra creates the directory."""
     try:
-        cfg = loader.load_configuration(config_name, overrides, run_mode=RunMode.RUN)
         run_dir = Path(str(cfg.hydra.run.dir)).resolve()
     except Exception:  # a directory name only Hydra can resolve: nothing is known about it
         return
@@ -500,14 +538,24 @@ def _hydra_arguments(argv: list[str]) -> Any:
 
 
 @contextlib.contextmanager
-def _hydra_loader(args: Any) -> Iterator[ConfigLoader]:
-    """Hydra's config loader with the search path ``hydra.main`` builds: metaopt's configs, and
-    the directory of ``--config-dir`` before the generated ones (as Hydra adds it)."""
+def _hydra_app(args: Any, note_run_dir: bool = False) -> Iterator[Any]:
+    """Hydra (``hydra._internal.hydra.Hydra``) with the search path ``hydra.main`` builds:
+    metaopt's configs, and the directory of ``--config-dir`` before the generated ones (as Hydra
+    adds it). With ``note_run_dir``, the config it composes for a single run is handed to
+    :func:`_note_run_dir` before the run directory is created."""
     from hydra import version
     from hydra._internal.hydra import Hydra
     from hydra._internal.utils import create_config_search_path
     from hydra.core.config_search_path import SearchPathQuery
     from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+
+    class _Hydra(Hydra):
+        def compose_config(self, *a: Any, **kw: Any) -> Any:
+            cfg = super().compose_config(*a, **kw)
+            if note_run_dir and kw.get("run_mode") == RunMode.RUN:
+                _note_run_dir(cfg)
+            return cfg
 
     search_path = create_config_search_path(str(config_dir()))
     if args.config_dir is not None:
@@ -518,21 +566,60 @@ def _hydra_loader(args: Any) -> Iterator[ConfigLoader]:
     version.setbase("1.3")
     GlobalHydra.instance().clear()
     try:
-        yield Hydra.create_main_hydra2("metaopt", search_path).config_loader
+        yield _Hydra.create_main_hydra2("cli", search_path)  # "cli": the task name hydra.main gives this module
     finally:
         GlobalHydra.instance().clear()
 
 
+@contextlib.contextmanager
+def _hydra_loader(args: Any) -> Iterator[ConfigLoader]:
+    """The config loader of :func:`_hydra_app`."""
+    with _hydra_app(args) as app:
+        yield app.config_loader
+
+
+def _run(args: Any, checked: CheckedCommand) -> None:
+    """What ``hydra.main`` does for a run or a sweep, without its extra composition to learn the
+    mode (:func:`check_command` knows it): a single run's composition also notes its directory."""
+    from hydra._internal.utils import run_and_report
+
+    overrides = list(args.overrides)
+    mode = "MULTIRUN" if checked.multirun else "RUN"
+    if checked.config_mode != mode:  # as Hydra's _run_app adds it
+        overrides.append(f"hydra.mode={mode}")
+    config_name = args.config_name or "config"
+    with _hydra_app(args, note_run_dir=True) as app:
+        if checked.multirun:
+            run_and_report(lambda: app.multirun(config_name=config_name, task_function=_task, overrides=overrides))
+        else:
+            run_and_report(lambda: app.run(config_name=config_name, task_function=_task, overrides=overrides))
+
+
+class CheckedCommand(NamedTuple):
+    """A command line :func:`check_command` accepted: ``argv`` for Hydra (``experiment=x`` as
+    ``+experiment=x``), whether it is a sweep, and the ``hydra.mode`` the config sets (RUN,
+    MULTIRUN or None)."""
+
+    argv: list[str]
+    multirun: bool
+    config_mode: str | None
+
+
 def check_arguments(argv: list[str]) -> list[str]:
+    """:func:`check_command`'s command line for ``hydra.main``."""
+    return check_command(argv).argv
+
+
+def check_command(argv: list[str]) -> CheckedCommand:
     """Refuse, before Hydra runs anything, what Hydra or a job would refuse later: bad override
     grammar (Hydra's own parser), a sweep without ``-m`` (unless the config sets ``hydra.mode:
     MULTIRUN``, as the sweep experiments do), unknown config-group options, settings and plugin
     parameters (the closest named), on the command line and in an experiment's sweep, with the
     configs of ``--config-dir`` and ``hydra.searchpath`` too.
 
-    Returns the command line for ``hydra.main``: ``experiment=x`` becomes ``+experiment=x`` (a
-    group the defaults list has no entry for is appended to it). Registers the generated configs
-    (:func:`register_generated_configs`) as a side effect.
+    ``experiment=x`` becomes ``+experiment=x`` (a group the defaults list has no entry for is
+    appended to it). One composition (the group choices of the first job) serves every check.
+    Registers the generated configs (:func:`register_generated_configs`) as a side effect.
     """
     from hydra.types import RunMode
     from omegaconf import OmegaConf
@@ -540,13 +627,20 @@ def check_arguments(argv: list[str]) -> list[str]:
     args = _hydra_arguments(argv)
     register_generated_configs()
     if args.shell_completion:
-        return argv
+        return CheckedCommand(argv, bool(args.multirun), None)
     with _hydra_loader(args) as loader:
         line = _CommandLine(loader, args.overrides, args.multirun, args.config_name or "config")
-        appended = line.append_missing_groups()
         line.check_options()
-        cfg = line.compose()
-        if not line.multirun and cfg.hydra.get("mode") == RunMode.MULTIRUN:
+        appended: set[str] = set()
+        try:
+            cfg = line.compose()
+        except MetaoptError:  # perhaps experiment=x without +: append such groups, else the error stands
+            appended = line.append_missing_groups()
+            if not appended:
+                raise
+            cfg = line.compose()
+        mode = cfg.hydra.get("mode")
+        if not line.multirun and mode == RunMode.MULTIRUN:
             line.multirun = True  # hydra.mode: MULTIRUN (a sweep experiment): Hydra runs the sweep without -m
         if not line.multirun:
             for o in line.overrides.values():
@@ -564,9 +658,8 @@ def check_arguments(argv: list[str]) -> list[str]:
         line.check_keys({str(k) for k in cfg if k != "hydra"})
         line.check_types()
         _check_composed(cfg, line.multirun)
-        if not line.multirun:
-            _note_run_dir(line.loader, [f"+{a}" if a in appended else a for a in args.overrides], line.config_name)
-    return [f"+{a}" if a in appended else a for a in argv]
+    argv = [f"+{a}" if a in appended else a for a in argv]
+    return CheckedCommand(argv, line.multirun, None if mode is None else str(mode.name))
 
 
 def list_plugins() -> str:
@@ -723,11 +816,13 @@ def help_text(args: Any) -> str:
     from metaopt import __version__
 
     prog = _program()
-    register_generated_configs()
     with _hydra_loader(args) as loader:
+        repo = config_repository(loader, args.config_name or "config", [])
 
         def options(group: str) -> str:
-            names = loader.get_group_options(group, config_name=args.config_name or "config")
+            # the generated configs of plugins without a YAML file are not stored for --help (storing
+            # them is a third of its time): their names are the registry's
+            names = sorted(set(group_options(repo, group)) | set(GROUPS[group].names() if group in GROUPS else ()))
             return textwrap.fill(", ".join(names), width=100, initial_indent=" " * 14, subsequent_indent=" " * 14)[14:]
 
         groups = {group: options(group) for group in ("problem", "optimizer", "experiment")}
@@ -813,16 +908,32 @@ def main(argv: list[str] | None = None) -> None:
         if parsed.help:
             print(help_text(parsed), end="")
             return
-        args = check_arguments(args)  # registers the generated configs too
+        checked = check_command(args)  # registers the generated configs too
         conf = config_dir()
     except MetaoptError as exc:
         _fail(str(exc))
 
+    sys.argv = [sys.argv[0], *checked.argv]
+    if _plain_run(parsed):
+        _run(_hydra_arguments(checked.argv), checked)
+        return
     import hydra
 
-    sys.argv = [sys.argv[0], *args]
     run = hydra.main(config_path=str(conf), config_name="config", version_base="1.3")(_task)
     if parsed.shell_completion:
         _shell_completion(run, parsed.overrides)
     else:
         run()
+
+
+def _plain_run(args: Any) -> bool:
+    """A run or a sweep, none of Hydra's other commands or flags (those go through ``hydra.main``)."""
+    return not (
+        args.cfg
+        or args.info
+        or args.shell_completion
+        or args.hydra_help
+        or args.resolve
+        or args.config_path is not None
+        or args.experimental_rerun is not None
+    )

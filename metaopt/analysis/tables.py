@@ -49,8 +49,9 @@ def fixed_budget_table(runs: pd.DataFrame, fractions: Sequence[float] = DEFAULT_
     """
     errs = errors_at_fractions(runs, fractions)
     rows = []
-    for key, idx in runs.groupby(GROUP, sort=True).indices.items():
+    for key, positions in runs.groupby(GROUP, sort=True).indices.items():
         setting, opt = cast(tuple[str, str], key)
+        idx = np.asarray(positions, dtype=np.intp)
         g = runs.iloc[idx]
         ok = (g["status"] == "ok").to_numpy()
         budget = g["budget"].dropna()

@@ -26,15 +26,18 @@ first start of a local solver is the run's ``x0`` when given.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.optimize as so
 
 from metaopt.errors import MetaoptError
 from metaopt.library_loop import LibraryLoopOptimizer
 from metaopt.optimizer import check_popsize, forward_difference_stencil
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
+
+if TYPE_CHECKING:
+    import scipy.optimize as so
 
 Evaluate = Callable[[FloatArray], FloatArray]
 
@@ -57,6 +60,8 @@ class _ScipyBase(LibraryLoopOptimizer):
             yield self.rng.uniform(self.lower, self.upper)
 
     def _bounds(self) -> so.Bounds:
+        import scipy.optimize as so  # imported on use: scipy.optimize costs 0.3 s at start-up
+
         return so.Bounds(self.lower, self.upper)
 
 
@@ -78,6 +83,8 @@ class NelderMead(_ScipyBase):
         self.restarts = restarts
 
     def _run_library(self, evaluate: Evaluate) -> None:
+        import scipy.optimize as so  # imported on use: scipy.optimize costs 0.3 s at start-up
+
         fun = _scalar(evaluate)
         options = {"xatol": self.xatol, "fatol": self.fatol, "adaptive": self.adaptive, "maxiter": np.inf}
         options["maxfev"] = np.inf
@@ -110,6 +117,8 @@ class LBFGSB(_ScipyBase):
         self.restarts = restarts
 
     def _run_library(self, evaluate: Evaluate) -> None:
+        import scipy.optimize as so  # imported on use: scipy.optimize costs 0.3 s at start-up
+
         if not self.fd_step > 0:
             raise MetaoptError(f"optimizer {self.name!r}: fd_step must be > 0, got {self.fd_step}")
         lower, upper, step = self.lower, self.upper, self.fd_step
@@ -162,6 +171,8 @@ class ScipyDE(_ScipyBase):
         super()._setup()
 
     def _run_library(self, evaluate: Evaluate) -> None:
+        import scipy.optimize as so  # imported on use: scipy.optimize costs 0.3 s at start-up
+
         def fun(xT: FloatArray) -> FloatArray:  # scipy passes (d, S); a single point as (d,)
             return np.asarray(evaluate(np.atleast_2d(xT.T)), dtype=float)
 
@@ -222,6 +233,8 @@ class DualAnnealing(_ScipyBase):
             first = False
 
     def _anneal(self, fun: Callable[[FloatArray], float], first: bool) -> None:
+        import scipy.optimize as so  # imported on use: scipy.optimize costs 0.3 s at start-up
+
         so.dual_annealing(
             fun,
             self._bounds(),

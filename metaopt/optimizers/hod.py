@@ -70,7 +70,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial.distance import cdist
 
 from metaopt.errors import MetaoptError
 from metaopt.optimizer import Optimizer, check_popsize
@@ -103,6 +102,8 @@ def opinion_distances(O: FloatArray) -> FloatArray:
     faster than the ``(n, n, d)`` broadcast for ``n = 50, d = 10``
     (``python benchmarks/bench_micro_claims.py``, section 4).
     """
+    from scipy.spatial.distance import cdist  # on use: scipy.spatial costs 70 ms at start-up
+
     return cdist(O, O)
 
 

@@ -39,7 +39,6 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from metaopt.errors import MetaoptError
 from metaopt.library_loop import LibraryLoopOptimizer
@@ -101,6 +100,8 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
         super()._setup()
 
     def _run_library(self, evaluate: Callable[[FloatArray], FloatArray]) -> None:
+        import scipy.optimize as so  # imported on use: scipy.optimize costs 0.3 s at start-up
+
         lo, hi = self.lower, self.upper
         cache: dict[str, Any] = {"x": None, "r": None}
 
@@ -140,7 +141,7 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
                 kwargs["bounds"] = (lo, hi)
                 x = np.clip(x, lo, hi)
             try:
-                least_squares(fun, x, **kwargs)
+                so.least_squares(fun, x, **kwargs)
             except ValueError:  # e.g. residuals that are all non-finite at this start
                 pass
             restarts = not self.single_basin if self.restarts is None else self.restarts

@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import lapack
 
 from metaopt.space import FloatArray
 from problems.imu.bounds import data_bounds
@@ -84,6 +83,8 @@ class NormMoments:
         if F.shape[0] < F.shape[1]:
             R = np.asarray(np.linalg.qr(F, mode="r"))
         else:  # LAPACK dgeqrf in place on the column-major features (what numpy.linalg.qr calls, after a copy)
+            from scipy.linalg import lapack  # imported on use: scipy.linalg costs 0.2 s at start-up
+
             qr, _, _, info = lapack.dgeqrf(F, overwrite_a=1)
             if info != 0:
                 raise np.linalg.LinAlgError(f"dgeqrf failed (info={info})")

@@ -615,7 +615,8 @@ def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 
 
     out = Path(path)
     sensors = model.sensors
-    fig = Figure(figsize=(6.4 * len(sensors), 5.2), layout="constrained")
+    fig = Figure(figsize=(6.4 * len(sensors), 5.2))  # fixed margins: constrained layout was 30 % of the plot's time
+    fig.subplots_adjust(left=0.1 / len(sensors) + 0.02, right=0.98, bottom=0.1, top=0.88, wspace=0.25)
     FigureCanvasAgg(fig)
     colours = ("tab:red", "tab:green", "tab:blue")
     for k, s in enumerate(sensors):

@@ -59,7 +59,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.special import chdtrc, chdtri  # chi-square tails, without scipy.stats' import cost
 
 from metaopt.errors import MetaoptError, check_choice
 from metaopt.plain import to_plain
@@ -239,6 +238,8 @@ def floor_threshold(dof: float) -> float:
     """
     if not dof > 0:
         return FLOOR_RATIO
+    from scipy.special import chdtri  # chi-square tail, without scipy.stats' import cost; on use
+
     return float(max(FLOOR_RATIO, np.sqrt(chdtri(dof, 1.0 - FLOOR_QUANTILE) / dof)))
 
 
@@ -541,6 +542,8 @@ def _g_sensitivity(problem: ImuGyro, fit: _GyroFit) -> tuple[FloatArray | None, 
     c0 = np.sum(means * n_k[:, None], axis=0) / n_k.sum()
     rss0 = np.sum((means - c0) ** 2 * n_k[:, None], axis=0)
     drop = float(np.sum((rss0 - rss1) / fit.sd_gyro**2))
+    from scipy.special import chdtrc
+
     pval = float(chdtrc(9, drop))
     gmax = float(np.max(np.abs(coef[1:])))
     if pval >= G_SENSITIVITY_P:

@@ -27,17 +27,19 @@ All randomness comes from one ``numpy.random.Generator``: same seed, same data.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
 from problems.imu.constants import EARTH_RATE
 from problems.imu.data import ImuRecording
 from problems.imu.model import Kb_to_paper12
+
+if TYPE_CHECKING:
+    from scipy.spatial.transform import Rotation
 
 LATITUDE_DEG = 45.0
 TILT_RANGE_DEG = (30.0, 150.0)  # angle between consecutive body gravity directions
@@ -217,6 +219,8 @@ def pose_sequence(rng: np.random.Generator, n_poses: int) -> tuple[Rotation, Flo
     Returns ``(R, rotvecs)``: ``R`` holds ``n_poses + 1`` rotations (body to level frame) and
     ``rotvecs`` (n_poses, 3) the ``phi e`` with ``R[k+1] = R[k] Exp(phi e)``.
     """
+    from scipy.spatial.transform import Rotation  # on use: scipy.spatial costs 70 ms at start-up
+
     z = np.array([0.0, 0.0, 1.0])
     q0 = rng.standard_normal(4)
     R = [Rotation.from_quat(q0 / np.linalg.norm(q0))]
@@ -284,6 +288,8 @@ def make_synthetic(
         Raw counts (``acc_units = gyro_units = "counts"``); the truth with ``static_bounds``
         and ``gravity_directions`` filled in.
     """
+    from scipy.spatial.transform import Rotation  # on use: scipy.spatial costs 70 ms at start-up
+
     lo_s, hi_s = static_duration
     lo_m, hi_m = motion_duration
     if not (n_poses >= 1 and rate > 0 and t_init > 0 and 0 < lo_s <= hi_s and 0 < lo_m <= hi_m):
