@@ -48,7 +48,7 @@ TOLERANCE = 1.02
 VARIANTS = ("hod_adaptive", "hod_annealed")
 PAPER = ("hod", "pso")
 SUITE_FUNCTIONS = STANDARD_FUNCTIONS  # every shifted standard function of problems/functions
-SUITE_OPTIMIZERS = ("hod_adaptive", "pso", "pyswarms_gbest", "scipy_de", "ng_cma")
+SUITE_OPTIMIZERS = ("hod_adaptive", "hod_annealed", "hod", "pso", "pyswarms_gbest", "scipy_de", "ng_cma")
 
 
 def lm_local() -> metaopt.Optimizer:
@@ -131,34 +131,46 @@ def gyro_part(files: dict[str, str], acc_x: Any, seeds: int, budget: int, optimi
     return text + table(cols, rows)
 
 
+def _suite_error(task: tuple[str, int, int, str, int]) -> float:
+    """One run of the suite: final error f - f_opt of ``opt`` on ``fn`` in ``dim`` D, seed ``seed``."""
+    fn, dim, budget, opt, seed = task
+    prob = metaopt.get_problem(fn, dim=dim)
+    f_opt = float(prob.f_opt) if prob.f_opt is not None else 0.0
+    return float(metaopt.minimize(prob, opt, budget=budget, seed=seed).f - f_opt)
+
+
 def suite_part(
-    seeds: int, dims: tuple[int, ...], per_dim: int, optimizers: tuple[str, ...], functions: tuple[str, ...]
+    seeds: int,
+    dims: tuple[int, ...],
+    per_dim: int,
+    optimizers: tuple[str, ...],
+    functions: tuple[str, ...],
+    workers: int = 1,
 ) -> str:
+    cells = [(fn, dim, opt) for dim in dims for fn in functions for opt in optimizers]
+    tasks = [(fn, dim, per_dim * dim, opt, s) for fn, dim, opt in cells for s in range(seeds)]
+    t0 = time.perf_counter()
+    if workers > 1:  # independent runs in worker processes (each run is seeded, so the same numbers)
+        import multiprocessing
+
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            errors = pool.map(_suite_error, tasks, chunksize=1)
+    else:
+        errors = [_suite_error(t) for t in tasks]
+    wall = time.perf_counter() - t0
     records = []
-    for dim in dims:
-        budget = per_dim * dim
-        for fn in functions:
-            prob = metaopt.get_problem(fn, dim=dim)
-            f_opt = float(prob.f_opt) if prob.f_opt is not None else 0.0
-            for opt in optimizers:
-                t0 = time.perf_counter()
-                errs = [metaopt.minimize(prob, opt, budget=budget, seed=s).f - f_opt for s in range(seeds)]
-                records.append(
-                    {
-                        "setting": f"{fn}-{dim}D",
-                        "optimizer": opt,
-                        "median": float(np.median(errs)),
-                        "wall": (time.perf_counter() - t0) / seeds,
-                    }
-                )
-                print(f"{fn}-{dim}D {opt} median error {records[-1]['median']:.3g}", flush=True)
+    for i, (fn, dim, opt) in enumerate(cells):
+        errs = errors[i * seeds : (i + 1) * seeds]
+        records.append({"setting": f"{fn}-{dim}D", "optimizer": opt, "median": float(np.median(errs))})
+        print(f"{fn}-{dim}D {opt} median error {records[-1]['median']:.3g}", flush=True)
     df = pd.DataFrame(records)
     matrix = df.pivot(index="setting", columns="optimizer", values="median")[list(optimizers)]
     tests = rank_tests(matrix)
     rows = [[s, *(f"{matrix.loc[s, o]:.3g}" for o in optimizers)] for s in matrix.index]
     text = (
         f"## Standard suite: {len(functions)} shifted functions x dims {list(dims)}, "
-        f"budget {per_dim} x dim, {seeds} seeds\n\nMedian final error f - f_opt over seeds:\n\n"
+        f"budget {per_dim} x dim, {seeds} seeds ({len(tasks)} runs, {wall / 60:.1f} min with {workers} "
+        f"worker process{'es' if workers > 1 else ''})\n\nMedian final error f - f_opt over seeds:\n\n"
     )
     text += table(["setting", *optimizers], rows)
     ranks = tests.mean_ranks
@@ -193,6 +205,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--suite-dims", default="10,30", help="comma-separated")
     parser.add_argument("--budget-per-dim", type=int, default=1000)
     parser.add_argument("--suite-functions", default=",".join(SUITE_FUNCTIONS), help="comma-separated subset")
+    parser.add_argument("--workers", type=int, default=1, help="processes for the suite's runs")
     parser.add_argument("--quick", action="store_true", help="2 seeds, small budgets: a smoke run")
     parser.add_argument("--out", help="also write the Markdown to this file")
     args = parser.parse_args(argv)
@@ -213,7 +226,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.part in ("suite", "all"):
         dims = tuple(int(d) for d in args.suite_dims.split(","))
         functions = tuple(f for f in args.suite_functions.split(",") if f)
-        parts.append(suite_part(args.suite_seeds, dims, args.budget_per_dim, SUITE_OPTIMIZERS, functions))
+        parts.append(suite_part(args.suite_seeds, dims, args.budget_per_dim, SUITE_OPTIMIZERS, functions, args.workers))
     print("\n".join(parts[1:]), flush=True)
     write_output(parts, args.out)
 

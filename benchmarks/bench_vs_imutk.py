@@ -23,10 +23,12 @@ The residuals reached are printed for both tools in metaopt's costs (IMU-TK's pa
 read from its ``full_precision.calib``): RMS of ``||a|| - g`` over the static samples and
 RMS gravity-direction angle over the transitions.
 
-The command line runs with ``optimizer.restarts=null`` (lm's constructor default: no
-restarts on a single-basin problem) because ``conf/optimizer/lm.yaml`` on main still says
-``restarts: true`` (lm then restarts until the 10,000 budget); the config branch that
-derives the YAML from the constructor makes the override a no-op.
+6. start-up (issue 10's targets): ``python -m metaopt problem=sphere optimizer=pso
+   budget=1000`` against the same run as a plain pyswarms script (printed in the output),
+   ``python -m metaopt --help`` and ``python -m metaopt list``.
+
+The commands are the README's as printed, with only ``hydra.run.dir`` added (lm does not
+restart on the single-basin IMU problems by default).
 
 Skips with a message (exit 0) when the shared recording or the IMU-TK peer is absent, or
 when the peer cannot be built. Usage::
@@ -41,6 +43,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -53,6 +56,7 @@ import numpy as np
 from _imu_common import GRAVITY, REPO, header, table, write_output
 
 PEER_ENV = "METAOPT_IMUTK_DIR"
+COLUMNS = ["what", "median wall s", "min-max wall s", "median CPU s", "ratio (wall)", "ratio (CPU)", "note"]
 
 
 def skip(message: str) -> None:
@@ -92,15 +96,27 @@ def imutk_binary(given: str | None) -> Path:
 
 
 # -- the measurements ------------------------------------------------------------------------
-def run_imutk(binary: Path, acc: Path, gyro: Path, cwd: Path) -> tuple[float, float]:
-    """(whole-process wall s, CALIB_SECONDS) of one IMU-TK run."""
-    t0 = time.perf_counter()
-    proc = subprocess.run([str(binary), str(acc), str(gyro)], cwd=cwd, capture_output=True, text=True)
-    wall = time.perf_counter() - t0
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def timed(cmd: list[str], cwd: Path, what: str, env: dict[str, str] | None = None) -> tuple[str, float, float]:
+    """Run ``cmd``; (stdout + stderr, wall s, CPU s of the process and its children). CPU time is
+    what a loaded machine inflates least; wall time is what a user waits."""
+    c0, t0 = _children_cpu(), time.perf_counter()
+    proc = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
+    wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
     if proc.returncode != 0:
-        raise RuntimeError(f"IMU-TK failed (exit {proc.returncode}): {proc.stderr[-500:]}")
-    m = re.search(r"CALIB_SECONDS\s+([0-9.eE+-]+)", proc.stderr)
-    return wall, float(m.group(1)) if m else float("nan")
+        raise RuntimeError(f"{what} failed (exit {proc.returncode}): {proc.stderr[-800:]}")
+    return proc.stdout + proc.stderr, wall, cpu
+
+
+def run_imutk(binary: Path, acc: Path, gyro: Path, cwd: Path) -> tuple[float, float, float]:
+    """(whole-process wall s, CPU s, CALIB_SECONDS) of one IMU-TK run."""
+    err, wall, cpu = timed([str(binary), str(acc), str(gyro)], cwd, "IMU-TK")
+    m = re.search(r"CALIB_SECONDS\s+([0-9.eE+-]+)", err)
+    return wall, cpu, float(m.group(1)) if m else float("nan")
 
 
 def cli_env() -> dict[str, str]:
@@ -110,29 +126,49 @@ def cli_env() -> dict[str, str]:
     return env
 
 
-def run_cli(args: list[str], cwd: Path) -> float:
-    t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "metaopt", *args], cwd=cwd, env=cli_env(), capture_output=True)
-    wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise RuntimeError(f"metaopt {' '.join(args)} failed: {proc.stderr.decode()[-800:]}")
-    return wall
+def run_cli(args: list[str], cwd: Path) -> tuple[float, float]:
+    what = f"metaopt {' '.join(args)}"
+    out, wall, cpu = timed([sys.executable, "-m", "metaopt", *args], cwd, what, cli_env())
+    if "skipped:" in out:  # a run directory that already holds the result is not a run
+        raise RuntimeError(f"{what} found a finished run in its directory instead of running")
+    return wall, cpu
+
+
+PLAIN_PYSWARMS = """\
+import numpy as np
+import pyswarms as ps
+
+shift = np.random.default_rng(0).uniform(-4.0, 4.0, 10)  # a shifted 10-D sphere, as metaopt's
+
+
+def sphere(X):
+    return ((X - shift) ** 2).sum(axis=1)
+
+
+box = (np.full(10, -5.0), np.full(10, 5.0))
+opt = ps.single.GlobalBestPSO(n_particles=20, dimensions=10, options={"c1": 2.0, "c2": 2.0, "w": 0.7}, bounds=box)
+cost, pos = opt.optimize(sphere, iters=50, verbose=False)  # 20 x 50 = 1000 evaluations
+print(cost)
+"""
 
 
 def cli_commands(acc: Path, gyro: Path, rundir: Path) -> dict[str, list[str]]:
+    """The README's commands as printed (its complete calibration, its accelerometer command), and
+    the start-up commands of issue 10; only ``hydra.run.dir`` is added, to keep the runs apart."""
     data = [f"problem.data={acc}", f"problem.gyro_data={gyro}", f"problem.gravity={GRAVITY}"]
-    lm = ["optimizer=lm", "optimizer.restarts=null", "progress=false"]
     return {
-        "complete": ["problem=imu_gyro_gravity", *data, *lm, f"hydra.run.dir={rundir / 'complete'}"],
-        "accel": ["problem=imu_accel_tri9", *data[:1], data[2], *lm, f"hydra.run.dir={rundir / 'accel'}"],
-        "startup": [
-            "problem=sphere",
-            "optimizer=random_search",
-            "budget=1",
-            "progress=false",
-            f"hydra.run.dir={rundir / 'startup'}",
-        ],
+        "complete": ["problem=imu_gyro_gravity", *data, "optimizer=lm", f"hydra.run.dir={rundir / 'complete'}"],
+        "accel": ["problem=imu_accel_tri9", data[0], data[2], "optimizer=lm", f"hydra.run.dir={rundir / 'accel'}"],
+        "startup": ["problem=sphere", "optimizer=random_search", "budget=1", f"hydra.run.dir={rundir / 'startup'}"],
+        "sphere": ["problem=sphere", "optimizer=pso", "budget=1000", f"hydra.run.dir={rundir / 'sphere'}"],
+        "help": ["--help"],
+        "list": ["list"],
     }
+
+
+def run_plain_pyswarms(script: Path, cwd: Path) -> tuple[float, float]:
+    _, wall, cpu = timed([sys.executable, str(script)], cwd, "the plain pyswarms script")
+    return wall, cpu
 
 
 def inprocess(acc: Path, gyro: Path) -> dict[str, Any]:
@@ -271,18 +307,32 @@ def main() -> None:
     binary = imutk_binary(args.imutk_bin)
 
     work = Path(tempfile.mkdtemp(prefix="bench_vs_imutk_"))
-    cmds = cli_commands(acc, gyro, work)
-    t: dict[str, list[float]] = {k: [] for k in ("imutk", "calib", "complete", "accel", "startup", "inproc")}
+    keys = ("imutk", "calib", "complete", "accel", "startup", "inproc", "plain", "sphere", "help", "list")
+    t: dict[str, list[float]] = {k: [] for k in keys}  # wall s
+    cpu: dict[str, list[float]] = {k: [] for k in keys}  # CPU s
+    plain = work / "plain_pyswarms.py"
+    plain.write_text(PLAIN_PYSWARMS)
     parts: dict[str, list[float]] = {"setup": [], "fit": [], "cpu": []}
     last: dict[str, Any] = {}
     inprocess(acc, gyro)  # warm the imports and caches of this process once
     for i in range(args.repeats):
         print(f"round {i + 1}/{args.repeats}", file=sys.stderr)
-        w, c = run_imutk(binary, acc, gyro, work)
+        cmds = cli_commands(acc, gyro, work / f"round{i}")  # fresh run directories: each round runs
+        w, c, calib = run_imutk(binary, acc, gyro, work)
         t["imutk"].append(w)
-        t["calib"].append(c)
+        cpu["imutk"].append(c)
+        t["calib"].append(calib)
         for k in ("complete", "accel", "startup"):
-            t[k].append(run_cli(cmds[k], work))
+            w, c = run_cli(cmds[k], work)
+            t[k].append(w)
+            cpu[k].append(c)
+        w, c = run_plain_pyswarms(plain, work)
+        t["plain"].append(w)
+        cpu["plain"].append(c)
+        for k in ("sphere", "help", "list"):
+            w, c = run_cli(cmds[k], work)
+            t[k].append(w)
+            cpu[k].append(c)
         last = inprocess(acc, gyro)
         t["inproc"].append(last["total"])
         parts["setup"].append(last["setup"])
@@ -291,10 +341,14 @@ def main() -> None:
     med = {k: statistics.median(v) for k, v in t.items()}
     ps = {k: statistics.median(v) for k, v in parts.items()}
 
+    cmed = {k: statistics.median(v) for k, v in cpu.items() if v}
+
     def row(label: str, key: str, ref: str | None, note: str = "") -> list[str]:
         ratio = f"{med[key] / med[ref]:.2f}" if ref else ""
+        c = cmed.get(key)
+        cpu_ratio = f"{c / cmed[ref]:.2f}" if ref and c is not None and ref in cmed else ""
         spread = f"{min(t[key]):.3f}-{max(t[key]):.3f}"
-        return [label, f"{med[key]:.3f}", spread, ratio, note]
+        return [label, f"{med[key]:.3f}", spread, "" if c is None else f"{c:.3f}", ratio, cpu_ratio, note]
 
     rows = [
         row("IMU-TK test_imu_calib, whole process", "imutk", None),
@@ -320,8 +374,14 @@ def main() -> None:
             f"CPU {ps['cpu']:.3f} s; ratio to calibrateAccGyro",
         ),
     ]
+    startup_rows = [
+        row("the same run as a plain pyswarms script (below)", "plain", None, "GlobalBestPSO, 20 x 50 evaluations"),
+        row("python -m metaopt problem=sphere optimizer=pso budget=1000", "sphere", "plain", "target <= 1.5"),
+        row("python -m metaopt --help", "help", None, "target < 0.5 s"),
+        row("python -m metaopt list", "list", None, "target < 0.5 s"),
+    ]
     g = last["problem"]
-    cli_acc, cli_gyro = cli_residuals(work)
+    cli_acc, cli_gyro = cli_residuals(work / f"round{args.repeats - 1}")
     tk_acc, tk_gyro = imutk_residuals(work / "full_precision.calib", g)
     res_rows = [
         ["metaopt (in-process)", f"{last['acc_rms']:.6f}", f"{last['gyro_rms_deg']:.4f}"],
@@ -334,10 +394,14 @@ def main() -> None:
     ]
     out = [
         header("metaopt vs IMU-TK: from file to calibration (shared Xsens recording)"),
-        f"{args.repeats} rounds, interleaved (IMU-TK, then the metaopt commands, then metaopt in-process); "
-        "medians and min-max; wall seconds. Commands run with `optimizer.restarts=null progress=false` "
-        "(see the module docstring).\n",
-        table(["what", "median s", "min-max s", "ratio", "note"], rows, "lrrrl"),
+        f"{args.repeats} rounds, interleaved (IMU-TK, then the metaopt commands, then metaopt in-process, "
+        "then the start-up commands); medians and min-max of wall seconds, median CPU seconds (user + system of "
+        "the process and its children). The commands are the README's, "
+        "as printed (only `hydra.run.dir` added).\n",
+        table(COLUMNS, rows, "lrrrrrl"),
+        "\nStart-up (whole processes, same rounds):\n",
+        table(COLUMNS, startup_rows, "lrrrrrl"),
+        "\nThe plain pyswarms script:\n\n```python\n" + PLAIN_PYSWARMS + "```\n",
         "\nResiduals reached (accelerometer: RMS of ||a|| - g over metaopt's static samples, k = 6; "
         "gyro: RMS angle between predicted and measured gravity direction over the 37 transitions):\n",
         table(["tool", "acc RMS m/s^2", "gyro RMS deg"], res_rows),

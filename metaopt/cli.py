@@ -120,14 +120,16 @@ def _share_config_store() -> None:
     metaopt's generated ones): most of a composition's time. The store is only read while
     composing, and ``ConfigStore.load`` hands out deep copies of what it holds, so sharing it
     changes no result (``benchmarks/bench_startup.py`` measures the saving)."""
-    from hydra._internal.core_plugins.structured_config_source import StructuredConfigSource
+    from hydra._internal.sources_registry import SourcesRegistry
+    from hydra.core.plugins import Plugins
 
     def share_store(self: Any, memo: dict[int, Any]) -> Any:
         clone = copy.copy(self)  # the same ConfigStore; nothing else in the source is mutable
         memo[id(self)] = clone
         return clone
 
-    StructuredConfigSource.__deepcopy__ = share_store  # type: ignore[attr-defined]
+    Plugins.instance()  # Hydra's plugin scan registers the config-source classes it uses (its own copies)
+    SourcesRegistry.instance().resolve("structured").__deepcopy__ = share_store  # type: ignore[attr-defined]
 
 
 def _plugin_of(group: str, path: Path) -> str:

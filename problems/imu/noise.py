@@ -612,6 +612,7 @@ def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import LogLocator, NullFormatter
 
     out = Path(path)
     sensors = model.sensors
@@ -646,6 +647,9 @@ def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 
         ax.set_xlabel(r"averaging time $\tau$ [s]")
         ax.set_ylabel(rf"Allan deviation $\sigma(\tau)$ [{_tex_unit(s.units)}]")
         ax.set_title(f"{s.sensor}: {s.n_samples} still samples, {s.duration:.4g} s at {s.rate:.4g} Hz", fontsize=10)
+        for axis in (ax.xaxis, ax.yaxis):  # minor ticks at 2 and 5 only: the default 8 a decade were 20 % of the plot
+            axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+            axis.set_minor_formatter(NullFormatter())
         ax.grid(True, which="both", lw=0.3, alpha=0.6)
         ax.legend(
             fontsize=7.5,
