@@ -353,6 +353,40 @@ class _CommandLine:
         self.dirs = [Path(s.path) for s in cfg.hydra.runtime.config_sources if s.schema == "file"] or self.dirs
         return cfg
 
+    def plain_run(self) -> bool:
+        """One job whose command line chooses only problem and optimizer configs and sets values: no
+        sweep, no other config group, no search-path or mode change. Hydra composes such a run from
+        the command line as it stands, so the check can compose it that way too (:meth:`compose_run`)."""
+        if self.multirun:
+            return False
+        for o in self.overrides.values():
+            if o.is_sweep_override() or o.key_or_group in SEARCH_KEYS or o.key_or_group == "hydra.mode":
+                return False
+            if self.is_group(o) and (o.key_or_group not in GROUPS or o.is_add() or o.is_force_add() or o.is_delete()):
+                return False
+        return True
+
+    def compose_run(self, overrides: list[str]) -> Any | None:
+        """The config of a :meth:`plain_run` as Hydra composes it for the run (``overrides`` are
+        Hydra's), or None when Hydra refuses it: the checks of the group choices then say why."""
+        from hydra.errors import HydraException
+        from hydra.types import RunMode
+
+        try:
+            cfg = self.loader.load_configuration(self.config_name, overrides, run_mode=RunMode.RUN)
+        except HydraException:
+            return None
+        self.dirs = [Path(s.path) for s in cfg.hydra.runtime.config_sources if s.schema == "file"] or self.dirs
+        return cfg
+
+    def added_keys(self) -> set[str]:
+        """The top-level keys that ``+key=value`` overrides add (not settings of the config)."""
+        return {
+            o.key_or_group.split(".", 1)[0]
+            for o in self.overrides.values()
+            if (o.is_add() or o.is_force_add()) and not self.is_group(o)
+        }
+
     def add_sweep(self, params: dict[str, Any]) -> None:
         """The ``hydra.sweeper.params`` of the config (an experiment's sweep); the command line wins a clash.
 
@@ -568,9 +602,34 @@ def _hydra_app(args: Any, note_run_dir: bool = False) -> Iterator[Any]:
     version.setbase("1.3")
     GlobalHydra.instance().clear()
     try:
-        yield _Hydra.create_main_hydra2("cli", search_path)  # "cli": the task name hydra.main gives this module
+        app = _Hydra.create_main_hydra2("cli", search_path)  # "cli": the task name hydra.main gives this module
+        _reuse_run_composition(app.config_loader)
+        yield app
     finally:
         GlobalHydra.instance().clear()
+
+
+def _reuse_run_composition(loader: Any) -> None:
+    """A single run's config, composed by the argument check, is handed to Hydra's run instead of
+    being composed again (once: the entry is removed when used). Sweeps compose as Hydra does."""
+    from hydra.types import RunMode
+
+    compose = loader.load_configuration
+    last: dict[tuple[Any, ...], Any] = {}
+
+    def load_configuration(config_name: Any, overrides: list[str], run_mode: Any, **kw: Any) -> Any:
+        kw = {"from_shell": True, "validate_sweep_overrides": True, **kw}  # Hydra's run passes these
+        key = (config_name, tuple(overrides), run_mode, tuple(sorted(kw.items())))
+        if run_mode != RunMode.RUN:
+            return compose(config_name, overrides, run_mode, **kw)
+        if key in last:
+            return last.pop(key)
+        cfg = compose(config_name, overrides, run_mode, **kw)
+        last.clear()
+        last[key] = cfg
+        return cfg
+
+    loader.load_configuration = load_configuration
 
 
 @contextlib.contextmanager
@@ -580,21 +639,24 @@ def _hydra_loader(args: Any) -> Iterator[ConfigLoader]:
         yield app.config_loader
 
 
-def _run(args: Any, checked: CheckedCommand) -> None:
+def run_overrides(args: Any, config_mode: str | None, multirun: bool) -> list[str]:
+    """The overrides Hydra composes a run or a sweep with: the command line's, and ``hydra.mode``
+    when the config does not set the mode it runs in (as Hydra's ``_run_app`` adds it)."""
+    mode = "MULTIRUN" if multirun else "RUN"
+    return [*args.overrides, f"hydra.mode={mode}"] if config_mode != mode else list(args.overrides)
+
+
+def _run(app: Any, args: Any, checked: CheckedCommand) -> None:
     """What ``hydra.main`` does for a run or a sweep, without its extra composition to learn the
-    mode (:func:`check_command` knows it): a single run's composition also notes its directory."""
+    mode (:func:`check_command` knows it)."""
     from hydra._internal.utils import run_and_report
 
-    overrides = list(args.overrides)
-    mode = "MULTIRUN" if checked.multirun else "RUN"
-    if checked.config_mode != mode:  # as Hydra's _run_app adds it
-        overrides.append(f"hydra.mode={mode}")
+    overrides = run_overrides(args, checked.config_mode, checked.multirun)
     config_name = args.config_name or "config"
-    with _hydra_app(args, note_run_dir=True) as app:
-        if checked.multirun:
-            run_and_report(lambda: app.multirun(config_name=config_name, task_function=_task, overrides=overrides))
-        else:
-            run_and_report(lambda: app.run(config_name=config_name, task_function=_task, overrides=overrides))
+    if checked.multirun:
+        run_and_report(lambda: app.multirun(config_name=config_name, task_function=_task, overrides=overrides))
+    else:
+        run_and_report(lambda: app.run(config_name=config_name, task_function=_task, overrides=overrides))
 
 
 class CheckedCommand(NamedTuple):
@@ -612,7 +674,7 @@ def check_arguments(argv: list[str]) -> list[str]:
     return check_command(argv).argv
 
 
-def check_command(argv: list[str]) -> CheckedCommand:
+def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
     """Refuse, before Hydra runs anything, what Hydra or a job would refuse later: bad override
     grammar (Hydra's own parser), a sweep without ``-m`` (unless the config sets ``hydra.mode:
     MULTIRUN``, as the sweep experiments do), unknown config-group options, settings and plugin
@@ -620,8 +682,10 @@ def check_command(argv: list[str]) -> CheckedCommand:
     configs of ``--config-dir`` and ``hydra.searchpath`` too.
 
     ``experiment=x`` becomes ``+experiment=x`` (a group the defaults list has no entry for is
-    appended to it). One composition (the group choices of the first job) serves every check.
-    Registers the generated configs (:func:`register_generated_configs`) as a side effect.
+    appended to it). One composition serves every check: of a plain single run, the one Hydra
+    runs (with ``app``, the :func:`_hydra_app` that will run it, Hydra reuses it); otherwise that of
+    the group choices of the first job. Registers the generated configs
+    (:func:`register_generated_configs`) as a side effect.
     """
     from hydra.types import RunMode
     from omegaconf import OmegaConf
@@ -630,18 +694,24 @@ def check_command(argv: list[str]) -> CheckedCommand:
     register_generated_configs()
     if args.shell_completion:
         return CheckedCommand(argv, bool(args.multirun), None)
-    with _hydra_loader(args) as loader:
+    with contextlib.ExitStack() as stack:
+        loader = (app or stack.enter_context(_hydra_app(args))).config_loader
         line = _CommandLine(loader, args.overrides, args.multirun, args.config_name or "config")
         line.check_options()
         appended: set[str] = set()
-        try:
-            cfg = line.compose()
-        except MetaoptError:  # perhaps experiment=x without +: append such groups, else the error stands
-            appended = line.append_missing_groups()
-            if not appended:
-                raise
-            cfg = line.compose()
-        mode = cfg.hydra.get("mode")
+        # a plain run is composed as Hydra will compose it (the run then reuses it: _hydra_app)
+        cfg = line.compose_run(run_overrides(args, None, False)) if line.plain_run() and not args.config_dir else None
+        fast = cfg is not None
+        settings_of = line.added_keys() if fast else set()
+        if cfg is None:
+            try:
+                cfg = line.compose()
+            except MetaoptError:  # perhaps experiment=x without +: append such groups, else the error stands
+                appended = line.append_missing_groups()
+                if not appended:
+                    raise
+                cfg = line.compose()
+        mode = None if fast else cfg.hydra.get("mode")  # a plain run is composed with hydra.mode=RUN added
         if not line.multirun and mode == RunMode.MULTIRUN:
             line.multirun = True  # hydra.mode: MULTIRUN (a sweep experiment): Hydra runs the sweep without -m
         if not line.multirun:
@@ -657,7 +727,7 @@ def check_command(argv: list[str]) -> CheckedCommand:
             assert isinstance(params, dict)
             line.add_sweep({str(k): v for k, v in params.items()})
             line.check_options()
-        line.check_keys({str(k) for k in cfg if k != "hydra"})
+        line.check_keys({str(k) for k in cfg if k != "hydra"} - settings_of)
         line.check_types()
         _check_composed(cfg, line.multirun)
     argv = [f"+{a}" if a in appended else a for a in argv]
@@ -910,17 +980,20 @@ def main(argv: list[str] | None = None) -> None:
         if parsed.help:
             print(help_text(parsed), end="")
             return
-        checked = check_command(args)  # registers the generated configs too
+        if _plain_run(parsed):  # one Hydra for the check and the run: the run reuses the check's composition
+            with _hydra_app(parsed, note_run_dir=True) as app:
+                checked = check_command(args, app)  # registers the generated configs too
+                sys.argv = [sys.argv[0], *checked.argv]
+                _run(app, _hydra_arguments(checked.argv), checked)
+            return
+        checked = check_command(args)
         conf = config_dir()
     except MetaoptError as exc:
         _fail(str(exc))
 
-    sys.argv = [sys.argv[0], *checked.argv]
-    if _plain_run(parsed):
-        _run(_hydra_arguments(checked.argv), checked)
-        return
     import hydra
 
+    sys.argv = [sys.argv[0], *checked.argv]
     run = hydra.main(config_path=str(conf), config_name="config", version_base="1.3")(_task)
     if parsed.shell_completion:
         _shell_completion(run, parsed.overrides)

@@ -310,3 +310,33 @@ def test_shared_recording_loads_fast():
     assert rec.duration == pytest.approx(511.7, abs=0.1)
     assert np.all((rec.acc > 20_000) & (rec.acc < 45_000))  # raw 16-bit counts centred near 32768
     assert elapsed < 2.0, f"loading took {elapsed:.2f} s"
+
+
+def test_plain_number_files_are_read_without_pandas_and_match_its_values(synth, tmp_path):
+    """A headerless file of numbers is read by numpy (pandas is not imported: 0.2 s of a run's
+    start-up); the values are pandas' to the bit, and a file with a bad cell still gets pandas'
+    message naming the row."""
+    import subprocess
+    import sys
+
+    from problems.imu import formats
+
+    rec, _ = synth
+    good = write_txt(tmp_path / "acc.txt", rec.t, rec.acc)
+    fast = formats.read_txt(good)
+    slow = formats._from_frame(
+        formats._read_text(good, skip=0, names=None, sep=r"\s+"), good, None, "main", positional=True
+    )
+    assert np.array_equal(fast.acc, slow.acc) and np.array_equal(fast.t, slow.t)
+    probe = (
+        "import sys; from pathlib import Path; from problems.imu.formats import read_txt; "
+        f"read_txt(Path({str(good)!r})); print('pandas' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
+    lines = good.read_text().splitlines()
+    lines[3] = lines[3].replace(lines[3].split()[2], "oops", 1)
+    bad = tmp_path / "bad.txt"
+    bad.write_text("\n".join(lines) + "\n")
+    with pytest.raises(MetaoptError, match=r"non-numeric value.*data row 4"):
+        formats.read_txt(bad)

@@ -199,7 +199,7 @@ def _numeric(frame: pd.DataFrame, cols: Mapping[str, object], path: Path) -> dic
 
 
 def _pick(
-    frame: pd.DataFrame,
+    frame: pd.DataFrame | _Numbers,
     path: Path,
     columns: Mapping[str, object] | None,
     wanted: tuple[str, ...],
@@ -333,16 +333,42 @@ def _bare_xyz(frame: pd.DataFrame, columns: Mapping[str, object] | None, role: s
     return {**dict(zip(keys, (lower["x"], lower["y"], lower["z"]), strict=True)), **dict(columns or {})}
 
 
+class _Numbers:
+    """A headerless table of numbers read by numpy, with the ``columns`` (0 .. n-1) and ``shape``
+    of the DataFrame the readers otherwise use; its columns are floats already."""
+
+    def __init__(self, data: FloatArray) -> None:
+        self.data = data
+        self.shape = data.shape
+        self.columns = list(range(data.shape[1]))
+
+
+def _read_numbers(path: Path, sep: str) -> _Numbers | None:
+    """A file of plain numbers read with ``np.loadtxt`` (pandas, 0.2 s to import, is not needed), or
+    None when a line is anything else: pandas then reads it and says what is wrong."""
+    try:
+        data = np.loadtxt(
+            path, delimiter=None if sep == r"\s+" else sep, comments=None, ndmin=2, encoding="utf-8-sig", dtype=float
+        )
+    except (ValueError, UnicodeDecodeError):
+        return None
+    return _Numbers(data) if data.size else None
+
+
 def _from_frame(
-    frame: pd.DataFrame, path: Path, columns: Mapping[str, object] | None, role: str, positional: bool
+    frame: pd.DataFrame | _Numbers, path: Path, columns: Mapping[str, object] | None, role: str, positional: bool
 ) -> Columns:
     wanted, optional = _role_keys(role)
     if positional:
         columns = _positional_defaults(frame, path, columns, role)
     else:
+        assert not isinstance(frame, _Numbers)
         columns = _bare_xyz(frame, columns, role)
     chosen = _pick(frame, path, columns, wanted, optional, positional)
-    values = _numeric(frame, chosen, path)
+    if isinstance(frame, _Numbers):
+        values = {key: frame.data[:, int(str(col))] for key, col in chosen.items()}
+    else:
+        values = _numeric(frame, chosen, path)
     acc = _triads(values, ACC_KEYS)
     gyro = _triads(values, GYRO_KEYS)
     return Columns(
@@ -356,7 +382,7 @@ def _from_frame(
 
 
 def _positional_defaults(
-    frame: pd.DataFrame, path: Path, columns: Mapping[str, object] | None, role: str
+    frame: pd.DataFrame | _Numbers, path: Path, columns: Mapping[str, object] | None, role: str
 ) -> dict[str, object]:
     if columns:
         return dict(columns)
@@ -376,7 +402,8 @@ def read_txt(path: Path, columns: Mapping[str, object] | None = None, role: str 
     lines = _first_lines(path, 4)
     if not lines:
         raise MetaoptError(f"{path}: the file is empty; record or export the samples again")
-    frame = _read_text(path, skip=0, names=None, sep=_sep_of(lines[0].strip()))
+    sep = _sep_of(lines[0].strip())
+    frame = _read_numbers(path, sep) or _read_text(path, skip=0, names=None, sep=sep)
     return _from_frame(frame, path, columns, role, positional=True)
 
 
