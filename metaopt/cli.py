@@ -119,7 +119,7 @@ def _share_config_store() -> None:
     (``CachingConfigRepository``), and with it every config in the ConfigStore (Hydra's own and
     metaopt's generated ones): most of a composition's time. The store is only read while
     composing, and ``ConfigStore.load`` hands out deep copies of what it holds, so sharing it
-    changes no result (``benchmarks/bench_startup.py`` measures the saving)."""
+    changes no result (``benchmarks/bench_vs_imutk.py`` measures the start-up)."""
     from hydra._internal.sources_registry import SourcesRegistry
     from hydra.core.plugins import Plugins
 
