@@ -441,6 +441,32 @@ def _check_composed(cfg: Any, multirun: bool) -> None:
             _check_n_jobs(n_jobs)
 
 
+def _check_tune_overrides(line: _CommandLine) -> None:
+    """``tune=...`` / ``tune.seeds=...`` change a tuning trial's problem set (metaopt.tuning): check
+    it as the jobs will see it, the first job's config composed with those overrides."""
+    from hydra.errors import HydraException
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf
+
+    from metaopt.tuning import check_tune
+
+    tune = [o for o in line.overrides.values() if o.key_or_group.split(".")[0] == "tune" and not o.is_sweep_override()]
+    if not tune:
+        return
+    lines = line.group_lines() + [o.input_line for o in tune if o.input_line]
+    mode = RunMode.MULTIRUN if line.multirun else RunMode.RUN
+    try:
+        cfg = line.loader.load_configuration(line.config_name, lines, run_mode=mode)
+        node = cfg.get("tune")
+        value = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
+        seed = cfg.get("seed")
+    except HydraException as exc:
+        raise _hydra_error(exc) from None
+    except Exception:  # an interpolation only the job can resolve: the job checks it
+        return
+    check_tune(value, seed if isinstance(seed, int) else 0)
+
+
 def _check_n_jobs(n_jobs: Any) -> None:
     if isinstance(n_jobs, str) and "${" in n_jobs:
         return
@@ -564,6 +590,7 @@ def check_arguments(argv: list[str]) -> list[str]:
         line.check_keys({str(k) for k in cfg if k != "hydra"})
         line.check_types()
         _check_composed(cfg, line.multirun)
+        _check_tune_overrides(line)
         if not line.multirun:
             _note_run_dir(line.loader, [f"+{a}" if a in appended else a for a in args.overrides], line.config_name)
     return [f"+{a}" if a in appended else a for a in argv]
@@ -582,7 +609,8 @@ def list_plugins() -> str:
 
 # -- entry point ----------------------------------------------------------------------------
 def objective(record: RunRecord | None) -> float:
-    """A job's value for Hydra's optimizing sweepers (optuna, nevergrad): its best f, nan if it failed."""
+    """A job's value for Hydra's optimizing sweepers (optuna, nevergrad): its best f, nan if it failed
+    (a tuning trial, ``tune`` set, returns its score over a problem set instead: :mod:`metaopt.tuning`)."""
     if record is None or record.result is None:
         return math.nan
     f = float(record.result.f)
@@ -590,7 +618,8 @@ def objective(record: RunRecord | None) -> float:
 
 
 def _task(cfg: Any) -> float:
-    """Hydra's task function: run one job and return its objective value (:func:`objective`)."""
+    """Hydra's task function: run one job and return its objective value (:func:`objective`), or,
+    with ``tune`` set, run a tuning trial and return its score (:func:`metaopt.tuning.run_trial`)."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
     from omegaconf import OmegaConf
@@ -623,6 +652,13 @@ def _task(cfg: Any) -> float:
     if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run need not fork
         config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
     clean_stale_temporaries(outdir)  # left by a job killed during a write
+    if config.get("tune") is not None:  # a tuning trial: one score over a problem set (metaopt.tuning)
+        from metaopt.tuning import run_trial
+
+        try:
+            return run_trial(config, outdir, raise_user_errors=not multirun)
+        except MetaoptError as exc:
+            _fail(str(exc))
     if already_done(outdir, config, say=True):
         print(f"skipped: {outdir} already holds this job's result")
         if multirun:

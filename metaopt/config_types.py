@@ -30,6 +30,7 @@ _JOB_SETTINGS: dict[str, Any] = {
     "strict": bool,
     "blas_threads": int | None,
     "job_timeout": float | Literal["auto"] | None,
+    "tune": dict | None,  # a tuning trial's problem set (metaopt.tuning)
 }
 
 
@@ -165,6 +166,11 @@ def check_job_config(config: dict[str, Any]) -> None:
             check_value(key, value, settings[key])
         # any other key is an experiment's own variable (data: in paper_tables), read through interpolations
     check_job_timeout(config.get("job_timeout"))
+    if config.get("tune") is not None:
+        from metaopt.tuning import check_tune  # it reads the registries and conf/problem
+
+        seed = config.get("seed")
+        check_tune(config["tune"], seed if isinstance(seed, int) else 0)
 
 
 def check_job_timeout(timeout: Any) -> None:

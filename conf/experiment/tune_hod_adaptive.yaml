@@ -1,0 +1,42 @@
+# @package _global_
+# Tune the adaptive HOD variant (NOT the paper's, metaopt/optimizers/hod_adaptive.py): its start strength
+# (optimizer.strength), the width tau of its rank-gap kernel and the success rate its success rule aims
+# at (optimizer.target_success), by Hydra's optuna sweeper, TPE sampler with a fixed seed, on the training set of tune_hod.yaml.
+# One trial = one setting run on every training instance (tune:, metaopt/tuning.py), scored by the mean
+# over the runs of log10(f - f_opt + 1e-8), lower is better.
+#   python -m metaopt experiment=tune_hod_adaptive
+# The best setting: <sweep dir>/optimization_results.yaml; held-out evaluation: benchmarks/bench_tuning.py.
+defaults:
+  - override /optimizer: hod_adaptive
+  - override /hydra/sweeper: optuna
+  - override /hydra/sweeper/sampler: tpe
+
+budget: 10000
+job_timeout: 1800
+progress: false
+tune:  # the training set: shifted standard functions, 10-D, shifts (instances) 1 and 2, one optimiser seed
+  problems: [sphere, ellipsoid, rastrigin, rosenbrock, ackley, griewank]
+  params: {dim: 10}
+  instances: [1, 2]
+  seeds: [0]
+hydra:
+  mode: MULTIRUN  # a sweep: runs as one without -m too
+  sweep:
+    dir: multirun/tune_hod_adaptive
+  job:
+    config:
+      override_dirname:
+        exclude_keys: [progress, strict, job_timeout, blas_threads, hydra.sweep.dir, hydra.run.dir, hydra/launcher, hydra.launcher.n_jobs,
+                       experiment, hydra.sweeper.n_trials, hydra.sweeper.sampler.seed]
+  sweeper:
+    direction: minimize
+    study_name: tune_hod_adaptive
+    n_trials: 30
+    n_jobs: 2  # trials per batch, run in parallel by the launcher
+    sampler:
+      seed: 1
+      n_startup_trials: 10
+    params:
+      optimizer.strength: tag(log, interval(0.1, 10))
+      optimizer.tau: interval(0.02, 1.0)
+      optimizer.target_success: interval(0.05, 0.5)
