@@ -163,3 +163,18 @@ def test_the_tuning_experiments_check_as_they_compose():
 
     for name in ("tune_hod", "tune_hod_adaptive", "tune_hod_annealed"):
         assert check_arguments([f"experiment={name}"]) == [f"+experiment={name}"]
+
+
+def test_the_optuna_search_space_syntax_is_accepted_and_checked_before_hydra_starts():
+    from metaopt.cli import check_arguments
+
+    tune = "tune={problems:[sphere],params:{dim:2}}"
+    space = ["optimizer.strength=tag(log, interval(1e-3, 1))", "optimizer.popsize=choice(20,50)"]
+    assert check_arguments(["-m", "hydra/sweeper=optuna", "optimizer=hod", *space, tune])[-1] == tune
+    assert check_arguments(["experiment=tune_hod_annealed", "optimizer.tau=interval(0.1, 0.5)"])
+    with pytest.raises(MetaoptError, match=r"'hod' has no parameter 'tau'"):
+        check_arguments(["experiment=tune_hod", "optimizer.tau=interval(0, 1)"])
+    with pytest.raises(MetaoptError, match=r"'hod' parameter popsize must be an integer, got 'abc'"):
+        check_arguments(["experiment=tune_hod", "optimizer.popsize=choice(20,abc)"])
+    with pytest.raises(MetaoptError, match=r"tune\.problems: unknown problem 'sphre'\. Did you mean sphere\?"):
+        check_arguments(["-m", "hydra/sweeper=optuna", "optimizer=hod", *space, "tune={problems:[sphre]}"])
