@@ -56,6 +56,7 @@ import numpy as np
 from _imu_common import GRAVITY, REPO, header, table, write_output
 
 PEER_ENV = "METAOPT_IMUTK_DIR"
+IMPORT_FLOOR = "import numpy, scipy.optimize, omegaconf, hydra._internal.hydra"  # the lm fit and Hydra's run
 COLUMNS = ["what", "median wall s", "min-max wall s", "median CPU s", "ratio (wall)", "ratio (CPU)", "note"]
 
 
@@ -307,7 +308,7 @@ def main() -> None:
     binary = imutk_binary(args.imutk_bin)
 
     work = Path(tempfile.mkdtemp(prefix="bench_vs_imutk_"))
-    keys = ("imutk", "calib", "complete", "accel", "startup", "inproc", "plain", "sphere", "help", "list")
+    keys = ("imutk", "calib", "complete", "accel", "startup", "inproc", "plain", "sphere", "help", "list", "floor")
     t: dict[str, list[float]] = {k: [] for k in keys}  # wall s
     cpu: dict[str, list[float]] = {k: [] for k in keys}  # CPU s
     plain = work / "plain_pyswarms.py"
@@ -329,6 +330,9 @@ def main() -> None:
         w, c = run_plain_pyswarms(plain, work)
         t["plain"].append(w)
         cpu["plain"].append(c)
+        _, w, c = timed([sys.executable, "-c", IMPORT_FLOOR], work, "the import floor")
+        t["floor"].append(w)
+        cpu["floor"].append(c)
         for k in ("sphere", "help", "list"):
             w, c = run_cli(cmds[k], work)
             t[k].append(w)
@@ -360,6 +364,13 @@ def main() -> None:
             "imu_gyro_gravity + lm: both sections of calibration.yaml; ratio to IMU-TK's whole process",
         ),
         row("metaopt accelerometer command (imu_accel_tri9 + lm)", "accel", "imutk", "ratio to IMU-TK's whole process"),
+        row(
+            f"python -c '{IMPORT_FLOOR}'",
+            "floor",
+            "imutk",
+            "the libraries the complete command cannot run without, imported and nothing else; ratio to IMU-TK's "
+            "whole process",
+        ),
         row(
             "python -m metaopt, a 1-evaluation sphere job (start-up)",
             "startup",
