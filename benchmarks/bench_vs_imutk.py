@@ -320,21 +320,13 @@ def main() -> None:
         print(f"round {i + 1}/{args.repeats}", file=sys.stderr)
         cmds = cli_commands(acc, gyro, work / f"round{i}")  # fresh run directories: each round runs
         w, c, calib = run_imutk(binary, acc, gyro, work)
-        t["imutk"].append(w)
-        cpu["imutk"].append(c)
         t["calib"].append(calib)
-        for k in ("complete", "accel", "startup"):
-            w, c = run_cli(cmds[k], work)
-            t[k].append(w)
-            cpu[k].append(c)
-        w, c = run_plain_pyswarms(plain, work)
-        t["plain"].append(w)
-        cpu["plain"].append(c)
-        _, w, c = timed([sys.executable, "-c", IMPORT_FLOOR], work, "the import floor")
-        t["floor"].append(w)
-        cpu["floor"].append(c)
-        for k in ("sphere", "help", "list"):
-            w, c = run_cli(cmds[k], work)
+        runs: list[tuple[str, tuple[float, float]]] = [("imutk", (w, c))]
+        runs += [(k, run_cli(cmds[k], work)) for k in ("complete", "accel", "startup")]
+        runs.append(("plain", run_plain_pyswarms(plain, work)))
+        runs.append(("floor", timed([sys.executable, "-c", IMPORT_FLOOR], work, "the import floor")[1:]))
+        runs += [(k, run_cli(cmds[k], work)) for k in ("sphere", "help", "list")]
+        for k, (w, c) in runs:
             t[k].append(w)
             cpu[k].append(c)
         last = inprocess(acc, gyro)
