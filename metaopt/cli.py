@@ -51,6 +51,11 @@ _UNKNOWN = object()
 _RUN_DIR_BEFORE: dict[str, frozenset[str] | None] = {}
 _CREATED_TOP: dict[str, Path] = {}  # parent of a run directory -> the highest of its parents that did not exist
 _MAX_DIRNAME = 200  # bytes of a job directory's name; a longer one is cut and ends in a hash
+# a sweep's sweeper when its config keeps Hydra's default (basic): the same, composing each set of config-group
+# choices once (hydra_plugins/metaopt_sweeper); a command-line override, as an experiment's would be overruled
+# by one in config.yaml's defaults list. check_arguments notes whether the command line gets it.
+METAOPT_SWEEPER = "hydra/sweeper=metaopt"
+_SWEEPER_DEFAULT = {"add": False}
 
 
 def config_dir() -> Path:
@@ -564,9 +569,22 @@ def check_arguments(argv: list[str]) -> list[str]:
         line.check_keys({str(k) for k in cfg if k != "hydra"})
         line.check_types()
         _check_composed(cfg, line.multirun)
+        chosen = cfg.hydra.runtime.choices.get("hydra/sweeper")
+        mine = any(o.key_or_group == "hydra/sweeper" for o in line.overrides.values())
+        _SWEEPER_DEFAULT["add"] = line.multirun and chosen == "basic" and not mine
         if not line.multirun:
             _note_run_dir(line.loader, [f"+{a}" if a in appended else a for a in args.overrides], line.config_name)
     return [f"+{a}" if a in appended else a for a in argv]
+
+
+def with_metaopt_sweeper(argv: list[str]) -> list[str]:
+    """``argv`` with :data:`METAOPT_SWEEPER` before its first override when :func:`check_arguments` found
+    a sweep on Hydra's default sweeper (so never after a flag that would take it as its value)."""
+    if not _SWEEPER_DEFAULT["add"]:
+        return argv
+    overrides = set(_hydra_arguments(argv).overrides)
+    first = next((i for i, a in enumerate(argv) if a in overrides), 0)
+    return [*argv[:first], METAOPT_SWEEPER, *argv[first:]]
 
 
 def list_plugins() -> str:
@@ -813,7 +831,7 @@ def main(argv: list[str] | None = None) -> None:
         if parsed.help:
             print(help_text(parsed), end="")
             return
-        args = check_arguments(args)  # registers the generated configs too
+        args = with_metaopt_sweeper(check_arguments(args))  # registers the generated configs too
         conf = config_dir()
     except MetaoptError as exc:
         _fail(str(exc))

@@ -1,0 +1,155 @@
+"""``hydra/sweeper=metaopt``: Hydra's basic sweeper, whose jobs' configs are composed once per set of group choices.
+
+Hydra composes each job's config twice: :meth:`~hydra.plugins.sweeper.Sweeper.validate_batch_is_legal`
+before the launch (to refuse a bad job before any runs), then the launcher again for the job itself
+(in its worker process, with joblib). A composition is mostly the defaults list and the merge of the
+config files it selects (about 85 ms for metaopt's tree); the job's own values (``seed=3``) are only
+applied to the merged result at its end. :class:`ReusingConfigLoader` does the first part once per
+distinct set of config-group choices (and ``hydra.*`` overrides) and, for each job, applies its values
+to a copy, as Hydra's own composition does (same order, same ``hydra.overrides`` and
+``hydra.job.override_dirname``); a value a config refuses raises the same
+:class:`~hydra.errors.ConfigCompositionException`. Every job is still validated before any runs,
+and the launcher's composition of it is then a copy. A joblib worker keeps its own cache, so
+composes once per set of choices too; a SLURM job (a fresh process) composes in full, as before.
+
+``hydra.sweeper.reuse_compositions=false`` composes every job in full, twice, as Hydra's basic sweeper does.
+"""
+
+from __future__ import annotations
+
+import copy
+import logging
+import sys
+import uuid
+from collections import OrderedDict
+from typing import Any
+
+from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.config_loader import ConfigLoader
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import Override
+from hydra.errors import ConfigCompositionException
+from hydra.types import HydraContext, RunMode, TaskFunction
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+log = logging.getLogger(__name__)
+
+MAX_CACHED = 256  # composed configs kept per process (a sweep over more sets of group choices composes again)
+# (sweep token, hydra overrides, the job's group and hydra overrides) -> the config composed from them;
+# per process: a joblib worker fills its own
+_CACHE: OrderedDict[tuple[str, tuple[str, ...], tuple[str, ...]], DictConfig] = OrderedDict()
+COUNTS = {"composed": 0, "reused": 0}  # load_sweep_config calls of this process, for tests and benchmarks
+
+
+class ReusingConfigLoader(ConfigLoader):
+    """Hydra's config loader, whose :meth:`load_sweep_config` composes the config groups of a set of
+    choices once and applies each job's values to a copy; everything else is the wrapped loader's."""
+
+    def __init__(self, inner: ConfigLoaderImpl) -> None:
+        self.inner = inner
+        self.token = uuid.uuid4().hex  # this sweep's entries in a process's cache
+        self._repos: dict[tuple[str | None, tuple[str, ...]], Any] = {}
+
+    def __getstate__(self) -> dict[str, Any]:  # sent to joblib workers with each job: without the repositories
+        return {"inner": self.inner, "token": self.token}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._repos = {}
+
+    # -- the wrapped loader's ------------------------------------------------------------------
+    def load_configuration(
+        self,
+        config_name: str | None,
+        overrides: list[str],
+        run_mode: RunMode,
+        from_shell: bool = True,
+        validate_sweep_overrides: bool = True,
+    ) -> DictConfig:
+        return self.inner.load_configuration(
+            config_name, overrides, run_mode, from_shell=from_shell, validate_sweep_overrides=validate_sweep_overrides
+        )
+
+    def get_search_path(self) -> Any:
+        return self.inner.get_search_path()
+
+    def get_sources(self) -> Any:
+        return self.inner.get_sources()
+
+    def list_groups(self, parent_name: str) -> Any:
+        return self.inner.list_groups(parent_name)
+
+    def get_group_options(self, *args: Any, **kwargs: Any) -> Any:
+        return self.inner.get_group_options(*args, **kwargs)
+
+    def compute_defaults_list(self, *args: Any, **kwargs: Any) -> Any:
+        return self.inner.compute_defaults_list(*args, **kwargs)
+
+    # -- a job's config ---------------------------------------------------------------------------
+    def _is_group(self, config_name: str | None, parsed: list[Override], o: Override) -> bool:
+        """Whether Hydra's defaults list takes ``o`` as a config-group override (else it is applied to the
+        composed config), with the search path the job composes with (``hydra.searchpath`` included)."""
+        search = tuple(p.input_line or "" for p in parsed if p.get_key_element() == "hydra.searchpath")
+        repo = self._repos.get((config_name, search))
+        if repo is None:
+            _, repo = self.inner._parse_overrides_and_create_caching_repo(config_name, list(search))
+            self._repos[(config_name, search)] = repo
+        return not isinstance(o.value(), dict) and bool(repo.group_exists(o.key_or_group))
+
+    def load_sweep_config(self, master_config: DictConfig, sweep_overrides: list[str]) -> DictConfig:
+        config_name = master_config.hydra.job.config_name
+        hydra_lines = tuple(str(line) for line in master_config.hydra.overrides.hydra)
+        parsed = OverridesParser.create().parse_overrides([*hydra_lines, *sweep_overrides])
+        jobs = parsed[len(hydra_lines) :]
+        structural = [o for o in jobs if o.is_hydra_override() or self._is_group(config_name, parsed, o)]
+        taken = {id(o) for o in structural}
+        values = [o for o in jobs if id(o) not in taken]
+        key = (self.token, hydra_lines, tuple(str(o.input_line) for o in structural))
+        base = _CACHE.get(key)
+        if base is None:
+            COUNTS["composed"] += 1
+            base = self.inner.load_sweep_config(master_config, list(key[2]))
+            _CACHE[key] = base
+            while len(_CACHE) > MAX_CACHED:
+                _CACHE.popitem(last=False)
+        else:
+            COUNTS["reused"] += 1
+            _CACHE.move_to_end(key)
+        cfg = copy.deepcopy(base)
+        try:  # what the end of Hydra's composition does with the job's values (ConfigLoaderImpl._load_configuration_impl)
+            ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
+            app = [o for o in parsed if not o.is_hydra_override()]
+            cfg.hydra.overrides.task = [o.input_line for o in app]
+            dirname = cfg.hydra.job.config.override_dirname
+            cfg.hydra.job.override_dirname = get_overrides_dirname(
+                overrides=app, kv_sep=dirname.kv_sep, item_sep=dirname.item_sep, exclude_keys=dirname.exclude_keys
+            )
+        except OmegaConfBaseException as e:
+            raise ConfigCompositionException().with_traceback(sys.exc_info()[2]) from e
+        OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
+        return cfg
+
+
+class MetaoptSweeper(BasicSweeper):
+    """Hydra's basic sweeper (same jobs, same order, same batch validation) with a :class:`ReusingConfigLoader`
+    for its validation and its launcher."""
+
+    def __init__(
+        self, max_batch_size: int | None = None, params: dict[str, str] | None = None, reuse_compositions: bool = True
+    ) -> None:
+        super().__init__(max_batch_size=max_batch_size, params=params)
+        self.reuse_compositions = reuse_compositions
+
+    def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:
+        loader = hydra_context.config_loader
+        if self.reuse_compositions and isinstance(loader, ConfigLoaderImpl):
+            hydra_context = HydraContext(config_loader=ReusingConfigLoader(loader), callbacks=hydra_context.callbacks)
+        super().setup(hydra_context=hydra_context, task_function=task_function, config=config)
+
+    def sweep(self, arguments: list[str]) -> Any:
+        try:
+            return super().sweep(arguments)
+        finally:
+            log.debug(f"metaopt sweeper: job configs composed {COUNTS['composed']}, reused {COUNTS['reused']}")
