@@ -30,6 +30,7 @@ from hydra.core.config_loader import ConfigLoader
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
 from hydra.errors import ConfigCompositionException
+from hydra.plugins.sweeper import Sweeper
 from hydra.types import HydraContext, RunMode, TaskFunction
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -118,7 +119,8 @@ class ReusingConfigLoader(ConfigLoader):
             COUNTS["reused"] += 1
             _CACHE.move_to_end(key)
         cfg = copy.deepcopy(base)
-        try:  # what the end of Hydra's composition does with the job's values (ConfigLoaderImpl._load_configuration_impl)
+        # what the end of Hydra's composition does with the job's values (ConfigLoaderImpl._load_configuration_impl)
+        try:
             ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
             app = [o for o in parsed if not o.is_hydra_override()]
             cfg.hydra.overrides.task = [o.input_line for o in app]
@@ -139,7 +141,16 @@ class MetaoptSweeper(BasicSweeper):
     def __init__(
         self, max_batch_size: int | None = None, params: dict[str, str] | None = None, reuse_compositions: bool = True
     ) -> None:
-        super().__init__(max_batch_size=max_batch_size, params=params)
+        # BasicSweeper.__init__'s own work: it calls super(BasicSweeper, self), and Hydra's plugin scan, when it runs
+        # again in this process, re-executes the module that defines BasicSweeper (a new class of that name)
+        Sweeper.__init__(self)
+        self.overrides = None
+        self.batch_index = 0
+        self.max_batch_size = max_batch_size
+        self.params = {} if params is None else params
+        self.hydra_context = None
+        self.config = None
+        self.launcher = None
         self.reuse_compositions = reuse_compositions
 
     def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:

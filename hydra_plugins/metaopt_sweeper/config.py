@@ -7,7 +7,7 @@ Hydra imports this module at start-up (plugin discovery), so it stays light.
 # sys.modules, where dataclasses would look string annotations up
 
 from dataclasses import dataclass
-from typing import Dict, Optional
+from typing import Dict, Optional  # noqa: UP035 (see the note on annotations above)
 
 from hydra.core.config_store import ConfigStore
 
