@@ -130,7 +130,15 @@ PROFILE_PARTS = {  # (file, function) in the profile -> what it is
 def profile(argv: list[str], sweep_dir: Path, work: Path) -> dict[str, float]:
     out = work / "profile.out"
     shutil.rmtree(sweep_dir, ignore_errors=True)
-    subprocess.run([sys.executable, "-m", "cProfile", "-o", str(out), *argv], capture_output=True, check=True, cwd=REPO)
+    script = (  # cProfile on the CPU clock: the parent's own CPU, not its waits for the jobs' children
+        "import cProfile, runpy, sys, time\n"
+        f"sys.argv = ['metaopt', *{argv[2:]!r}]\n"
+        "p = cProfile.Profile(time.process_time)\n"
+        "p.enable()\n"
+        "try:\n    runpy.run_module('metaopt', run_name='__main__', alter_sys=True)\n"
+        f"finally:\n    p.disable()\n    p.dump_stats({str(out)!r})\n"
+    )
+    subprocess.run([sys.executable, "-c", script], capture_output=True, check=True, cwd=REPO)
     stats = pstats.Stats(str(out)).stats  # type: ignore[attr-defined]
     total = max(v[3] for v in stats.values())
     found = {"total (profiled)": total}
@@ -240,9 +248,9 @@ def main() -> None:
             "`_load_configuration` Hydra's composition of the sweep's own config; `(metaopt-sweeper-cache-miss)`: "
             "metaopt's sweeper composing a set of config-group choices it had not composed in that process):\n",
             table(["launcher", "sweeper", "caller", "compositions"], where_rows, align="lllr"),
-            f"Where the CPU of the parent goes, one cProfile run of each sequential ({'`hydra/launcher=basic`'}) "
-            f"{n}-job sweep, cumulative seconds (profiled: slower than above; parts overlap: the task runs inside "
-            "run_job):\n",
+            f"Where the CPU of the parent goes, one cProfile run (on the CPU clock) of each sequential "
+            f"(`hydra/launcher=basic`) {n}-job sweep, cumulative CPU seconds of the parent alone (profiled: slower "
+            "than above; the forked child of each job is not in it; parts overlap: the task runs inside run_job):\n",
             table(["part", *SWEEPERS], prof_rows),
         ]
     )
