@@ -10,18 +10,19 @@ with Hydra's basic sweeper (``hydra/sweeper=basic``: every job's config composed
 ``validate_batch_is_legal`` and once by the launcher) and with metaopt's (the default: each set of
 config-group choices composed once, each job's values applied to a copy), for the sequential
 ``basic`` launcher and the default ``local`` one (joblib/loky workers), side by side, interleaved,
-``--repeats`` times (medians). The same sweep of one job is run beside each: CPU per job is
-``(CPU(N jobs) - CPU(1 job)) / (N - 1)``, the start-up, the metaopt check and the end-of-sweep report
-left out; the whole sweep's CPU over N is printed too. CPU is user + sys of the process and of the
-processes it waited for (joblib's workers, each job's child process: in a sweep ``job_timeout=auto``
-is 3600 s, so every job runs in a forked child).
+``--repeats`` times (medians). The same sweep of ``--base`` jobs is run beside each: CPU per job is
+``(CPU(N jobs) - CPU(base jobs)) / (N - base)``, the start-up, the metaopt check, the end-of-sweep
+report and the start of the joblib workers left out; the whole sweep's CPU over N is printed too.
+CPU is user + sys of the process and of the processes it waited for (joblib's workers, each job's
+child process: in a sweep ``job_timeout=auto`` is 3600 s, so every job runs in a forked child).
 
 Compositions: one more run of each sweep with every process counting Hydra's
 ``ConfigLoaderImpl.load_configuration`` calls (a ``sitecustomize`` on ``PYTHONPATH``, workers included),
-by caller. Where the CPU goes: one ``cProfile`` run of the parent of each sequential sweep (everything
-in one process), the cumulative seconds of its parts (profiled, so slower than the timed runs).
+by caller. Where the CPU goes: one ``cProfile`` run (CPU clock) of the parent of each sequential
+sweep, the cumulative seconds of its parts (profiled, so slower than the timed runs).
 
-    python benchmarks/bench_sweep_overhead.py [--jobs 32] [--repeats 3] [--out benchmarks/results/sweep_overhead.md]
+    python benchmarks/bench_sweep_overhead.py [--jobs 32] [--base 2] [--repeats 3]
+        [--out benchmarks/results/sweep_overhead.md]
 """
 
 from __future__ import annotations
@@ -158,9 +159,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--jobs", type=int, default=32)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--base", type=int, default=2, help="jobs of the baseline sweep (2: both joblib workers start)")
     ap.add_argument("--out", help="write the Markdown here too")
     args = ap.parse_args()
-    n = args.jobs
+    n, base = args.jobs, args.base
 
     cpu: dict[tuple[str, str, int], list[float]] = collections.defaultdict(list)
     wall: dict[tuple[str, str, int], list[float]] = collections.defaultdict(list)
@@ -169,7 +171,7 @@ def main() -> None:
         for rep in range(args.repeats):  # interleaved: each repeat runs every variant once, both sizes
             for launcher in LAUNCHERS:
                 for name, extra in SWEEPERS.items():
-                    for jobs in (1, n):
+                    for jobs in (base, n):
                         c, w = run(command(jobs, launcher, extra, work / "sweep"), work / "sweep", jobs)
                         cpu[(launcher, name, jobs)].append(c)
                         wall[(launcher, name, jobs)].append(w)
@@ -192,22 +194,22 @@ def main() -> None:
     for launcher in LAUNCHERS:
         per_job = {}
         for name in SWEEPERS:
-            per_job[name] = (med[(launcher, name, n)] - med[(launcher, name, 1)]) / (n - 1)
+            per_job[name] = (med[(launcher, name, n)] - med[(launcher, name, base)]) / (n - base)
         before = per_job[next(iter(SWEEPERS))]
         for name in SWEEPERS:
             comp = counts[(launcher, name, n)]
-            comp1 = counts[(launcher, name, 1)]
+            comp1 = counts[(launcher, name, base)]
             rows.append(
                 [
                     launcher,
                     name,
                     f"{med[(launcher, name, n)]:.2f}",
                     f"{statistics.median(wall[(launcher, name, n)]):.2f}",
-                    f"{med[(launcher, name, 1)]:.2f}",
+                    f"{med[(launcher, name, base)]:.2f}",
                     f"{1000 * per_job[name]:.0f}",
                     f"{per_job[name] / before:.2f}",
                     f"{1000 * med[(launcher, name, n)] / n:.0f}",
-                    f"{(sum(comp.values()) - sum(comp1.values())) / (n - 1):.2f}",
+                    f"{(sum(comp.values()) - sum(comp1.values())) / (n - base):.2f}",
                     str(sum(comp.values())),
                 ]
             )
@@ -216,7 +218,7 @@ def main() -> None:
         "sweeper",
         f"CPU s, {n} jobs",
         f"wall s, {n} jobs",
-        "CPU s, 1 job",
+        f"CPU s, {base} jobs",
         "CPU ms per job",
         "ratio to Hydra's",
         f"CPU ms / {n} (all in)",
@@ -238,7 +240,8 @@ def main() -> None:
             f"Medians of {args.repeats} interleaved repeats. A job: `problem=sphere optimizer=random_search budget=1`, "
             "its own work a few milliseconds. CPU = user + sys of the sweep's process and of those it waited for "
             "(joblib workers, the forked child of each job). CPU per job = (CPU of the "
-            f"{n}-job sweep - CPU of the 1-job sweep) / {n - 1}: start-up, metaopt's check and the report left out; "
+            f"{n}-job sweep - CPU of the {base}-job sweep) / {n - base}: start-up, metaopt's check, the report and "
+            f"the start of the joblib workers (two on two cores; {base} jobs start them) left out; "
             f"`/ {n} (all in)` divides the whole sweep's CPU by {n}. Compositions: calls of Hydra's "
             "`ConfigLoaderImpl.load_configuration` in every process of one more run.\n",
             table(columns, rows),

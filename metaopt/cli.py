@@ -544,6 +544,7 @@ def check_arguments(argv: list[str]) -> list[str]:
 
     args = _hydra_arguments(argv)
     register_generated_configs()
+    _SWEEPER_DEFAULT["add"] = False
     if args.shell_completion:
         return argv
     with _hydra_loader(args) as loader:

@@ -41,6 +41,9 @@ MAX_CACHED = 256  # composed configs kept per process (a sweep over more sets of
 # (sweep token, hydra overrides, the job's group and hydra overrides) -> the config composed from them;
 # per process: a joblib worker fills its own
 _CACHE: OrderedDict[tuple[str, tuple[str, ...], tuple[str, ...]], DictConfig] = OrderedDict()
+# (sweep token, config name, hydra.searchpath overrides) -> the config repository a job composes from, to tell
+# group choices from values: per process too (a joblib worker gets a fresh loader with each job)
+_REPOS: dict[tuple[str, str | None, tuple[str, ...]], Any] = {}
 COUNTS = {"composed": 0, "reused": 0}  # load_sweep_config calls of this process, for tests and benchmarks
 
 
@@ -50,15 +53,7 @@ class ReusingConfigLoader(ConfigLoader):
 
     def __init__(self, inner: ConfigLoaderImpl) -> None:
         self.inner = inner
-        self.token = uuid.uuid4().hex  # this sweep's entries in a process's cache
-        self._repos: dict[tuple[str | None, tuple[str, ...]], Any] = {}
-
-    def __getstate__(self) -> dict[str, Any]:  # sent to joblib workers with each job: without the repositories
-        return {"inner": self.inner, "token": self.token}
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        self._repos = {}
+        self.token = uuid.uuid4().hex  # this sweep's entries in a process's caches
 
     # -- the wrapped loader's ------------------------------------------------------------------
     def load_configuration(
@@ -93,10 +88,12 @@ class ReusingConfigLoader(ConfigLoader):
         """Whether Hydra's defaults list takes ``o`` as a config-group override (else it is applied to the
         composed config), with the search path the job composes with (``hydra.searchpath`` included)."""
         search = tuple(p.input_line or "" for p in parsed if p.get_key_element() == "hydra.searchpath")
-        repo = self._repos.get((config_name, search))
+        repo = _REPOS.get((self.token, config_name, search))
         if repo is None:
             _, repo = self.inner._parse_overrides_and_create_caching_repo(config_name, list(search))
-            self._repos[(config_name, search)] = repo
+            if len(_REPOS) >= MAX_CACHED:
+                _REPOS.clear()
+            _REPOS[(self.token, config_name, search)] = repo
         return not isinstance(o.value(), dict) and bool(repo.group_exists(o.key_or_group))
 
     def load_sweep_config(self, master_config: DictConfig, sweep_overrides: list[str]) -> DictConfig:
