@@ -10,10 +10,10 @@ with Hydra's basic sweeper (``hydra/sweeper=basic``: every job's config composed
 ``validate_batch_is_legal`` and once by the launcher) and with metaopt's (the default: each set of
 config-group choices composed once, each job's values applied to a copy), for the sequential
 ``basic`` launcher and the default ``local`` one (joblib/loky workers), side by side, interleaved,
-``--repeats`` times (medians). The same sweep of ``--base`` jobs is run beside each: CPU per job is
-``(CPU(N jobs) - CPU(base jobs)) / (N - base)``, the start-up, the metaopt check, the end-of-sweep
-report and the start of the joblib workers left out; the whole sweep's CPU over N is printed too.
-CPU is user + sys of the process and of the processes it waited for (joblib's workers, each job's
+``--repeats`` times. The same sweep of ``--base`` jobs is run just before each: CPU per job is the
+median over the repeats of ``(CPU(N jobs) - CPU(base jobs)) / (N - base)``, the start-up, the metaopt
+check, the end-of-sweep report and the start of the joblib workers left out; the whole sweep's CPU over
+N is printed too. CPU is user + sys of the process and of the processes it waited for (joblib's workers, each job's
 child process: in a sweep ``job_timeout=auto`` is 3600 s, so every job runs in a forked child).
 
 Compositions: one more run of each sweep with every process counting Hydra's
@@ -182,7 +182,7 @@ def main() -> None:
             )
             for launcher in LAUNCHERS
             for name, extra in SWEEPERS.items()
-            for jobs in (1, n)
+            for jobs in (base, n)
         }
         profiles = {
             name: profile(command(n, "basic", extra, work / "sweep"), work / "sweep", work)
@@ -193,8 +193,9 @@ def main() -> None:
     rows = []
     for launcher in LAUNCHERS:
         per_job = {}
-        for name in SWEEPERS:
-            per_job[name] = (med[(launcher, name, n)] - med[(launcher, name, base)]) / (n - base)
+        for name in SWEEPERS:  # each repeat's pair of sweeps, run one after the other, then the median
+            pairs = zip(cpu[(launcher, name, n)], cpu[(launcher, name, base)], strict=True)
+            per_job[name] = statistics.median((big - small) / (n - base) for big, small in pairs)
         before = per_job[next(iter(SWEEPERS))]
         for name in SWEEPERS:
             comp = counts[(launcher, name, n)]
@@ -239,8 +240,9 @@ def main() -> None:
             header(f"Sweep overhead per job: Hydra's basic sweeper and metaopt's ({n} trivial jobs)"),
             f"Medians of {args.repeats} interleaved repeats. A job: `problem=sphere optimizer=random_search budget=1`, "
             "its own work a few milliseconds. CPU = user + sys of the sweep's process and of those it waited for "
-            "(joblib workers, the forked child of each job). CPU per job = (CPU of the "
-            f"{n}-job sweep - CPU of the {base}-job sweep) / {n - base}: start-up, metaopt's check, the report and "
+            "(joblib workers, the forked child of each job). CPU per job = median over the repeats of (CPU of the "
+            f"{n}-job sweep - CPU of the {base}-job sweep run just before it) / {n - base}: start-up, metaopt's check, "
+            "the report and "
             f"the start of the joblib workers (two on two cores; {base} jobs start them) left out; "
             f"`/ {n} (all in)` divides the whole sweep's CPU by {n}. Compositions: calls of Hydra's "
             "`ConfigLoaderImpl.load_configuration` in every process of one more run.\n",
