@@ -17,6 +17,7 @@ sweep experiment (``hydra.mode: MULTIRUN``) no ``-m``. ``--help`` and ``--versio
 from __future__ import annotations
 
 import contextlib
+import copy
 import hashlib
 import inspect
 import io
@@ -29,7 +30,7 @@ import textwrap
 import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NoReturn
+from typing import TYPE_CHECKING, Any, NamedTuple, NoReturn
 
 import yaml
 
@@ -53,9 +54,8 @@ _CREATED_TOP: dict[str, Path] = {}  # parent of a run directory -> the highest o
 _MAX_DIRNAME = 200  # bytes of a job directory's name; a longer one is cut and ends in a hash
 # a sweep's sweeper when its config keeps Hydra's default (basic): the same, composing each set of config-group
 # choices once (hydra_plugins/metaopt_sweeper); a command-line override, as an experiment's would be overruled
-# by one in config.yaml's defaults list. check_arguments notes whether the command line gets it.
+# by one in config.yaml's defaults list (CheckedCommand.metaopt_sweeper, with_metaopt_sweeper).
 METAOPT_SWEEPER = "hydra/sweeper=metaopt"
-_SWEEPER_DEFAULT = {"add": False}
 
 
 def config_dir() -> Path:
@@ -104,6 +104,7 @@ def register_generated_configs() -> None:
     """
     from hydra.core.config_store import ConfigStore
 
+    _share_config_store()
     cs = ConfigStore.instance()
     conf = config_dir()
     for group, registry in GROUPS.items():
@@ -113,6 +114,26 @@ def register_generated_configs() -> None:
             cs.store(group=f"{SIGNATURE_GROUP}/{group}", name=name, node=node)
             if name not in have:
                 cs.store(group=group, name=name, node=node)
+
+
+def _share_config_store() -> None:
+    """Let Hydra's config repositories share the ConfigStore instead of deep-copying it.
+
+    Hydra deep-copies its whole config repository for every composition and every group listing
+    (``CachingConfigRepository``), and with it every config in the ConfigStore (Hydra's own and
+    metaopt's generated ones): most of a composition's time. The store is only read while
+    composing, and ``ConfigStore.load`` hands out deep copies of what it holds, so sharing it
+    changes no result (``benchmarks/bench_vs_imutk.py`` measures the start-up)."""
+    from hydra._internal.sources_registry import SourcesRegistry
+    from hydra.core.plugins import Plugins
+
+    def share_store(self: Any, memo: dict[int, Any]) -> Any:
+        clone = copy.copy(self)  # the same ConfigStore; nothing else in the source is mutable
+        memo[id(self)] = clone
+        return clone
+
+    Plugins.instance()  # Hydra's plugin scan registers the config-source classes it uses (its own copies)
+    SourcesRegistry.instance().resolve("structured").__deepcopy__ = share_store  # type: ignore[attr-defined]
 
 
 def _plugin_of(group: str, path: Path) -> str:
@@ -212,6 +233,20 @@ def _key(o: Override) -> str:
 SEARCH_KEYS = ("hydra.searchpath", "hydra.mode")  # hydra settings that change what composes, and how
 
 
+def config_repository(loader: ConfigLoader, config_name: str, overrides: list[str]) -> Any:
+    """Hydra's config repository for the search path of ``config_name`` and ``overrides`` (its
+    ``hydra.searchpath``): what ``loader.get_group_options`` builds anew on every call."""
+    _, repo = loader._parse_overrides_and_create_caching_repo(config_name, overrides)  # type: ignore[attr-defined]
+    return repo
+
+
+def group_options(repo: Any, group: str) -> list[str]:
+    """The configs of ``group`` in ``repo`` (YAML files and stored configs); [] for no group."""
+    from hydra.core.object_type import ObjectType
+
+    return list(repo.get_group_options(group, ObjectType.CONFIG))
+
+
 class _CommandLine:
     """The overrides of one command line (and of its sweep), read against the config tree by Hydra's loader."""
 
@@ -221,6 +256,7 @@ class _CommandLine:
         self.config_name = config_name
         self.dirs: list[Path] = [config_dir()]  # the config directories of the search path, once composed
         self._options: dict[str, list[str]] = {}
+        self._repo: tuple[tuple[str, ...], Any] | None = None  # (search lines, Hydra's config repository)
         self._composed: tuple[list[str], dict[str, Any]] | None = None
         self.overrides = self._merge(parse_overrides(overrides, loader))
 
@@ -238,11 +274,16 @@ class _CommandLine:
         ]
 
     def options(self, group: str) -> list[str]:
-        """The options of a config group (YAML files and stored configs); [] for a config key."""
+        """The options of a config group (YAML files and stored configs); [] for a config key.
+
+        One config repository answers for every group: ``loader.get_group_options`` builds a new
+        one (reading the primary config) per call, for every key of the command line."""
+        search = tuple(self._search_lines())
+        if self._repo is None or self._repo[0] != search:
+            self._repo = (search, config_repository(self.loader, self.config_name, list(search)))
+            self._options = {}
         if group not in self._options:
-            self._options[group] = self.loader.get_group_options(
-                group, config_name=self.config_name, overrides=self._search_lines()
-            )
+            self._options[group] = group_options(self._repo[1], group)
         return self._options[group]
 
     def append_missing_groups(self) -> set[str]:
@@ -315,6 +356,40 @@ class _CommandLine:
         self._composed = (lines, dict(cfg.hydra.runtime.choices))
         self.dirs = [Path(s.path) for s in cfg.hydra.runtime.config_sources if s.schema == "file"] or self.dirs
         return cfg
+
+    def plain_run(self) -> bool:
+        """One job whose command line chooses only problem and optimizer configs and sets values: no
+        sweep, no other config group, no search-path or mode change. Hydra composes such a run from
+        the command line as it stands, so the check can compose it that way too (:meth:`compose_run`)."""
+        if self.multirun:
+            return False
+        for o in self.overrides.values():
+            if o.is_sweep_override() or o.key_or_group in SEARCH_KEYS or o.key_or_group == "hydra.mode":
+                return False
+            if self.is_group(o) and (o.key_or_group not in GROUPS or o.is_add() or o.is_force_add() or o.is_delete()):
+                return False
+        return True
+
+    def compose_run(self, overrides: list[str]) -> Any | None:
+        """The config of a :meth:`plain_run` as Hydra composes it for the run (``overrides`` are
+        Hydra's), or None when Hydra refuses it: the checks of the group choices then say why."""
+        from hydra.errors import HydraException
+        from hydra.types import RunMode
+
+        try:
+            cfg = self.loader.load_configuration(self.config_name, overrides, run_mode=RunMode.RUN)
+        except HydraException:
+            return None
+        self.dirs = [Path(s.path) for s in cfg.hydra.runtime.config_sources if s.schema == "file"] or self.dirs
+        return cfg
+
+    def added_keys(self) -> set[str]:
+        """The top-level keys that ``+key=value`` overrides add (not settings of the config)."""
+        return {
+            o.key_or_group.split(".", 1)[0]
+            for o in self.overrides.values()
+            if (o.is_add() or o.is_force_add()) and not self.is_group(o)
+        }
 
     def add_sweep(self, params: dict[str, Any]) -> None:
         """The ``hydra.sweeper.params`` of the config (an experiment's sweep); the command line wins a clash.
@@ -446,6 +521,32 @@ def _check_composed(cfg: Any, multirun: bool) -> None:
             _check_n_jobs(n_jobs)
 
 
+def _check_tune_overrides(line: _CommandLine) -> None:
+    """``tune=...`` / ``tune.seeds=...`` change a tuning trial's problem set (metaopt.tuning): check
+    it as the jobs will see it, the first job's config composed with those overrides."""
+    from hydra.errors import HydraException
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf
+
+    from metaopt.tuning import check_tune
+
+    tune = [o for o in line.overrides.values() if o.key_or_group.split(".")[0] == "tune" and not o.is_sweep_override()]
+    if not tune:
+        return
+    lines = line.group_lines() + [o.input_line for o in tune if o.input_line]
+    mode = RunMode.MULTIRUN if line.multirun else RunMode.RUN
+    try:
+        cfg = line.loader.load_configuration(line.config_name, lines, run_mode=mode)
+        node = cfg.get("tune")
+        value = OmegaConf.to_container(node, resolve=True) if OmegaConf.is_config(node) else node
+        seed = cfg.get("seed")
+    except HydraException as exc:
+        raise _hydra_error(exc) from None
+    except Exception:  # an interpolation only the job can resolve: the job checks it
+        return
+    check_tune(value, seed if isinstance(seed, int) else 0)
+
+
 def _check_n_jobs(n_jobs: Any) -> None:
     if isinstance(n_jobs, str) and "${" in n_jobs:
         return
@@ -455,13 +556,11 @@ def _check_n_jobs(n_jobs: Any) -> None:
         )
 
 
-def _note_run_dir(loader: ConfigLoader, overrides: list[str], config_name: str = "config") -> None:
+def _note_run_dir(cfg: Any) -> None:
     """Remember whether a single run's directory exists before Hydra creates it, and what it holds:
-    after bad input only what this run added is removed (:func:`_remove_if_only_hydra_files`)."""
-    from hydra.types import RunMode
-
+    after bad input only what this run added is removed (:func:`_remove_if_only_hydra_files`).
+    Called with the config Hydra composed for the run, just before Hydra creates the directory."""
     try:
-        cfg = loader.load_configuration(config_name, overrides, run_mode=RunMode.RUN)
         run_dir = Path(str(cfg.hydra.run.dir)).resolve()
     except Exception:  # a directory name only Hydra can resolve: nothing is known about it
         return
@@ -505,14 +604,24 @@ def _hydra_arguments(argv: list[str]) -> Any:
 
 
 @contextlib.contextmanager
-def _hydra_loader(args: Any) -> Iterator[ConfigLoader]:
-    """Hydra's config loader with the search path ``hydra.main`` builds: metaopt's configs, and
-    the directory of ``--config-dir`` before the generated ones (as Hydra adds it)."""
+def _hydra_app(args: Any, note_run_dir: bool = False) -> Iterator[Any]:
+    """Hydra (``hydra._internal.hydra.Hydra``) with the search path ``hydra.main`` builds:
+    metaopt's configs, and the directory of ``--config-dir`` before the generated ones (as Hydra
+    adds it). With ``note_run_dir``, the config it composes for a single run is handed to
+    :func:`_note_run_dir` before the run directory is created."""
     from hydra import version
     from hydra._internal.hydra import Hydra
     from hydra._internal.utils import create_config_search_path
     from hydra.core.config_search_path import SearchPathQuery
     from hydra.core.global_hydra import GlobalHydra
+    from hydra.types import RunMode
+
+    class _Hydra(Hydra):
+        def compose_config(self, *a: Any, **kw: Any) -> Any:
+            cfg = super().compose_config(*a, **kw)
+            if note_run_dir and kw.get("run_mode") == RunMode.RUN:
+                _note_run_dir(cfg)
+            return cfg
 
     search_path = create_config_search_path(str(config_dir()))
     if args.config_dir is not None:
@@ -523,20 +632,90 @@ def _hydra_loader(args: Any) -> Iterator[ConfigLoader]:
     version.setbase("1.3")
     GlobalHydra.instance().clear()
     try:
-        yield Hydra.create_main_hydra2("metaopt", search_path).config_loader
+        app = _Hydra.create_main_hydra2("cli", search_path)  # "cli": the task name hydra.main gives this module
+        _reuse_run_composition(app.config_loader)
+        yield app
     finally:
         GlobalHydra.instance().clear()
 
 
+def _reuse_run_composition(loader: Any) -> None:
+    """A single run's config, composed by the argument check, is handed to Hydra's run instead of
+    being composed again (once: the entry is removed when used). Sweeps compose as Hydra does."""
+    from hydra.types import RunMode
+
+    compose = loader.load_configuration
+    last: dict[tuple[Any, ...], Any] = {}
+
+    def load_configuration(config_name: Any, overrides: list[str], run_mode: Any, **kw: Any) -> Any:
+        kw = {"from_shell": True, "validate_sweep_overrides": True, **kw}  # Hydra's run passes these
+        key = (config_name, tuple(overrides), run_mode, tuple(sorted(kw.items())))
+        if run_mode != RunMode.RUN:
+            return compose(config_name, overrides, run_mode, **kw)
+        if key in last:
+            return last.pop(key)
+        cfg = compose(config_name, overrides, run_mode, **kw)
+        last.clear()
+        last[key] = cfg
+        return cfg
+
+    loader.load_configuration = load_configuration
+
+
+@contextlib.contextmanager
+def _hydra_loader(args: Any) -> Iterator[ConfigLoader]:
+    """The config loader of :func:`_hydra_app`."""
+    with _hydra_app(args) as app:
+        yield app.config_loader
+
+
+def run_overrides(args: Any, config_mode: str | None, multirun: bool) -> list[str]:
+    """The overrides Hydra composes a run or a sweep with: the command line's, and ``hydra.mode``
+    when the config does not set the mode it runs in (as Hydra's ``_run_app`` adds it)."""
+    mode = "MULTIRUN" if multirun else "RUN"
+    return [*args.overrides, f"hydra.mode={mode}"] if config_mode != mode else list(args.overrides)
+
+
+def _run(app: Any, args: Any, checked: CheckedCommand) -> None:
+    """What ``hydra.main`` does for a run or a sweep, without its extra composition to learn the
+    mode (:func:`check_command` knows it)."""
+    from hydra._internal.utils import run_and_report
+
+    overrides = run_overrides(args, checked.config_mode, checked.multirun)
+    config_name = args.config_name or "config"
+    if checked.multirun:
+        run_and_report(lambda: app.multirun(config_name=config_name, task_function=_task, overrides=overrides))
+    else:
+        run_and_report(lambda: app.run(config_name=config_name, task_function=_task, overrides=overrides))
+
+
+class CheckedCommand(NamedTuple):
+    """A command line :func:`check_command` accepted: ``argv`` for Hydra (``experiment=x`` as
+    ``+experiment=x``), whether it is a sweep, and the ``hydra.mode`` the config sets (RUN,
+    MULTIRUN or None)."""
+
+    argv: list[str]
+    multirun: bool
+    config_mode: str | None
+    metaopt_sweeper: bool = False  # a sweep on Hydra's default sweeper: with_metaopt_sweeper gives it metaopt's
+
+
 def check_arguments(argv: list[str]) -> list[str]:
+    """:func:`check_command`'s command line for ``hydra.main``."""
+    return check_command(argv).argv
+
+
+def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
     """Refuse, before Hydra runs anything, what Hydra or a job would refuse later: bad override
     grammar (Hydra's own parser), a sweep without ``-m`` (unless the config sets ``hydra.mode:
     MULTIRUN``, as the sweep experiments do), unknown config-group options, settings and plugin
     parameters (the closest named), on the command line and in an experiment's sweep, with the
     configs of ``--config-dir`` and ``hydra.searchpath`` too.
 
-    Returns the command line for ``hydra.main``: ``experiment=x`` becomes ``+experiment=x`` (a
-    group the defaults list has no entry for is appended to it). Registers the generated configs
+    ``experiment=x`` becomes ``+experiment=x`` (a group the defaults list has no entry for is
+    appended to it). One composition serves every check: of a plain single run, the one Hydra
+    runs (with ``app``, the :func:`_hydra_app` that will run it, Hydra reuses it); otherwise that of
+    the group choices of the first job. Registers the generated configs
     (:func:`register_generated_configs`) as a side effect.
     """
     from hydra.types import RunMode
@@ -544,15 +723,27 @@ def check_arguments(argv: list[str]) -> list[str]:
 
     args = _hydra_arguments(argv)
     register_generated_configs()
-    _SWEEPER_DEFAULT["add"] = False
     if args.shell_completion:
-        return argv
-    with _hydra_loader(args) as loader:
+        return CheckedCommand(argv, bool(args.multirun), None)
+    with contextlib.ExitStack() as stack:
+        loader = (app or stack.enter_context(_hydra_app(args))).config_loader
         line = _CommandLine(loader, args.overrides, args.multirun, args.config_name or "config")
-        appended = line.append_missing_groups()
         line.check_options()
-        cfg = line.compose()
-        if not line.multirun and cfg.hydra.get("mode") == RunMode.MULTIRUN:
+        appended: set[str] = set()
+        # a plain run is composed as Hydra will compose it (the run then reuses it: _hydra_app)
+        cfg = line.compose_run(run_overrides(args, None, False)) if line.plain_run() and not args.config_dir else None
+        fast = cfg is not None
+        settings_of = line.added_keys() if fast else set()
+        if cfg is None:
+            try:
+                cfg = line.compose()
+            except MetaoptError:  # perhaps experiment=x without +: append such groups, else the error stands
+                appended = line.append_missing_groups()
+                if not appended:
+                    raise
+                cfg = line.compose()
+        mode = None if fast else cfg.hydra.get("mode")  # a plain run is composed with hydra.mode=RUN added
+        if not line.multirun and mode == RunMode.MULTIRUN:
             line.multirun = True  # hydra.mode: MULTIRUN (a sweep experiment): Hydra runs the sweep without -m
         if not line.multirun:
             for o in line.overrides.values():
@@ -567,25 +758,27 @@ def check_arguments(argv: list[str]) -> list[str]:
             assert isinstance(params, dict)
             line.add_sweep({str(k): v for k, v in params.items()})
             line.check_options()
-        line.check_keys({str(k) for k in cfg if k != "hydra"})
+        line.check_keys({str(k) for k in cfg if k != "hydra"} - settings_of)
         line.check_types()
         _check_composed(cfg, line.multirun)
-        chosen = cfg.hydra.runtime.choices.get("hydra/sweeper")
-        mine = any(o.key_or_group == "hydra/sweeper" for o in line.overrides.values())
-        _SWEEPER_DEFAULT["add"] = line.multirun and chosen == "basic" and not mine
-        if not line.multirun:
-            _note_run_dir(line.loader, [f"+{a}" if a in appended else a for a in args.overrides], line.config_name)
-    return [f"+{a}" if a in appended else a for a in argv]
+        chosen = cfg.hydra.runtime.choices.get("hydra/sweeper")  # "basic": Hydra's default, unless asked for
+        default_sweeper = chosen == "basic" and all(o.key_or_group != "hydra/sweeper" for o in line.overrides.values())
+        if not fast:  # a plain run was composed with every override: tune was checked with it
+            _check_tune_overrides(line)
+    argv = [f"+{a}" if a in appended else a for a in argv]
+    mode_name = None if mode is None else str(mode.name)
+    return CheckedCommand(argv, line.multirun, mode_name, line.multirun and default_sweeper)
 
 
-def with_metaopt_sweeper(argv: list[str]) -> list[str]:
-    """``argv`` with :data:`METAOPT_SWEEPER` before its first override when :func:`check_arguments` found
-    a sweep on Hydra's default sweeper (so never after a flag that would take it as its value)."""
-    if not _SWEEPER_DEFAULT["add"]:
-        return argv
+def with_metaopt_sweeper(checked: CheckedCommand) -> CheckedCommand:
+    """``checked`` with :data:`METAOPT_SWEEPER` before the first override of its command line when it is a
+    sweep on Hydra's default sweeper (before an override: never after a flag that would take it as its value)."""
+    if not checked.metaopt_sweeper:
+        return checked
+    argv = checked.argv
     overrides = set(_hydra_arguments(argv).overrides)
     first = next((i for i, a in enumerate(argv) if a in overrides), 0)
-    return [*argv[:first], METAOPT_SWEEPER, *argv[first:]]
+    return checked._replace(argv=[*argv[:first], METAOPT_SWEEPER, *argv[first:]])
 
 
 def list_plugins() -> str:
@@ -601,7 +794,8 @@ def list_plugins() -> str:
 
 # -- entry point ----------------------------------------------------------------------------
 def objective(record: RunRecord | None) -> float:
-    """A job's value for Hydra's optimizing sweepers (optuna, nevergrad): its best f, nan if it failed."""
+    """A job's value for Hydra's optimizing sweepers (optuna, nevergrad): its best f, nan if it failed
+    (a tuning trial, ``tune`` set, returns its score over a problem set instead: :mod:`metaopt.tuning`)."""
     if record is None or record.result is None:
         return math.nan
     f = float(record.result.f)
@@ -609,7 +803,8 @@ def objective(record: RunRecord | None) -> float:
 
 
 def _task(cfg: Any) -> float:
-    """Hydra's task function: run one job and return its objective value (:func:`objective`)."""
+    """Hydra's task function: run one job and return its objective value (:func:`objective`), or,
+    with ``tune`` set, run a tuning trial and return its score (:func:`metaopt.tuning.run_trial`)."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
     from omegaconf import OmegaConf
@@ -642,6 +837,13 @@ def _task(cfg: Any) -> float:
     if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run need not fork
         config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
     clean_stale_temporaries(outdir)  # left by a job killed during a write
+    if config.get("tune") is not None:  # a tuning trial: one score over a problem set (metaopt.tuning)
+        from metaopt.tuning import run_trial
+
+        try:
+            return run_trial(config, outdir, raise_user_errors=not multirun)
+        except MetaoptError as exc:
+            _fail(str(exc))
     if already_done(outdir, config, say=True):
         print(f"skipped: {outdir} already holds this job's result")
         if multirun:
@@ -742,11 +944,13 @@ def help_text(args: Any) -> str:
     from metaopt import __version__
 
     prog = _program()
-    register_generated_configs()
     with _hydra_loader(args) as loader:
+        repo = config_repository(loader, args.config_name or "config", [])
 
         def options(group: str) -> str:
-            names = loader.get_group_options(group, config_name=args.config_name or "config")
+            # the generated configs of plugins without a YAML file are not stored for --help (storing
+            # them is a third of its time): their names are the registry's
+            names = sorted(set(group_options(repo, group)) | set(GROUPS[group].names() if group in GROUPS else ()))
             return textwrap.fill(", ".join(names), width=100, initial_indent=" " * 14, subsequent_indent=" " * 14)[14:]
 
         groups = {group: options(group) for group in ("problem", "optimizer", "experiment")}
@@ -832,16 +1036,35 @@ def main(argv: list[str] | None = None) -> None:
         if parsed.help:
             print(help_text(parsed), end="")
             return
-        args = with_metaopt_sweeper(check_arguments(args))  # registers the generated configs too
+        if _plain_run(parsed):  # one Hydra for the check and the run: the run reuses the check's composition
+            with _hydra_app(parsed, note_run_dir=True) as app:
+                checked = with_metaopt_sweeper(check_command(args, app))  # registers the generated configs too
+                sys.argv = [sys.argv[0], *checked.argv]
+                _run(app, _hydra_arguments(checked.argv), checked)
+            return
+        checked = with_metaopt_sweeper(check_command(args))
         conf = config_dir()
     except MetaoptError as exc:
         _fail(str(exc))
 
     import hydra
 
-    sys.argv = [sys.argv[0], *args]
+    sys.argv = [sys.argv[0], *checked.argv]
     run = hydra.main(config_path=str(conf), config_name="config", version_base="1.3")(_task)
     if parsed.shell_completion:
         _shell_completion(run, parsed.overrides)
     else:
         run()
+
+
+def _plain_run(args: Any) -> bool:
+    """A run or a sweep, none of Hydra's other commands or flags (those go through ``hydra.main``)."""
+    return not (
+        args.cfg
+        or args.info
+        or args.shell_completion
+        or args.hydra_help
+        or args.resolve
+        or args.config_path is not None
+        or args.experimental_rerun is not None
+    )

@@ -12,7 +12,7 @@ from hydra.types import RunMode
 from omegaconf import OmegaConf
 
 from conftest import run_cli
-from metaopt.cli import METAOPT_SWEEPER, check_arguments, config_dir, register_generated_configs, with_metaopt_sweeper
+from metaopt.cli import METAOPT_SWEEPER, check_command, config_dir, register_generated_configs, with_metaopt_sweeper
 
 SWEEPER_TARGET = "hydra_plugins.metaopt_sweeper._sweeper.MetaoptSweeper"
 
@@ -109,12 +109,13 @@ def test_each_set_of_group_choices_is_composed_once(tmp_path, monkeypatch):
 
 
 def test_a_sweep_gets_metaopts_sweeper_unless_its_config_or_command_line_chooses_one():
-    line = with_metaopt_sweeper(check_arguments(["-m", "problem=sphere", "seed=0,1", "--cfg", "hydra"]))
+    line = with_metaopt_sweeper(check_command(["-m", "problem=sphere", "seed=0,1", "--cfg", "hydra"])).argv
     assert line == ["-m", METAOPT_SWEEPER, "problem=sphere", "seed=0,1", "--cfg", "hydra"]  # not --cfg's value
-    assert METAOPT_SWEEPER in with_metaopt_sweeper(check_arguments(["experiment=paper_tables"]))  # hydra.mode: MULTIRUN
-    assert with_metaopt_sweeper(check_arguments(["problem=sphere"])) == ["problem=sphere"]  # a single run
+    experiment = with_metaopt_sweeper(check_command(["experiment=paper_tables"])).argv  # hydra.mode: MULTIRUN
+    assert METAOPT_SWEEPER in experiment
+    assert with_metaopt_sweeper(check_command(["problem=sphere"])).argv == ["problem=sphere"]  # a single run
     basic = ["-m", "hydra/sweeper=basic", "seed=0,1"]  # Hydra's own, as asked
-    assert with_metaopt_sweeper(check_arguments(basic)) == basic
+    assert with_metaopt_sweeper(check_command(basic)).argv == basic
 
 
 def _hydra_yaml(job: Path) -> dict:
