@@ -124,7 +124,7 @@ PROFILE_PARTS = {  # (file, function) in the profile -> what it is
     "Hydra's run_job (log set-up, .hydra files, callbacks, the task)": ("hydra/core/utils.py", "run_job"),
     "metaopt's task (_task: check, fork, run, write)": ("metaopt/cli.py", "_task"),
     "report at the sweep's end (callback)": ("analysis/callback.py", "on_multirun_end"),
-    "metaopt's check before Hydra (check_arguments)": ("metaopt/cli.py", "check_arguments"),
+    "metaopt's check before Hydra (check_command)": ("metaopt/cli.py", "check_command"),
 }
 
 
@@ -250,7 +250,7 @@ def main() -> None:
             f"Where the compositions of the {n}-job sweeps happen (calls, by the caller; `execute_job` is joblib's "
             "worker, "
             "`validate_batch_is_legal` the sweeper's check, `launch` the basic launcher, `compose` metaopt's check, "
-            "`_load_configuration` Hydra's composition of the sweep's own config; `(metaopt-sweeper-cache-miss)`: "
+            "`compose_config` Hydra's composition of the sweep's own config; `(metaopt-sweeper-cache-miss)`: "
             "metaopt's sweeper composing a set of config-group choices it had not composed in that process):\n",
             table(["launcher", "sweeper", "caller", "compositions"], where_rows, align="lllr"),
             f"Where the CPU of the parent goes, one cProfile run (on the CPU clock) of each sequential "
