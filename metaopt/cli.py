@@ -52,6 +52,10 @@ _UNKNOWN = object()
 _RUN_DIR_BEFORE: dict[str, frozenset[str] | None] = {}
 _CREATED_TOP: dict[str, Path] = {}  # parent of a run directory -> the highest of its parents that did not exist
 _MAX_DIRNAME = 200  # bytes of a job directory's name; a longer one is cut and ends in a hash
+# a sweep's sweeper when its config keeps Hydra's default (basic): the same, composing each set of config-group
+# choices once (hydra_plugins/metaopt_sweeper); a command-line override, as an experiment's would be overruled
+# by one in config.yaml's defaults list (CheckedCommand.metaopt_sweeper, with_metaopt_sweeper).
+METAOPT_SWEEPER = "hydra/sweeper=metaopt"
 
 
 def config_dir() -> Path:
@@ -693,6 +697,7 @@ class CheckedCommand(NamedTuple):
     argv: list[str]
     multirun: bool
     config_mode: str | None
+    metaopt_sweeper: bool = False  # a sweep on Hydra's default sweeper: with_metaopt_sweeper gives it metaopt's
 
 
 def check_arguments(argv: list[str]) -> list[str]:
@@ -756,10 +761,24 @@ def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
         line.check_keys({str(k) for k in cfg if k != "hydra"} - settings_of)
         line.check_types()
         _check_composed(cfg, line.multirun)
+        chosen = cfg.hydra.runtime.choices.get("hydra/sweeper")  # "basic": Hydra's default, unless asked for
+        default_sweeper = chosen == "basic" and all(o.key_or_group != "hydra/sweeper" for o in line.overrides.values())
         if not fast:  # a plain run was composed with every override: tune was checked with it
             _check_tune_overrides(line)
     argv = [f"+{a}" if a in appended else a for a in argv]
-    return CheckedCommand(argv, line.multirun, None if mode is None else str(mode.name))
+    mode_name = None if mode is None else str(mode.name)
+    return CheckedCommand(argv, line.multirun, mode_name, line.multirun and default_sweeper)
+
+
+def with_metaopt_sweeper(checked: CheckedCommand) -> CheckedCommand:
+    """``checked`` with :data:`METAOPT_SWEEPER` before the first override of its command line when it is a
+    sweep on Hydra's default sweeper (before an override: never after a flag that would take it as its value)."""
+    if not checked.metaopt_sweeper:
+        return checked
+    argv = checked.argv
+    overrides = set(_hydra_arguments(argv).overrides)
+    first = next((i for i, a in enumerate(argv) if a in overrides), 0)
+    return checked._replace(argv=[*argv[:first], METAOPT_SWEEPER, *argv[first:]])
 
 
 def list_plugins() -> str:
@@ -1019,11 +1038,11 @@ def main(argv: list[str] | None = None) -> None:
             return
         if _plain_run(parsed):  # one Hydra for the check and the run: the run reuses the check's composition
             with _hydra_app(parsed, note_run_dir=True) as app:
-                checked = check_command(args, app)  # registers the generated configs too
+                checked = with_metaopt_sweeper(check_command(args, app))  # registers the generated configs too
                 sys.argv = [sys.argv[0], *checked.argv]
                 _run(app, _hydra_arguments(checked.argv), checked)
             return
-        checked = check_command(args)
+        checked = with_metaopt_sweeper(check_command(args))
         conf = config_dir()
     except MetaoptError as exc:
         _fail(str(exc))
