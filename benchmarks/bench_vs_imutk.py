@@ -54,6 +54,9 @@ from typing import Any
 
 import numpy as np
 from _imu_common import GRAVITY, REPO, header, table, write_output
+from bench_sweep_overhead import SWEEPERS
+from bench_sweep_overhead import command as sweep_command
+from bench_sweep_overhead import run as run_sweep
 
 PEER_ENV = "METAOPT_IMUTK_DIR"
 IMPORT_FLOOR = "import numpy, scipy.optimize, omegaconf, hydra._internal.hydra"  # the lm fit and Hydra's run
@@ -296,12 +299,24 @@ def scaling(lengths: list[int], repeats: int, folder: Path) -> str:
     return table(cols, rows)
 
 
+def sweep_cpu_per_job(jobs: int, work: Path) -> list[list[str]]:
+    """CPU per job of a sweep of ``jobs`` trivial jobs, Hydra's basic sweeper beside metaopt's."""
+    per_job = {}
+    for name, extra in SWEEPERS.items():
+        small = run_sweep(sweep_command(2, "local", extra, work / "sweep"), work / "sweep", 2)[0]
+        big = run_sweep(sweep_command(jobs, "local", extra, work / "sweep"), work / "sweep", jobs)[0]
+        per_job[name] = (big - small) / (jobs - 2)
+    before = next(iter(per_job.values()))
+    return [[name, f"{1000 * c:.0f}", f"{c / before:.2f}"] for name, c in per_job.items()]
+
+
 # -- main --------------------------------------------------------------------------------------
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--imutk-bin", help="an IMU-TK build (its test_imu_calib, or the build folder); default: build")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--lengths", default="125000,250000,500000,1000000", help="synthetic lengths; '' to skip")
+    ap.add_argument("--sweep-jobs", type=int, default=32, help="jobs of the trivial sweep; 0 to skip it")
     ap.add_argument("--out", help="write the Markdown here too")
     args = ap.parse_args()
     acc, gyro = shared_files()
@@ -383,6 +398,8 @@ def main() -> None:
         row("python -m metaopt --help", "help", None, "target < 0.5 s"),
         row("python -m metaopt list", "list", None, "target < 0.5 s"),
     ]
+    sweep_rows = sweep_cpu_per_job(args.sweep_jobs, work) if args.sweep_jobs > 2 else []
+    sweep_line = [f"'{a}'" if "(" in a else a for a in sweep_command(args.sweep_jobs, "local", [], Path("DIR"))]
     g = last["problem"]
     cli_acc, cli_gyro = cli_residuals(work / f"round{args.repeats - 1}")
     tk_acc, tk_gyro = imutk_residuals(work / "full_precision.calib", g)
@@ -405,6 +422,16 @@ def main() -> None:
         "\nStart-up (whole processes, same rounds):\n",
         table(COLUMNS, startup_rows, "lrrrrrl"),
         "\nThe plain pyswarms script:\n\n```python\n" + PLAIN_PYSWARMS + "```\n",
+        *(
+            [
+                f"\nA sweep of {args.sweep_jobs} trivial jobs (`python {' '.join(sweep_line)}`,"
+                " the default launcher), CPU per job = (CPU of the sweep - CPU of the same 2-job sweep just before it) "
+                f"/ {args.sweep_jobs - 2}, once (`benchmarks/bench_sweep_overhead.py` repeats it, both launchers):\n",
+                table(["sweeper", "CPU ms per job", "ratio to Hydra's basic sweeper"], sweep_rows),
+            ]
+            if sweep_rows
+            else []
+        ),
         "\nResiduals reached (accelerometer: RMS of ||a|| - g over metaopt's static samples, k = 6; "
         "gyro: RMS angle between predicted and measured gravity direction over the 37 transitions):\n",
         table(["tool", "acc RMS m/s^2", "gyro RMS deg"], res_rows),
