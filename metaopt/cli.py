@@ -547,6 +547,20 @@ def _check_tune_overrides(line: _CommandLine) -> None:
     check_tune(value, seed if isinstance(seed, int) else 0)
 
 
+def _check_plugin_parameters(cfg: Any) -> None:
+    """The problem and optimizer of a job's composed config take every parameter it gives them
+    (an experiment's ``problem.data`` reaching ``problem=sphere`` is refused here, not in each job)."""
+    from metaopt.config_types import plugin_types
+
+    for group, registry in GROUPS.items():
+        node = cfg.get(group)
+        if node is None or not hasattr(node, "keys") or "name" not in node:
+            continue
+        found = plugin_types(group, str(node["name"]))
+        if found is not None:
+            registry.check_parameters(found[0], [str(k) for k in node.keys() if k != "name"])
+
+
 def _check_n_jobs(n_jobs: Any) -> None:
     if isinstance(n_jobs, str) and "${" in n_jobs:
         return
@@ -761,6 +775,11 @@ def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
         line.check_keys({str(k) for k in cfg if k != "hydra"} - settings_of)
         line.check_types()
         _check_composed(cfg, line.multirun)
+        swept_groups = line.multirun and any(
+            line.is_group(o) and o.is_sweep_override() for o in line.overrides.values()
+        )
+        # the first job as it composes (a sweep over config groups, an experiment's cells, composes it anew)
+        _check_plugin_parameters(line.compose() if swept_groups else cfg)
         chosen = cfg.hydra.runtime.choices.get("hydra/sweeper")  # "basic": Hydra's default, unless asked for
         default_sweeper = chosen == "basic" and all(o.key_or_group != "hydra/sweeper" for o in line.overrides.values())
         if not fast:  # a plain run was composed with every override: tune was checked with it

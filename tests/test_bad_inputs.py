@@ -122,6 +122,14 @@ CATALOGUE = [
     Case("run-dir-is-cwd", "run", ("seed=-1", "hydra.run.dir=."), "seed must be a non-negative integer"),
     Case("run-default-dir", "run", (*IMU, "problem.data=header.csv"), "header.csv: no data rows"),
     Case("run-named-dir", "run", (*IMU, "problem.data=header.csv", "hydra.run.dir=new/run"), "no data rows"),
+    # an experiment's plugin parameters reaching a problem that has none of them: refused before any job
+    # runs (every job of the sweep failed, one by one)
+    Case(
+        "experiment-params-wrong-problem",
+        "cli",
+        ("problem=sphere", "+experiment=paper_tables"),
+        "problem 'sphere' has no parameter 'data'",
+    ),
 ]
 
 
