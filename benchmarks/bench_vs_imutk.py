@@ -299,13 +299,16 @@ def scaling(lengths: list[int], repeats: int, folder: Path) -> str:
     return table(cols, rows)
 
 
-def sweep_cpu_per_job(jobs: int, work: Path) -> list[list[str]]:
-    """CPU per job of a sweep of ``jobs`` trivial jobs, Hydra's basic sweeper beside metaopt's."""
-    per_job = {}
-    for name, extra in SWEEPERS.items():
-        small = run_sweep(sweep_command(2, "local", extra, work / "sweep"), work / "sweep", 2)[0]
-        big = run_sweep(sweep_command(jobs, "local", extra, work / "sweep"), work / "sweep", jobs)[0]
-        per_job[name] = (big - small) / (jobs - 2)
+def sweep_cpu_per_job(jobs: int, repeats: int, work: Path) -> list[list[str]]:
+    """CPU per job of a sweep of ``jobs`` trivial jobs, Hydra's basic sweeper beside metaopt's,
+    interleaved: the median over ``repeats`` of (CPU of the sweep - CPU of a 2-job sweep just before)."""
+    pairs: dict[str, list[float]] = {name: [] for name in SWEEPERS}
+    for _ in range(repeats):
+        for name, extra in SWEEPERS.items():
+            small = run_sweep(sweep_command(2, "local", extra, work / "sweep"), work / "sweep", 2)[0]
+            big = run_sweep(sweep_command(jobs, "local", extra, work / "sweep"), work / "sweep", jobs)[0]
+            pairs[name].append((big - small) / (jobs - 2))
+    per_job = {name: statistics.median(v) for name, v in pairs.items()}
     before = next(iter(per_job.values()))
     return [[name, f"{1000 * c:.0f}", f"{c / before:.2f}"] for name, c in per_job.items()]
 
@@ -398,7 +401,7 @@ def main() -> None:
         row("python -m metaopt --help", "help", None, "target < 0.5 s"),
         row("python -m metaopt list", "list", None, "target < 0.5 s"),
     ]
-    sweep_rows = sweep_cpu_per_job(args.sweep_jobs, work) if args.sweep_jobs > 2 else []
+    sweep_rows = sweep_cpu_per_job(args.sweep_jobs, min(args.repeats, 3), work) if args.sweep_jobs > 2 else []
     sweep_line = [f"'{a}'" if "(" in a else a for a in sweep_command(args.sweep_jobs, "local", [], Path("DIR"))]
     g = last["problem"]
     cli_acc, cli_gyro = cli_residuals(work / f"round{args.repeats - 1}")
@@ -426,7 +429,8 @@ def main() -> None:
             [
                 f"\nA sweep of {args.sweep_jobs} trivial jobs (`python {' '.join(sweep_line)}`,"
                 " the default launcher), CPU per job = (CPU of the sweep - CPU of the same 2-job sweep just before it) "
-                f"/ {args.sweep_jobs - 2}, once (`benchmarks/bench_sweep_overhead.py` repeats it, both launchers):\n",
+                f"/ {args.sweep_jobs - 2}, median of {min(args.repeats, 3)} interleaved repeats "
+                "(`benchmarks/bench_sweep_overhead.py`: both launchers, compositions counted):\n",
                 table(["sweeper", "CPU ms per job", "ratio to Hydra's basic sweeper"], sweep_rows),
             ]
             if sweep_rows
