@@ -471,6 +471,9 @@ class _CommandLine:
             if o.key_or_group == "hydra.launcher.n_jobs" and self.multirun:
                 for v in _values(o):
                     _check_n_jobs(v)
+            if o.key_or_group in SWEEPER_TRIALS and self.multirun:
+                for v in _values(o):
+                    _check_trials(o.key_or_group, v)
             if o.is_hydra_override() or self.is_group(o) or o.is_delete():
                 continue
             values = _values(o)
@@ -519,6 +522,8 @@ def _check_composed(cfg: Any, multirun: bool) -> None:
         n_jobs = OmegaConf.select(cfg, "hydra.launcher.n_jobs", default=None)
         if n_jobs is not None:
             _check_n_jobs(n_jobs)
+        for key in SWEEPER_TRIALS:
+            _check_trials(key, OmegaConf.select(cfg, key, default=None))
 
 
 def _check_tune_overrides(line: _CommandLine) -> None:
@@ -559,6 +564,19 @@ def _check_plugin_parameters(cfg: Any) -> None:
         found = plugin_types(group, str(node["name"]))
         if found is not None:
             registry.check_parameters(found[0], [str(k) for k in node.keys() if k != "name"])
+
+
+SWEEPER_TRIALS = (
+    "hydra.sweeper.n_trials",
+    "hydra.sweeper.budget",
+)  # an optimizing sweeper's trials (optuna, nevergrad)
+
+
+def _check_trials(key: str, value: Any) -> None:
+    if value is None or (isinstance(value, str) and "${" in value):
+        return
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        raise MetaoptError(f"{key} must be a positive integer (the trials the sweeper runs), got {value!r}")
 
 
 def _check_n_jobs(n_jobs: Any) -> None:

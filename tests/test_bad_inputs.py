@@ -125,6 +125,13 @@ CATALOGUE = [
     # an experiment's plugin parameters reaching a problem that has none of them: refused before any job
     # runs (every job of the sweep failed, one by one)
     Case(
+        "optuna-no-trials",
+        "cli",
+        ("experiment=tune_hod", "hydra.sweeper.n_trials=0"),
+        "hydra.sweeper.n_trials must be a positive integer (the trials the sweeper runs), got 0",
+    ),
+    Case("optuna-trials-text", "cli", ("experiment=tune_hod", "hydra.sweeper.n_trials=x"), "got 'x'"),
+    Case(
         "experiment-params-wrong-problem",
         "cli",
         ("problem=sphere", "+experiment=paper_tables"),
