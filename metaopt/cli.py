@@ -257,7 +257,7 @@ class _CommandLine:
         self.dirs: list[Path] = [config_dir()]  # the config directories of the search path, once composed
         self._options: dict[str, list[str]] = {}
         self._repo: tuple[tuple[str, ...], Any] | None = None  # (search lines, Hydra's config repository)
-        self._composed: tuple[list[str], dict[str, Any]] | None = None
+        self._composed: tuple[list[str], Any, Any] | None = None  # (group lines, run mode, config) composed last
         self.overrides = self._merge(parse_overrides(overrides, loader))
 
     @staticmethod
@@ -349,13 +349,19 @@ class _CommandLine:
 
         mode = RunMode.MULTIRUN if self.multirun else RunMode.RUN
         lines = self.group_lines()
+        if self._composed is not None and self._composed[:2] == (lines, mode):
+            return self._composed[2]  # the same group choices (a command-line sweep's first job): composed already
         try:
             cfg = self.loader.load_configuration(self.config_name, lines, run_mode=mode)
         except HydraException as exc:
             raise _hydra_error(exc) from None
-        self._composed = (lines, dict(cfg.hydra.runtime.choices))
-        self.dirs = [Path(s.path) for s in cfg.hydra.runtime.config_sources if s.schema == "file"] or self.dirs
+        self._composed = (lines, mode, cfg)
+        self._note_sources(cfg)
         return cfg
+
+    def _note_sources(self, cfg: Any) -> None:
+        """The config directories a composed config came from (``--config-dir``, ``hydra.searchpath``)."""
+        self.dirs = [Path(s.path) for s in cfg.hydra.runtime.config_sources if s.schema == "file"] or self.dirs
 
     def plain_run(self) -> bool:
         """One job whose command line chooses only problem and optimizer configs and sets values: no
@@ -380,7 +386,7 @@ class _CommandLine:
             cfg = self.loader.load_configuration(self.config_name, overrides, run_mode=RunMode.RUN)
         except HydraException:
             return None
-        self.dirs = [Path(s.path) for s in cfg.hydra.runtime.config_sources if s.schema == "file"] or self.dirs
+        self._note_sources(cfg)
         return cfg
 
     def added_keys(self) -> set[str]:
@@ -413,7 +419,7 @@ class _CommandLine:
         from hydra.types import RunMode
 
         if self._composed is not None and lines == self._composed[0]:
-            return self._composed[1]
+            return dict(self._composed[2].hydra.runtime.choices)
         try:
             return dict(self.loader.compute_defaults_list(self.config_name, lines, RunMode.RUN).overrides.known_choices)
         except HydraException as exc:
@@ -566,10 +572,8 @@ def _check_plugin_parameters(cfg: Any) -> None:
             registry.check_parameters(found[0], [str(k) for k in node.keys() if k != "name"])
 
 
-SWEEPER_TRIALS = (
-    "hydra.sweeper.n_trials",
-    "hydra.sweeper.budget",
-)  # an optimizing sweeper's trials (optuna, nevergrad)
+# the number of trials of an optimizing sweeper (optuna's, nevergrad's)
+SWEEPER_TRIALS = ("hydra.sweeper.n_trials", "hydra.sweeper.budget")
 
 
 def _check_trials(key: str, value: Any) -> None:
@@ -765,7 +769,7 @@ def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
         # a plain run is composed as Hydra will compose it (the run then reuses it: _hydra_app)
         cfg = line.compose_run(run_overrides(args, None, False)) if line.plain_run() and not args.config_dir else None
         fast = cfg is not None
-        settings_of = line.added_keys() if fast else set()
+        added = line.added_keys() if fast else set()
         if cfg is None:
             try:
                 cfg = line.compose()
@@ -790,7 +794,7 @@ def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
             assert isinstance(params, dict)
             line.add_sweep({str(k): v for k, v in params.items()})
             line.check_options()
-        line.check_keys({str(k) for k in cfg if k != "hydra"} - settings_of)
+        line.check_keys({str(k) for k in cfg if k != "hydra"} - added)
         line.check_types()
         _check_composed(cfg, line.multirun)
         swept_groups = line.multirun and any(
@@ -1073,7 +1077,7 @@ def main(argv: list[str] | None = None) -> None:
         if parsed.help:
             print(help_text(parsed), end="")
             return
-        if _plain_run(parsed):  # one Hydra for the check and the run: the run reuses the check's composition
+        if _run_or_sweep(parsed):  # one Hydra for the check and the run: the run reuses the check's composition
             with _hydra_app(parsed, note_run_dir=True) as app:
                 checked = with_metaopt_sweeper(check_command(args, app))  # registers the generated configs too
                 sys.argv = [sys.argv[0], *checked.argv]
@@ -1094,7 +1098,7 @@ def main(argv: list[str] | None = None) -> None:
         run()
 
 
-def _plain_run(args: Any) -> bool:
+def _run_or_sweep(args: Any) -> bool:
     """A run or a sweep, none of Hydra's other commands or flags (those go through ``hydra.main``)."""
     return not (
         args.cfg
