@@ -16,6 +16,7 @@ import types
 import typing
 from typing import Any, Literal, Union
 
+from metaopt.configs import config_variant
 from metaopt.errors import MetaoptError
 from metaopt.minimize import minimize
 from metaopt.registry import optimizers, problems
@@ -133,8 +134,6 @@ def plugin_types(group: str, name: str) -> tuple[str, dict[str, Any]] | None:
     """The registered plugin behind a config name (a YAML variant's plugin) and its parameter types."""
     registry = problems if group == "problem" else optimizers
     if name not in registry:
-        from metaopt.cli import config_variant
-
         variant = config_variant(group, name)
         if variant is None:
             return None  # an unknown name: the registry says so with the closest matches
@@ -166,11 +165,9 @@ def check_job_config(config: dict[str, Any]) -> None:
             check_value(key, value, settings[key])
         # any other key is an experiment's own variable (data: in paper_tables), read through interpolations
     check_job_timeout(config.get("job_timeout"))
-    if config.get("tune") is not None:
-        from metaopt.tuning import check_tune  # it reads the registries and conf/problem
 
-        seed = config.get("seed")
-        check_tune(config["tune"], seed if isinstance(seed, int) else 0)
+
+SWEEP_JOB_TIMEOUT = 3600.0  # seconds: what job_timeout=auto is in a sweep (a single run does not fork)
 
 
 def check_job_timeout(timeout: Any) -> None:
@@ -181,6 +178,7 @@ def check_job_timeout(timeout: Any) -> None:
 
 __all__ = [
     "RUN_KEYS",
+    "SWEEP_JOB_TIMEOUT",
     "check_job_config",
     "check_job_timeout",
     "check_plugin_values",

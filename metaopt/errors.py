@@ -6,6 +6,9 @@ and exits non-zero. Everything else is a bug and keeps its traceback.
 
 from __future__ import annotations
 
+import sys
+from typing import NoReturn
+
 
 class MetaoptError(ValueError):
     """Bad input or configuration; the message says what was wrong and what to do."""
@@ -23,3 +26,9 @@ def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
     if value not in choices:
         raise MetaoptError(f"option {name}={value!r} is not valid; choose one of {', '.join(map(repr, choices))}")
     return str(value)
+
+
+def fail(message: str) -> NoReturn:
+    """A user's mistake on the command line: ``error: <message>`` on stderr and exit code 2."""
+    print(f"error: {message}", file=sys.stderr)
+    raise SystemExit(2)

@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterable
 from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
+from metaopt.configs import config_variant  # the variants are the YAML files of conf/
 from metaopt.errors import MetaoptError, UnknownNameError
 
 T = TypeVar("T", bound=type)
@@ -174,8 +175,6 @@ def list_problems() -> list[str]:
 def _create(registry: Registry, group: str, name: str, params: dict[str, Any]) -> Any:
     """Create ``name``, or the plugin a config variant of that name configures (its values under ``params``)."""
     if name not in registry:
-        from metaopt.cli import config_variant  # the variants are the YAML files of conf/
-
         variant = config_variant(group, name)
         if variant is not None:
             plugin, values = variant

@@ -33,7 +33,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from metaopt.config_types import check_job_config, check_plugin_values
+from metaopt.configs import config_variant, config_variants, safe_dirname
 from metaopt.errors import MetaoptError
+from metaopt.registry import did_you_mean, problems
 from metaopt.result import write_atomic
 
 TUNE_KEY = "tune"
@@ -53,8 +56,6 @@ class Instance:
     @property
     def dirname(self) -> str:
         """``rastrigin_dim=10_instance=2_s0``: the problem, the parameters set on it, the seed."""
-        from metaopt.cli import safe_dirname
-
         params = "_".join(f"{k}={v}" for k, v in self.problem.items() if k != "name")
         return safe_dirname("_".join(p for p in (str(self.problem["name"]), params, f"s{self.seed}") if p))
 
@@ -72,10 +73,6 @@ def _int_list(what: str, value: Any, *, minimum: int) -> list[int]:
 
 def _problem_node(entry: Any, params: Mapping[str, Any]) -> dict[str, Any]:
     """A ``tune.problems`` entry as a problem config ``{name, **params}`` of a registered problem."""
-    from metaopt.cli import config_variant
-    from metaopt.config_types import check_plugin_values
-    from metaopt.registry import problems
-
     if isinstance(entry, Mapping):
         if "name" not in entry:
             raise MetaoptError(
@@ -90,9 +87,6 @@ def _problem_node(entry: Any, params: Mapping[str, Any]) -> dict[str, Any]:
     if name not in problems:
         variant = config_variant("problem", name)
         if variant is None:
-            from metaopt.cli import config_variants
-            from metaopt.registry import did_you_mean
-
             known = sorted(set(problems.names()) | set(config_variants("problem")))
             raise MetaoptError(
                 f"tune.problems: unknown problem {name!r}.{did_you_mean(name, known)} Available: {', '.join(known)}"
@@ -115,8 +109,6 @@ def instances(tune: Mapping[str, Any], default_seed: int = 0) -> list[Instance]:
         raise MetaoptError(f"tune must be a mapping with a list of problems (tune.problems), got {tune!r}")
     unknown = [k for k in tune if k not in _TUNE_FIELDS]
     if unknown:
-        from metaopt.registry import did_you_mean
-
         raise MetaoptError(
             f"tune has no field {unknown[0]!r}.{did_you_mean(str(unknown[0]), _TUNE_FIELDS)} "
             f"Its fields: {', '.join(_TUNE_FIELDS)}"
@@ -155,9 +147,18 @@ def floor_of(tune: Mapping[str, Any]) -> float:
 
 
 def check_tune(tune: Any, default_seed: int = 0) -> None:
-    """Refuse a bad ``tune`` setting with one line (called by :func:`metaopt.config_types.check_job_config`)."""
+    """Refuse a bad ``tune`` setting with one line."""
     if tune is not None:
         instances(tune, default_seed)
+
+
+def check_job(config: dict[str, Any]) -> None:
+    """:func:`metaopt.config_types.check_job_config`, and a ``tune`` setting's problem set: a job's
+    whole config checked before anything runs or is written."""
+    check_job_config(config)
+    if config.get("tune") is not None:
+        seed = config.get("seed")
+        check_tune(config["tune"], seed if isinstance(seed, int) else 0)
 
 
 def instance_error(f: float, error: float | None) -> float:

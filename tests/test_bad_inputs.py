@@ -181,7 +181,7 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
     (user / "s.log" / "data.csv").write_text("keep")
     before = _snapshot(work)
     if case.kind == "cli":
-        from metaopt.cli import check_arguments
+        from metaopt.cli.check import check_arguments
 
         monkeypatch.chdir(work)
         with pytest.raises(MetaoptError) as err:
@@ -285,7 +285,7 @@ def test_numpy_scalars_are_shown_as_plain_numbers():
 
 
 def test_sweep_subdirectories_stay_inside_the_sweep_directory():
-    from metaopt.cli import safe_dirname
+    from metaopt.configs import safe_dirname
 
     name = safe_dirname("problem.data=../../data/acc.txt,seed=0")
     assert "/" not in name and ".." not in name and not name.startswith(".")

@@ -9,7 +9,8 @@ from hydra.core.global_hydra import GlobalHydra
 
 from conftest import run_cli
 from metaopt import FunctionProblem, Problem, register_problem
-from metaopt.cli import config_dir, register_generated_configs
+from metaopt.cli.generated import register_generated_configs
+from metaopt.configs import config_dir
 from metaopt.errors import MetaoptError
 from metaopt.job import run_job_guarded
 
@@ -200,7 +201,7 @@ class NoYaml(FunctionProblem):
 
 def test_hydra_override_syntax_is_understood(tmp_path):
     """Packages, deletions, globs and sweep functions reach Hydra untouched once they are checked."""
-    from metaopt.cli import check_arguments
+    from metaopt.cli.check import check_arguments
 
     check_arguments(["problem=imu_accel", "problem.model=tri9", "~problem.gyro_data"])
     check_arguments(["-m", "problem=glob(imu_*,exclude=imu_gyro*)", "seed=range(0,4,2)", "budget=choice(10,20)"])
@@ -229,12 +230,12 @@ def test_an_optimizing_sweepers_search_space_is_checked_by_its_keys():
     """optuna's params are override grammar, nevergrad's lists (choices) and mappings (a range)."""
     from hydra.core.override_parser.types import ValueType
 
-    from metaopt.cli import _CommandLine
+    from metaopt.cli.command_line import CommandLine
 
     register_generated_configs()
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
-        line = _CommandLine(GlobalHydra.instance().config_loader(), ["optimizer=pso"], multirun=True)
+        line = CommandLine(GlobalHydra.instance().config_loader(), ["optimizer=pso"], multirun=True)
         line.add_sweep({"optimizer.w_max": "interval(0.5, 1.0)", "problem": ["sphere", "rastrigin"]})
         line.add_sweep({"optimizer.popsize": {"lower": 10, "upper": 100, "integer": True}})
         line.check_options()
@@ -243,7 +244,7 @@ def test_an_optimizing_sweepers_search_space_is_checked_by_its_keys():
         line.add_sweep({"optimizer.popsze": {"lower": 10, "upper": 100}})
         with pytest.raises(MetaoptError, match=r"'pso' has no parameter 'popsze'\. Did you mean popsize\?"):
             line.check_keys({"seed", "problem", "optimizer"})
-        line = _CommandLine(GlobalHydra.instance().config_loader(), [], multirun=True)
+        line = CommandLine(GlobalHydra.instance().config_loader(), [], multirun=True)
         line.add_sweep({"problem": ["sphere", "spher"]})
         with pytest.raises(MetaoptError, match=r"unknown problem 'spher'\. Did you mean sphere\?"):
             line.check_options()
@@ -257,7 +258,7 @@ def test_the_task_function_returns_the_best_f_to_the_sweeper(tmp_path, monkeypat
     from hydra._internal.hydra import Hydra
     from hydra._internal.utils import create_config_search_path
 
-    from metaopt.cli import _task
+    from metaopt.cli.task import task
 
     monkeypatch.chdir(tmp_path)
     register_generated_configs()
@@ -278,7 +279,7 @@ def test_the_task_function_returns_the_best_f_to_the_sweeper(tmp_path, monkeypat
         GlobalHydra.instance().clear()
         hydra = Hydra.create_main_hydra2("metaopt", create_config_search_path(str(config_dir())))
         try:
-            batches = hydra.multirun(config_name="config", task_function=_task, overrides=overrides)
+            batches = hydra.multirun(config_name="config", task_function=task, overrides=overrides)
         finally:
             GlobalHydra.instance().clear()
         return {tuple(r.overrides)[1]: r.return_value for batch in batches for r in batch}

@@ -17,7 +17,10 @@ from omegaconf import OmegaConf
 
 import metaopt
 from conftest import run_cli
-from metaopt.cli import check_arguments, config_dir, main, register_generated_configs
+from metaopt.cli import main
+from metaopt.cli.check import check_arguments
+from metaopt.cli.generated import register_generated_configs
+from metaopt.configs import config_dir
 from metaopt.errors import MetaoptError
 
 MAIN = str(Path(metaopt.__file__).parent / "__main__.py")  # sys.argv[0] of python -m metaopt

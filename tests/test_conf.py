@@ -9,7 +9,8 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
-from metaopt.cli import GROUPS, config_dir, register_generated_configs
+from metaopt.cli.generated import GROUPS, register_generated_configs
+from metaopt.configs import config_dir
 
 
 def constructor_defaults(cls: type) -> dict:

@@ -12,7 +12,8 @@ import pytest
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from metaopt.cli import check_arguments, config_dir
+from metaopt.cli.check import check_arguments
+from metaopt.configs import config_dir
 from problems.imu.synthetic import make_synthetic
 from problems.imu.tables import ROWS
 

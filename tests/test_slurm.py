@@ -22,7 +22,7 @@ from hydra.core.global_hydra import GlobalHydra
 
 from conftest import REPO
 from hydra_plugins.metaopt_slurm._launcher import SlurmSetupError, parse_squeue, time_limits
-from metaopt.cli import config_dir
+from metaopt.configs import config_dir
 
 FAULT_PLUGIN = REPO / "tests" / "fault_plugin"
 SLURM_SH = REPO / ".ci" / "slurm.sh"

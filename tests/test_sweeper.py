@@ -12,7 +12,9 @@ from hydra.types import RunMode
 from omegaconf import OmegaConf
 
 from conftest import run_cli
-from metaopt.cli import METAOPT_SWEEPER, check_command, config_dir, register_generated_configs, with_metaopt_sweeper
+from metaopt.cli.check import METAOPT_SWEEPER, check_command, with_metaopt_sweeper
+from metaopt.cli.generated import register_generated_configs
+from metaopt.configs import config_dir
 
 SWEEPER_TARGET = "hydra_plugins.metaopt_sweeper._sweeper.MetaoptSweeper"
 

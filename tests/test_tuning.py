@@ -159,14 +159,14 @@ def test_bad_tuning_input_on_the_command_line_is_one_line_and_exit_2(tmp_path, a
 
 
 def test_the_tuning_experiments_check_as_they_compose():
-    from metaopt.cli import check_arguments
+    from metaopt.cli.check import check_arguments
 
     for name in ("tune_hod", "tune_hod_adaptive", "tune_hod_annealed"):
         assert check_arguments([f"experiment={name}"]) == [f"+experiment={name}"]
 
 
 def test_the_optuna_search_space_syntax_is_accepted_and_checked_before_hydra_starts():
-    from metaopt.cli import check_arguments
+    from metaopt.cli.check import check_arguments
 
     tune = "tune={problems:[sphere],params:{dim:2}}"
     space = ["optimizer.strength=tag(log, interval(1e-3, 1))", "optimizer.popsize=choice(20,50)"]

@@ -170,7 +170,7 @@ class MetaoptSlurmLauncher(SlurmLauncher):
         import submitit
         from submitit.core.utils import FailedJobError
 
-        from metaopt import cli
+        from metaopt.config_types import SWEEP_JOB_TIMEOUT
 
         assert self.config is not None and self.hydra_context is not None
         sweep_dir = Path(str(self.config.hydra.sweep.dir))
@@ -197,7 +197,7 @@ class MetaoptSlurmLauncher(SlurmLauncher):
             timeout_min=params.get("timeout_min"),
             startup_s=float(own.get("startup_s", 120)),
             signal_delay_s=float(params.get("signal_delay_s", 120)),
-            auto_s=float(getattr(cli, "SWEEP_JOB_TIMEOUT", 3600.0)),  # what the task makes of auto
+            auto_s=SWEEP_JOB_TIMEOUT,  # what the task makes of auto
         )
         params["timeout_min"] = timeout_min
         for p, t in zip(todo, timeouts, strict=True):

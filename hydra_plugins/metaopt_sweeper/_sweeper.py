@@ -13,6 +13,11 @@ and the launcher's composition of it is then a copy. A joblib worker keeps its o
 composes once per set of choices too; a SLURM job (a fresh process) composes in full, as before.
 
 ``hydra.sweeper.reuse_compositions=false`` composes every job in full, twice, as Hydra's basic sweeper does.
+
+The sweep itself is Hydra's: :class:`MetaoptSweeper` holds a ``BasicSweeper`` and hands it the
+reusing loader, so nothing of Hydra's sweeper is copied here; what it needs of Hydra's internals
+comes through :mod:`metaopt.cli.hydra_door`, and where that door says they are missing, the
+command line keeps Hydra's basic sweeper instead.
 """
 
 from __future__ import annotations
@@ -24,8 +29,6 @@ import uuid
 from collections import OrderedDict
 from typing import Any
 
-from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.config_loader import ConfigLoader
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
@@ -34,6 +37,8 @@ from hydra.plugins.sweeper import Sweeper
 from hydra.types import HydraContext, RunMode, TaskFunction
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
+
+from metaopt.cli import hydra_door
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +56,7 @@ class ReusingConfigLoader(ConfigLoader):
     """Hydra's config loader, whose :meth:`load_sweep_config` composes the config groups of a set of
     choices once and applies each job's values to a copy; everything else is the wrapped loader's."""
 
-    def __init__(self, inner: ConfigLoaderImpl) -> None:
+    def __init__(self, inner: ConfigLoader) -> None:
         self.inner = inner
         self.token = uuid.uuid4().hex  # this sweep's entries in a process's caches
 
@@ -90,7 +95,7 @@ class ReusingConfigLoader(ConfigLoader):
         search = tuple(p.input_line or "" for p in parsed if p.get_key_element() == "hydra.searchpath")
         repo = _REPOS.get((self.token, config_name, search))
         if repo is None:
-            _, repo = self.inner._parse_overrides_and_create_caching_repo(config_name, list(search))
+            repo = hydra_door.config_repository(self.inner, config_name, list(search))
             if len(_REPOS) >= MAX_CACHED:
                 _REPOS.clear()
             _REPOS[(self.token, config_name, search)] = repo
@@ -108,7 +113,7 @@ class ReusingConfigLoader(ConfigLoader):
         base = _CACHE.get(key)
         if base is None:
             COUNTS["composed"] += 1
-            base = self.inner.load_sweep_config(master_config, list(key[2]))
+            base = hydra_door.compose_sweep_config(self.inner, master_config, list(key[2]))
             _CACHE[key] = base
             while len(_CACHE) > MAX_CACHED:
                 _CACHE.popitem(last=False)
@@ -116,48 +121,33 @@ class ReusingConfigLoader(ConfigLoader):
             COUNTS["reused"] += 1
             _CACHE.move_to_end(key)
         cfg = copy.deepcopy(base)
-        # what the end of Hydra's composition does with the job's values (ConfigLoaderImpl._load_configuration_impl)
         try:
-            ConfigLoaderImpl._apply_overrides_to_config(values, cfg)
-            app = [o for o in parsed if not o.is_hydra_override()]
-            cfg.hydra.overrides.task = [o.input_line for o in app]
-            dirname = cfg.hydra.job.config.override_dirname
-            cfg.hydra.job.override_dirname = get_overrides_dirname(
-                overrides=app, kv_sep=dirname.kv_sep, item_sep=dirname.item_sep, exclude_keys=dirname.exclude_keys
-            )
+            hydra_door.apply_job_values(values, [o for o in parsed if not o.is_hydra_override()], cfg)
         except OmegaConfBaseException as e:
             raise ConfigCompositionException().with_traceback(sys.exc_info()[2]) from e
         OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
         return cfg
 
 
-class MetaoptSweeper(BasicSweeper):
-    """Hydra's basic sweeper (same jobs, same order, same batch validation) with a :class:`ReusingConfigLoader`
-    for its validation and its launcher."""
+class MetaoptSweeper(Sweeper):
+    """Hydra's basic sweeper (same jobs, same order, same batch validation: it is the one that
+    sweeps) with a :class:`ReusingConfigLoader` for its validation and its launcher."""
 
     def __init__(
         self, max_batch_size: int | None = None, params: dict[str, str] | None = None, reuse_compositions: bool = True
     ) -> None:
-        # BasicSweeper.__init__'s own work: it calls super(BasicSweeper, self), and Hydra's plugin scan, when it runs
-        # again in this process, re-executes the module that defines BasicSweeper (a new class of that name)
-        Sweeper.__init__(self)
-        self.overrides = None
-        self.batch_index = 0
-        self.max_batch_size = max_batch_size
-        self.params = {} if params is None else params
-        self.hydra_context = None
-        self.config = None
-        self.launcher = None
+        self.basic = hydra_door.basic_sweeper(max_batch_size=max_batch_size, params=params)
         self.reuse_compositions = reuse_compositions
 
     def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:
         loader = hydra_context.config_loader
-        if self.reuse_compositions and isinstance(loader, ConfigLoaderImpl):
+        reuse = self.reuse_compositions and hydra_door.is_hydras_loader(loader) and hydra_door.available("sweep_reuse")
+        if reuse:
             hydra_context = HydraContext(config_loader=ReusingConfigLoader(loader), callbacks=hydra_context.callbacks)
-        super().setup(hydra_context=hydra_context, task_function=task_function, config=config)
+        self.basic.setup(hydra_context=hydra_context, task_function=task_function, config=config)
 
     def sweep(self, arguments: list[str]) -> Any:
         try:
-            return super().sweep(arguments)
+            return self.basic.sweep(arguments)
         finally:
             log.debug(f"metaopt sweeper: job configs composed {COUNTS['composed']}, reused {COUNTS['reused']}")
