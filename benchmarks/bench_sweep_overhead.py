@@ -122,9 +122,9 @@ PROFILE_PARTS = {  # (file, function) in the profile -> what it is
     "validation (validate_batch_is_legal)": ("plugins/sweeper.py", "validate_batch_is_legal"),
     "launcher: composing the jobs": ("basic_launcher.py", "launch", "load_sweep_config"),
     "Hydra's run_job (log set-up, .hydra files, callbacks, the task)": ("hydra/core/utils.py", "run_job"),
-    "metaopt's task (_task: check, fork, run, write)": ("metaopt/cli.py", "_task"),
+    "metaopt's task (task: check, fork, run, write)": ("metaopt/cli/task.py", "task"),
     "report at the sweep's end (callback)": ("analysis/callback.py", "on_multirun_end"),
-    "metaopt's check before Hydra (check_command)": ("metaopt/cli.py", "check_command"),
+    "metaopt's check before Hydra (check_command)": ("metaopt/cli/check.py", "check_command"),
 }
 
 

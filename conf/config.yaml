@@ -35,7 +35,7 @@ hydra:
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     # one directory per job, named by its overrides: re-running a sweep into the same
-    # hydra.sweep.dir finds finished jobs and runs only the missing ones; metaopt_dirname (metaopt/cli.py)
+    # hydra.sweep.dir finds finished jobs and runs only the missing ones; metaopt_dirname (metaopt/configs.py)
     # keeps path-valued overrides (problem.data=../acc.txt) from reaching outside the sweep directory
     subdir: ${metaopt_dirname:${hydra.job.override_dirname}}
   job:

@@ -15,9 +15,11 @@ def xsens_dir() -> Path:
     return Path(os.environ.get("METAOPT_XSENS_DIR", REPO.parent / "shared" / "data" / "xsens"))
 
 
-def run_cli(*args: str, cwd: Path, python: str = sys.executable, timeout: float = 300) -> subprocess.CompletedProcess:
+def run_cli(
+    *args: str, cwd: Path, python: str = sys.executable, timeout: float = 300, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess:
     """``python -m metaopt ARGS`` in ``cwd`` with output captured (stderr is not a terminal)."""
-    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    env = {k: v for k, v in (os.environ if env is None else env).items() if k != "HYDRA_FULL_ERROR"}
     return subprocess.run(
         [python, "-m", "metaopt", *args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
     )

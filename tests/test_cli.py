@@ -255,9 +255,7 @@ def test_the_task_function_returns_the_best_f_to_the_sweeper(tmp_path, monkeypat
     """Hydra's optimizing sweepers read the job's return value: the best f (nan for a failed job)."""
     import math
 
-    from hydra._internal.hydra import Hydra
-    from hydra._internal.utils import create_config_search_path
-
+    from metaopt.cli.hydra_door import create_app
     from metaopt.cli.task import task
 
     monkeypatch.chdir(tmp_path)
@@ -277,7 +275,7 @@ def test_the_task_function_returns_the_best_f_to_the_sweeper(tmp_path, monkeypat
 
     def sweep_returns():
         GlobalHydra.instance().clear()
-        hydra = Hydra.create_main_hydra2("metaopt", create_config_search_path(str(config_dir())))
+        hydra = create_app(str(config_dir()), None, None)
         try:
             batches = hydra.multirun(config_name="config", task_function=task, overrides=overrides)
         finally:

@@ -5,8 +5,6 @@ import json
 from pathlib import Path
 
 import pytest
-from hydra._internal.hydra import Hydra
-from hydra._internal.utils import create_config_search_path
 from hydra.core.global_hydra import GlobalHydra
 from hydra.types import RunMode
 from omegaconf import OmegaConf
@@ -14,6 +12,7 @@ from omegaconf import OmegaConf
 from conftest import run_cli
 from metaopt.cli.check import METAOPT_SWEEPER, check_command, with_metaopt_sweeper
 from metaopt.cli.generated import register_generated_configs
+from metaopt.cli.hydra_door import create_app
 from metaopt.configs import config_dir
 
 SWEEPER_TARGET = "hydra_plugins.metaopt_sweeper._sweeper.MetaoptSweeper"
@@ -25,7 +24,7 @@ def loader():
 
     register_generated_configs()
     GlobalHydra.instance().clear()
-    hydra = Hydra.create_main_hydra2("metaopt", create_config_search_path(str(config_dir())))
+    hydra = create_app(str(config_dir()), None, None)
     try:
         inner = hydra.config_loader
         yield inner, ReusingConfigLoader(inner)  # type: ignore[arg-type]
@@ -81,7 +80,7 @@ def _multirun(overrides, tmp_path, monkeypatch):
     register_generated_configs()
     seen = []
     GlobalHydra.instance().clear()
-    hydra = Hydra.create_main_hydra2("metaopt", create_config_search_path(str(config_dir())))
+    hydra = create_app(str(config_dir()), None, None)
     try:
         hydra.multirun(
             config_name="config",

@@ -1,6 +1,6 @@
 # nevergrad NGOpt (algorithm selector), popsize candidates per ask (num_workers).
 defaults:
-  - /signature/optimizer/ng_ngopt@_here_  # the constructor's defaults, from its signature (metaopt/cli.py)
+  - /signature/optimizer/ng_ngopt@_here_  # the constructor's defaults, from its signature (metaopt/cli/generated.py)
   - _self_
 
 name: ng_ngopt

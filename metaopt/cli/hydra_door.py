@@ -28,6 +28,7 @@ from __future__ import annotations
 import copy
 import importlib
 import inspect
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -124,10 +125,16 @@ _CHECKS: dict[str, Callable[[], None]] = {
 }
 
 
+FORCE_OFF = "METAOPT_HYDRA_OFF"  # features to turn off, comma-separated: how the tests try the fallbacks
+
+
 def _assess() -> dict[str, str]:
     """feature -> why it is off, for every feature whose assumptions do not hold."""
-    off = {}
+    forced = {f.strip() for f in os.environ.get(FORCE_OFF, "").split(",") if f.strip()}
+    off = {feature: f"turned off by {FORCE_OFF}" for feature in _CHECKS if feature in forced}
     for feature, check in _CHECKS.items():
+        if feature in off:
+            continue
         try:
             check()
         except Exception as exc:  # an import error, a missing name, another signature: the feature is off
