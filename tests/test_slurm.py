@@ -30,6 +30,9 @@ SLURM_SH = REPO / ".ci" / "slurm.sh"
 
 # -- without a cluster ------------------------------------------------------------------------
 def test_preset_is_metaopts_launcher():
+    from metaopt.cli.generated import register_generated_configs
+
+    register_generated_configs()  # the plugins' configs, as the command line stores them
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3"):
         cfg = compose("config", overrides=["hydra/launcher=slurm"], return_hydra_config=True)
@@ -37,6 +40,27 @@ def test_preset_is_metaopts_launcher():
     assert launcher._target_ == "hydra_plugins.metaopt_slurm._launcher.MetaoptSlurmLauncher"
     assert launcher.name == "metaopt" and launcher.timeout_min is None
     assert "report" in cfg.hydra.callbacks
+
+
+def test_every_setting_of_submitits_launcher_reaches_the_executor():
+    """metaopt's launcher builds the executor as hydra-submitit-launcher's does (its launch cannot be
+    called: it blocks on each job's result): each key of that plugin's config must be a key the
+    executor's constructor takes (EXECUTOR_INIT_KEYS), a base queue parameter, or one of SLURM's, so a
+    new upstream key fails here rather than in sbatch."""
+    import dataclasses
+
+    from hydra_plugins.hydra_submitit_launcher.config import BaseQueueConf, SlurmQueueConf
+    from submitit.slurm.slurm import SlurmExecutor
+
+    from hydra_plugins.metaopt_slurm._launcher import EXECUTOR_INIT_KEYS
+
+    base = {f.name for f in dataclasses.fields(BaseQueueConf)}
+    slurm = set(SlurmExecutor._valid_parameters())
+    for field in dataclasses.fields(SlurmQueueConf):
+        key = field.name
+        if key in ("_target_", "submitit_folder") or key in EXECUTOR_INIT_KEYS or key in base:
+            continue
+        assert key in slurm, f"hydra-submitit-launcher's {key!r} is neither an executor nor a SLURM parameter"
 
 
 def test_time_limit_follows_job_timeout():

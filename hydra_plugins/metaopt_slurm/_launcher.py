@@ -45,6 +45,9 @@ log = logging.getLogger(__name__)
 
 # our settings, not submitit's
 _OWN_KEYS = ("startup_s", "poll_s")
+# hydra-submitit-launcher's settings for the executor's constructor, not its parameters (1.2: max_num_timeout;
+# its main branch adds python)
+EXECUTOR_INIT_KEYS = ("max_num_timeout", "python")
 # job states after which SLURM runs the job no more (squeue --states=all / sacct)
 _ENDED = {
     "BOOT_FAIL",
@@ -205,11 +208,11 @@ class MetaoptSlurmLauncher(SlurmLauncher):
                 p.overrides = [o for o in p.overrides if o.split("=", 1)[0].lstrip("+~") != "job_timeout"]
                 p.overrides.append(f"job_timeout={int(t) if float(t).is_integer() else t}")
 
-        executor = submitit.AutoExecutor(
-            cluster="slurm",
-            folder=params.pop("submitit_folder"),
-            **({"slurm_max_num_timeout": params.pop("max_num_timeout")} if "max_num_timeout" in params else {}),
-        )
+        # the executor as submitit's own launcher builds it (the keys it gives the executor's constructor, the
+        # rest as parameters): upstream's launch cannot be called, as it blocks on each job's result and raises
+        # on the first job SLURM ended without one; tests/test_slurm.py checks every key of its config is taken
+        init = {f"slurm_{k}": params.pop(k) for k in EXECUTOR_INIT_KEYS if k in params}
+        executor = submitit.AutoExecutor(cluster="slurm", folder=params.pop("submitit_folder"), **init)
         base = set(OmegaConf.structured(BaseQueueConf).keys())
         executor.update_parameters(**{k if k in base else f"slurm_{k}": v for k, v in params.items()})
 
