@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from metaopt.cli.generated import GROUPS
-from metaopt.cli.hydra_door import config_repository
+from metaopt.cli.hydra_door import config_repository, keep_for_run
 from metaopt.cli.overrides import (
     SEARCH_KEYS,
     SWEEPER_TRIALS,
@@ -171,6 +171,7 @@ class CommandLine:
             cfg = self.loader.load_configuration(self.config_name, overrides, run_mode=RunMode.RUN)
         except HydraException:
             return None
+        keep_for_run(self.loader, self.config_name, overrides, cfg)  # Hydra's run of the same overrides reuses it
         self._note_sources(cfg)
         return cfg
 

@@ -191,8 +191,8 @@ def _loader_class() -> type:
     from hydra._internal.config_loader_impl import ConfigLoaderImpl
 
     class OnceLoader(ConfigLoaderImpl):
-        """Hydra's loader, handing a single run's config composed for metaopt's argument check to
-        Hydra's run instead of composing it again (once: the entry is dropped when used)."""
+        """Hydra's loader, handing a single run's config composed for metaopt's argument check
+        (:func:`keep_for_run`) to Hydra's run instead of composing it again (once)."""
 
         kept: tuple[tuple[Any, ...], Any] | None = None
 
@@ -206,17 +206,25 @@ def _loader_class() -> type:
         ) -> Any:
             from hydra.types import RunMode
 
-            key = (config_name, tuple(overrides), run_mode, from_shell, validate_sweep_overrides)
+            key = (config_name, tuple(overrides), from_shell, validate_sweep_overrides)
             if run_mode == RunMode.RUN and self.kept is not None and self.kept[0] == key:
                 cfg, self.kept = self.kept[1], None
                 return cfg
-            cfg = super().load_configuration(config_name, overrides, run_mode, from_shell, validate_sweep_overrides)
             if run_mode == RunMode.RUN:
                 COMPOSITIONS["run"] += 1
-                self.kept = (key, cfg) if available("one_compose") else None
-            return cfg
+            return super().load_configuration(config_name, overrides, run_mode, from_shell, validate_sweep_overrides)
+
+        def keep(self, config_name: str | None, overrides: list[str], cfg: Any) -> None:
+            self.kept = ((config_name, tuple(overrides), True, True), cfg)
 
     return OnceLoader
+
+
+def keep_for_run(loader: Any, config_name: str | None, overrides: list[str], cfg: Any) -> None:
+    """Hand ``cfg``, a single run's config composed (with Hydra's defaults) from ``overrides``, to
+    Hydra's run of them; without the ``one_compose`` feature Hydra composes it again."""
+    if hasattr(loader, "keep") and available("one_compose"):
+        loader.keep(config_name, overrides, cfg)
 
 
 def create_app(config_dir: str, extra_dir: str | None, on_run_config: Callable[[Any], None] | None) -> Any:
