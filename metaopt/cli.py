@@ -720,7 +720,13 @@ def _run(app: Any, args: Any, checked: CheckedCommand) -> None:
     overrides = run_overrides(args, checked.config_mode, checked.multirun)
     config_name = args.config_name or "config"
     if checked.multirun:
-        run_and_report(lambda: app.multirun(config_name=config_name, task_function=_task, overrides=overrides))
+        # -- a sweep's outcome (metaopt.outcome), decided from its jobs' records whether the report runs or not
+        from metaopt.outcome import SweepWatch
+
+        watch = SweepWatch.start(app)  # the start time, and the sweep's config as Hydra composes it
+        returns = run_and_report(lambda: app.multirun(config_name=config_name, task_function=_task, overrides=overrides))
+        watch.finish(returns)  # a failed job: "N of M jobs failed ..." on stderr, SystemExit(1)
+        # -- end of the sweep's outcome
     else:
         run_and_report(lambda: app.run(config_name=config_name, task_function=_task, overrides=overrides))
 
@@ -888,7 +894,7 @@ def _task(cfg: Any) -> float:
     if already_done(outdir, config, say=True):
         print(f"skipped: {outdir} already holds this job's result")
         if multirun:
-            _touch(outdir / "result.json")  # counted among this sweep's jobs at its end (metaopt.analysis.callback)
+            _touch(outdir / "result.json")  # counted among this sweep's jobs by a sweeper that returns none (metaopt.outcome)
         return objective(previous_record(outdir))
     try:
         record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)
@@ -897,6 +903,8 @@ def _task(cfg: Any) -> float:
         _fail(str(exc))
     if not multirun and not record.ok:
         raise SystemExit(1)
+    if not multirun and record.artifact_errors:  # the result is written, a file the problem writes is not
+        raise SystemExit(4)
     failure = quality_failure(record) if config.get("strict") and not multirun else None
     if failure is not None:  # the results are written; the exit code tells a script they are not good enough
         print(f"error: {failure}", file=sys.stderr)

@@ -5,10 +5,12 @@ A job is described by a plain dict (the resolved Hydra config without ``hydra``)
 the run options of :func:`metaopt.minimize`. With ``job_timeout`` set, the job runs in a
 forked child process that is cut after that many seconds, so a crash or a hang (nevergrad's
 NGOpt hangs at exit under numpy >= 2.4) is recorded as a failed job, never a stalled sweep.
-A job whose directory already holds a successful ``result.json`` for the same config is
-skipped, so an interrupted sweep re-runs only what is missing; the fingerprint covers the
-contents of the input files the problem's options name (``inputs.json``: their SHA-256), so a
-job whose recording was edited runs again, saying why. The config is type-checked against the
+A problem's artifact hook that raises leaves the finished result in ``result.json``, with the
+error in ``artifact_errors`` (:func:`save_artifacts`). A job whose directory already holds a
+complete ``result.json`` for the same config is skipped, so an interrupted sweep re-runs only
+what is missing or incomplete; the fingerprint covers the contents of the input files the
+problem's options name (``inputs.json``: their SHA-256), so a job whose recording was edited
+runs again, saying why. The config is type-checked against the
 constructors' signatures (:func:`metaopt.config_types.check_job_config`) before anything runs or is written.
 """
 
@@ -21,7 +23,7 @@ import os
 import sys
 import traceback
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from threadpoolctl import threadpool_limits
 
@@ -33,6 +35,9 @@ from metaopt.progress import progress_bar
 from metaopt.record import HISTORY_FILE, RESULT_FILE, RunRecord, SolutionReport
 from metaopt.registry import get_optimizer, get_problem, optimizers, problems
 from metaopt.result import Result, write_atomic
+
+if TYPE_CHECKING:
+    from metaopt.problem import Problem
 
 OUTPUT_OPTIONS = ("progress", "strict", "job_timeout", "blas_threads")  # change how a job runs, not its result
 _MAX_PARAMS_SHOWN = 12
@@ -111,13 +116,14 @@ def previous_record(outdir: Path) -> RunRecord | None:
         return None
 
 
-def already_done(outdir: Path, config: dict[str, Any], *, say: bool = False) -> bool:
-    """True when ``outdir`` holds a successful result of the same job, made from the same input files.
+def already_done(outdir: Path, config: dict[str, Any], *, say: bool = False, complete: bool = True) -> bool:
+    """True when ``outdir`` holds a complete result of the same job (its artifacts written too,
+    :attr:`RunRecord.complete`), made from the same input files.
 
     With ``say``, a job that ran before with the same config but whose input files changed
-    is named on stdout as it is run again."""
+    is named on stdout as it is run again. With ``complete=False``, a result whose artifacts failed counts too."""
     old = previous_record(outdir)
-    if old is None or not old.ok or job_identity(old.config) != job_identity(config):
+    if old is None or not (old.complete if complete else old.ok) or job_identity(old.config) != job_identity(config):
         return False
     stale = stale_inputs(outdir, config)
     if stale is not None and say:
@@ -159,9 +165,7 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
             seed=seed,
             blas_threads=run_opts["blas_threads"],
         )
-    record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config)
-    artifacts = problem.save_artifacts(record, outdir)
-    record = record.replace(artifacts=tuple(p.name for p in artifacts))
+    record = save_artifacts(problem, RunRecord.from_run(problem, result, optimizer=optimizer, config=config), outdir)
     if inputs:  # the files it read, so that a re-run notices when they change (already_done)
         write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
     else:
@@ -174,6 +178,19 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
         names = (RESULT_FILE, HISTORY_FILE, *record.artifacts, *([INPUTS_FILE] if inputs else []))
         print(f"written    {', '.join(str(outdir / n) for n in names)}")
     return record
+
+
+def save_artifacts(problem: Problem, record: RunRecord, outdir: Path) -> RunRecord:
+    """``record`` with the files the problem's artifact hook wrote; a hook that raises leaves the result
+    as it is and says why in ``artifact_errors`` (one line on stderr): the job is then not complete."""
+    hook = f"{record.problem or problem.name}.save_artifacts"
+    try:
+        artifacts = problem.save_artifacts(record, outdir)
+    except Exception as exc:  # the result is finished: keep it, record the artifact's failure
+        error = " ".join(f"{hook}: {type(exc).__name__}: {exc}".split())
+        print(f"error: artifact failed: {error} (the result is kept in {outdir / RESULT_FILE})", file=sys.stderr)
+        return record.replace(artifact_errors=(error,))
+    return record.replace(artifacts=tuple(p.name for p in artifacts))
 
 
 def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False) -> RunRecord:
@@ -216,7 +233,7 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: b
         proc.kill()
         proc.join()
         done = previous_record(outdir)
-        if done is not None and already_done(outdir, config):  # finished, then hung at exit: the result stands
+        if done is not None and already_done(outdir, config, complete=False):  # finished, then hung at exit
             return done
         return write_failure(config, outdir, f"timed out after {timeout:g} s (job_timeout)")
     if not errors.empty():
@@ -329,6 +346,7 @@ __all__ = [
     "input_fingerprint",
     "run_job",
     "run_job_guarded",
+    "save_artifacts",
     "summary",
     "write_failure",
 ]

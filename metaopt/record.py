@@ -3,7 +3,10 @@
 A :class:`RunRecord` is built once, in the job that ran (:mod:`metaopt.job`), handed to the
 problem's artifact hook (:meth:`metaopt.problem.Problem.save_artifacts`) and written as
 ``result.json``; the report loader and the problems' table builders read it back through
-:meth:`RunRecord.from_json`. The file names of a run directory are defined here only.
+:meth:`RunRecord.from_json`. The file names of a run directory are defined here only, and a
+``result.json`` is validated here only (:func:`check_record_types`, called by
+:meth:`RunRecord.from_dict` and by ``python -m metaopt.report`` before it loads anything).
+A successful run whose artifact hook raised keeps its result and says why in ``artifact_errors``.
 
 Solution reports are typed: a problem returns a dataclass deriving from
 :class:`SolutionReport` (or a plain dict); the file holds its plain form, and
@@ -13,6 +16,7 @@ Solution reports are typed: a problem returns a dataclass deriving from
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import os
 from collections.abc import Mapping
@@ -88,6 +92,10 @@ class RunRecord:
         The problem's report on the best point.
     artifacts : tuple of str
         File names the problem wrote beside ``result.json``.
+    artifact_errors : tuple of str
+        Why the problem's artifact hook failed (``"<problem>.save_artifacts: <error>"``); the
+        result stands, but the job is not complete (:attr:`complete`): a sweep counts it failed
+        and a re-run runs it again. Written to ``result.json`` only when there is one.
     message, traceback : str or None
         Why a job failed.
     """
@@ -99,6 +107,7 @@ class RunRecord:
     optimizer_params: dict[str, Any] | None = None
     solution: SolutionReport | dict[str, Any] | None = None
     artifacts: tuple[str, ...] = ()
+    artifact_errors: tuple[str, ...] = ()
     message: str | None = None
     traceback: str | None = field(default=None, repr=False)
 
@@ -111,7 +120,13 @@ class RunRecord:
     # -- what every reader asks ---------------------------------------------------------------
     @property
     def ok(self) -> bool:
+        """The run finished with a result (its artifacts may still have failed: :attr:`complete`)."""
         return self.status == "ok"
+
+    @property
+    def complete(self) -> bool:
+        """The run finished with a result and every artifact its problem writes: a job that is done."""
+        return self.ok and not self.artifact_errors
 
     def _name(self, group: str) -> str | None:
         node = self.config.get(group)
@@ -208,6 +223,8 @@ class RunRecord:
                 "config": self.config,
                 "artifacts": list(self.artifacts),
             }
+            if self.artifact_errors:
+                d["artifact_errors"] = list(self.artifact_errors)
         return to_plain(d)
 
     def to_json(self) -> str:
@@ -215,16 +232,16 @@ class RunRecord:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], *, history_file: Path | None = None) -> RunRecord:
-        """A record from the plain layout; a malformed one raises :class:`MetaoptError` saying what is wrong.
+        """A record from the plain layout; a malformed one raises :class:`MetaoptError` saying what is wrong
+        (field types: :func:`check_record_types`).
 
         A file without ``status`` (written by hand or by an old version) counts as ok when it
         holds a result. Without ``history`` in ``d``, ``history_file`` (a ``history.csv``) is read.
         """
         if not isinstance(d, Mapping):
             raise MetaoptError("a run record is a JSON object")
+        check_record_types(d)
         config = d.get("config") or {}
-        if not isinstance(config, Mapping):
-            raise MetaoptError(f"'config' must be a mapping, got {type(config).__name__}")
         status = d.get("status") or ("ok" if d.get("x") is not None else "failed")
         if status == "failed":
             config = dict(config)
@@ -251,12 +268,8 @@ class RunRecord:
             result = Result.from_dict(raw)
         except (KeyError, TypeError, ValueError) as exc:
             raise MetaoptError(f"the result fields are malformed ({type(exc).__name__}: {exc})") from None
-        for key in ("problem_info", "optimizer_params", "solution"):
-            if d.get(key) is not None and not isinstance(d[key], Mapping):
-                raise MetaoptError(f"{key!r} must be a mapping, got {type(d[key]).__name__}")
         artifacts = d.get("artifacts") or []
-        if not isinstance(artifacts, list) or not all(isinstance(a, str) for a in artifacts):
-            raise MetaoptError("'artifacts' must be a list of file names")
+        artifact_errors = d.get("artifact_errors") or []
         return cls(
             status=str(status),
             config=dict(config),
@@ -265,6 +278,7 @@ class RunRecord:
             optimizer_params=d.get("optimizer_params"),
             solution=d.get("solution"),
             artifacts=tuple(artifacts),
+            artifact_errors=tuple(artifact_errors),
             message=_opt_str(d.get("message")),
         )
 
@@ -300,6 +314,63 @@ class RunRecord:
             raise MetaoptError(f"{p}: {exc}") from None
 
 
+# result.json fields of a successful run besides the Result's own (read from its dataclass annotations)
+_RECORD_FIELDS: dict[str, Any] = {
+    "status": str | None,
+    "message": str | None,
+    "problem_info": dict | None,
+    "optimizer_params": dict | None,
+    "solution": dict | None,
+    "config": dict | None,
+    "artifacts": list[str] | None,
+    "artifact_errors": list[str] | None,
+}
+
+
+@functools.cache
+def _result_field_types() -> dict[str, Any]:
+    from metaopt.config_types import parameter_types
+
+    fields = {k: v for k, v in parameter_types(Result).items() if k not in ("x", "history", "notes")}
+    fields["f"] = float | None  # a non-finite f is stored as null
+    fields["notes"] = list[str] | None
+    fields["x"] = list[float] | None
+    return fields
+
+
+def check_record_types(d: Mapping[str, Any]) -> None:
+    """Refuse the plain layout of a ``result.json`` whose fields have the wrong types (``"n_evals": "abc"``),
+    naming the field: the one validation of a record's field types, before :meth:`RunRecord.from_dict`
+    reads it (and :func:`check_record_file` for a file). A failed run's record is checked for its own fields."""
+    from metaopt.config_types import check_value
+
+    if d.get("status") == "failed":
+        fields = {k: v for k, v in _result_field_types().items() if k in ("f", "notes", "x")}
+    else:
+        fields = _result_field_types()
+    for name, tp in {**fields, **_RECORD_FIELDS}.items():
+        if name in d:
+            check_value(f"field {name!r}", d[name], tp | None if name != "n_evals" else tp)
+    info = d.get("problem_info") or {}
+    if isinstance(info, Mapping) and "dim" in info:
+        check_value("field 'problem_info.dim'", info["dim"], int | None)
+
+
+def check_record_file(path: str | os.PathLike[str]) -> None:
+    """:func:`check_record_types` of a ``result.json``, the error naming the file; a file that is not
+    a JSON object is left to :meth:`RunRecord.load` (the report's loader skips it with a note)."""
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8-sig"))
+    except (OSError, ValueError):
+        return
+    if isinstance(data, Mapping):
+        try:
+            check_record_types(data)
+        except MetaoptError as exc:
+            raise MetaoptError(f"{p}: {exc}") from None
+
+
 def _opt_str(v: Any) -> str | None:
     return None if v is None else str(v)
 
@@ -311,4 +382,4 @@ def _opt_int(v: Any) -> int | None:
         return None
 
 
-__all__ = ["HISTORY_FILE", "RESULT_FILE", "RunRecord", "SolutionReport"]
+__all__ = ["HISTORY_FILE", "RESULT_FILE", "RunRecord", "SolutionReport", "check_record_file", "check_record_types"]

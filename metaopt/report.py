@@ -3,7 +3,9 @@
     python -m metaopt.report DIR [DIR ...] [--out OUTDIR] [--latex] [--targets 1e2 1 1e-2 ...]
         [--formats png,svg,pdf] [--dpi 300] [--tie-floor 1e-8] [--ioh IOHDIR] [--no-tidy]
 
-Bad input (missing directory, no result.json) is one line on stderr and exit code 2.
+Bad input (missing directory, no result.json, a result.json whose fields have the wrong types:
+:func:`metaopt.record.check_record_file`, the validation every reader of a record goes through) is
+one line on stderr and exit code 2. The report itself is built by :mod:`metaopt.analysis.build`.
 """
 
 from __future__ import annotations
@@ -11,8 +13,6 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from pathlib import Path
-from typing import Any
 
 from metaopt.errors import MetaoptError
 
@@ -70,59 +70,15 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-# result.json fields of a successful run besides the Result's own (read from its dataclass annotations)
-_RECORD_FIELDS: dict[str, Any] = {
-    "status": str | None,
-    "message": str | None,
-    "problem_info": dict | None,
-    "optimizer_params": dict | None,
-    "solution": dict | None,
-    "config": dict | None,
-    "artifacts": list[str] | None,
-}
-
-
-def check_record_types(path: Path) -> None:
-    """Refuse a ``result.json`` that is valid JSON but whose fields have the wrong types (``"n_evals": "abc"``),
-    naming the file and the field; files that are no JSON object are left to the loader (it skips them)."""
-    import json
-
-    from metaopt.config_types import check_value, parameter_types
-    from metaopt.result import Result
-
-    try:
-        data = json.loads(path.read_text(encoding="utf-8-sig"))
-    except (OSError, ValueError):
-        return
-    if not isinstance(data, dict):
-        return
-    fields = {} if data.get("status") == "failed" else parameter_types(Result)
-    fields = {k: v for k, v in fields.items() if k not in ("x", "history", "notes")}
-    fields["f"] = float | None  # a non-finite f is stored as null
-    fields["notes"] = list[str] | None
-    fields["x"] = list[float] | None
-    for name, tp in {**fields, **_RECORD_FIELDS}.items():
-        if name in data:
-            try:
-                check_value(f"field {name!r}", data[name], tp | None if name not in ("n_evals",) else tp)
-            except MetaoptError as exc:
-                raise MetaoptError(f"{path}: {exc}") from None
-    info = data.get("problem_info") or {}
-    if isinstance(info, dict) and "dim" in info:
-        try:
-            check_value("field 'problem_info.dim'", info["dim"], int | None)
-        except MetaoptError as exc:
-            raise MetaoptError(f"{path}: {exc}") from None
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         from metaopt.analysis.files import find_result_files
+        from metaopt.record import check_record_file
 
         for path in find_result_files(args.dirs):  # a typo fails fast, before pandas, scipy and matplotlib load
-            check_record_types(path)
-        from metaopt.analysis.report import build_report
+            check_record_file(path)
+        from metaopt.analysis.build import build_report
 
         if any(not 0 < p <= 1 for p in args.fractions):
             raise MetaoptError(f"--fractions must lie in (0, 1], got {args.fractions}")

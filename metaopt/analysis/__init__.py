@@ -10,7 +10,8 @@ Command line: ``python -m metaopt.report DIR [DIR ...] [--out OUTDIR] [--latex] 
 The definitions (COCO's ERT, Demšar's ranks, Iman-Davenport and critical difference, nevergrad's
 win rates) are in the module docstrings of :mod:`~metaopt.analysis.metrics` and
 :mod:`~metaopt.analysis.ranking`; the optimisers' plotting styles in :mod:`~metaopt.analysis.style`;
-the tidy table and the IOHprofiler export in :mod:`~metaopt.analysis.export`.
+the tidy table and the IOHprofiler export in :mod:`~metaopt.analysis.export`; the report itself
+is built by :mod:`~metaopt.analysis.build` (its command, :mod:`metaopt.report`).
 
 Names are imported lazily (PEP 562): Hydra imports :mod:`metaopt.analysis.callback` at the
 start of every run, which must not pay for pandas, scipy.stats and matplotlib.
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
     from metaopt.analysis.load import Results, load_results
     from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS, error_at, ert, runtimes, success_rate
     from metaopt.analysis.ranking import TIE_FLOOR, iman_davenport, mean_ranks, rank_tests, win_rate_matrix
-    from metaopt.analysis.report import Report, build_report
+    from metaopt.analysis.build import Report, build_report
     from metaopt.analysis.style import Style, style_for, styles
     from metaopt.analysis.tables import final_error_matrix, fixed_budget_table, fixed_target_table, timing_table
 
@@ -52,8 +53,8 @@ _WHERE = {
     "mean_ranks": "ranking",
     "rank_tests": "ranking",
     "win_rate_matrix": "ranking",
-    "Report": "report",
-    "build_report": "report",
+    "Report": "build",
+    "build_report": "build",
     "final_error_matrix": "tables",
     "fixed_budget_table": "tables",
     "fixed_target_table": "tables",

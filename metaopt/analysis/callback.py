@@ -7,15 +7,14 @@ it off. The report goes to ``<hydra.sweep.dir>/report``. A failure to build it i
 and never fails the sweep: the results are already on disk and ``python -m metaopt.report``
 rebuilds the report from them.
 
-A sweep in which jobs failed ends with the line ``N of M jobs failed`` on stderr and exit code 1
-(the jobs of this sweep are the ``result.json`` files it wrote or found done, see :func:`sweep_failures`).
+The callback only builds the report: whether the sweep failed (the line ``N of M jobs failed``
+and exit code 1) is decided by :mod:`metaopt.outcome` from the sweep's run records, with the
+report on or off.
 """
 
 from __future__ import annotations
 
 import logging
-import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -67,27 +66,13 @@ class ReportCallback(Callback):
         self.tie_floor = tie_floor
         self.ioh = ioh
 
-    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        self.started = time.time()
-
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         self._build_report(config)
-        started = getattr(self, "started", None)
-        if started is None:  # not a sweep that Hydra ran (a direct call): which jobs were its own is unknown
-            return
-        failed, total = sweep_failures(Path(str(config.hydra.sweep.dir)), started)
-        if failed:
-            print(
-                f"{failed} of {total} jobs failed (their result.json holds the message); "
-                f"re-running the same command runs only those",
-                file=sys.stderr,
-            )
-            raise SystemExit(1)
 
     def _build_report(self, config: DictConfig) -> None:
         try:
             from metaopt.analysis.metrics import DEFAULT_TARGETS
-            from metaopt.analysis.report import DEFAULT_DPI, DEFAULT_FORMATS, build_report  # not at import: see above
+            from metaopt.analysis.build import DEFAULT_DPI, DEFAULT_FORMATS, build_report  # not at import: see above
 
             sweep = Path(str(config.hydra.sweep.dir))
             targets = tuple(float(t) for t in self.targets) if self.targets else DEFAULT_TARGETS
@@ -111,23 +96,4 @@ class ReportCallback(Callback):
             )
 
 
-def sweep_failures(sweep: Path, since: float | None) -> tuple[int, int]:
-    """``(failed, jobs)`` among the ``result.json`` files under ``sweep`` written (or, for a job
-    skipped as done, touched) since ``since``: the jobs of the sweep that just ended."""
-    from metaopt.errors import MetaoptError
-    from metaopt.record import RESULT_FILE, RunRecord
-
-    failed = total = 0
-    for path in sweep.rglob(RESULT_FILE):
-        try:
-            if since is not None and path.stat().st_mtime < since - 1.0:
-                continue
-            record = RunRecord.load(path)
-        except (OSError, MetaoptError):
-            continue
-        total += 1
-        failed += not record.ok
-    return failed, total
-
-
-__all__ = ["ReportCallback", "sweep_failures"]
+__all__ = ["ReportCallback"]
