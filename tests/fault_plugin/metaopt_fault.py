@@ -13,6 +13,8 @@ beside this file declares it, so no install is needed and SLURM jobs inherit it 
 * ``nans``: return NaN values (not ``nan``, which Hydra reads as a float).
 
 ``fault_hold`` is ``fault`` with ``mode=hold``, so a sweep can mix it with other problems.
+``fault_artifact`` is the plain sphere of ``fault`` whose artifact hook raises (after writing a file)
+when ``fail`` is true.
 """
 
 import os
@@ -61,3 +63,19 @@ class FaultHold(Fault):
 
     def __init__(self, dim: int = 2, seconds: float = 600.0) -> None:
         super().__init__(dim=dim, mode="hold", seconds=seconds)
+
+
+@register_problem("fault_artifact")
+class FaultArtifact(Fault):
+    """``fault`` whose artifact hook writes ``artifact.txt`` and then, with ``fail``, raises OSError."""
+
+    def __init__(self, dim: int = 2, fail: bool = True) -> None:
+        super().__init__(dim=dim, mode="ok")
+        self.fail = bool(fail)
+
+    def save_artifacts(self, record, outdir):
+        path = Path(outdir) / "artifact.txt"
+        path.write_text(f"f = {record.result.f}\n")
+        if self.fail:
+            raise OSError("fault injected: the artifact cannot be written")
+        return [path]
