@@ -724,7 +724,9 @@ def _run(app: Any, args: Any, checked: CheckedCommand) -> None:
         from metaopt.outcome import SweepWatch
 
         watch = SweepWatch.start(app)  # the start time, and the sweep's config as Hydra composes it
-        returns = run_and_report(lambda: app.multirun(config_name=config_name, task_function=_task, overrides=overrides))
+        returns = run_and_report(
+            lambda: app.multirun(config_name=config_name, task_function=_task, overrides=overrides)
+        )
         watch.finish(returns)  # a failed job: "N of M jobs failed ..." on stderr, SystemExit(1)
         # -- end of the sweep's outcome
     else:
@@ -894,7 +896,7 @@ def _task(cfg: Any) -> float:
     if already_done(outdir, config, say=True):
         print(f"skipped: {outdir} already holds this job's result")
         if multirun:
-            _touch(outdir / "result.json")  # counted among this sweep's jobs by a sweeper that returns none (metaopt.outcome)
+            _touch(outdir / "result.json")  # a sweep's job, for a sweeper that returns no jobs (metaopt.outcome)
         return objective(previous_record(outdir))
     try:
         record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)

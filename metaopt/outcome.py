@@ -109,7 +109,8 @@ def records_since(sweep_dir: Path, since: float) -> list[Path]:
 
 
 def outcome_of(records: Iterable[Path], *, exact: bool = True) -> SweepOutcome:
-    """Read each record: a failed run, or one whose artifacts failed, is a failed job; an unreadable one is not counted."""
+    """Read each record: a failed run, or one whose artifacts failed, is a failed job; an unreadable one
+    is not counted."""
     counted: list[Path] = []
     failed: list[Path] = []
     for path in records:

@@ -17,8 +17,8 @@ from omegaconf import OmegaConf
 
 from metaopt import FunctionProblem, minimize
 from metaopt.analysis import load_results, metrics, ranking, tables
-from metaopt.analysis.callback import ReportCallback
 from metaopt.analysis.build import build_report
+from metaopt.analysis.callback import ReportCallback
 from metaopt.errors import MetaoptError
 from metaopt.job import run_job, write_failure
 from metaopt.report import main as report_main

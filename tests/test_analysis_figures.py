@@ -15,9 +15,9 @@ from matplotlib.lines import Line2D
 from omegaconf import OmegaConf
 
 from metaopt.analysis import export, load_results, plots, ranking, tables
+from metaopt.analysis.build import _ert_wide, build_report
 from metaopt.analysis.markdown import column_format, markdown_table
 from metaopt.analysis.names import setting_title
-from metaopt.analysis.build import _ert_wide, build_report
 from metaopt.analysis.style import KNOWN, PALETTE, optimizer_label, style_for, styles
 from metaopt.job import run_job, write_failure
 from metaopt.report import main as report_main

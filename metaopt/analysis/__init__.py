@@ -23,12 +23,12 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from metaopt.analysis.build import Report, build_report
     from metaopt.analysis.export import tidy_table, write_ioh, write_tidy
     from metaopt.analysis.files import find_result_files
     from metaopt.analysis.load import Results, load_results
     from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS, error_at, ert, runtimes, success_rate
     from metaopt.analysis.ranking import TIE_FLOOR, iman_davenport, mean_ranks, rank_tests, win_rate_matrix
-    from metaopt.analysis.build import Report, build_report
     from metaopt.analysis.style import Style, style_for, styles
     from metaopt.analysis.tables import final_error_matrix, fixed_budget_table, fixed_target_table, timing_table
 

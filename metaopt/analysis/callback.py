@@ -71,8 +71,8 @@ class ReportCallback(Callback):
 
     def _build_report(self, config: DictConfig) -> None:
         try:
-            from metaopt.analysis.metrics import DEFAULT_TARGETS
             from metaopt.analysis.build import DEFAULT_DPI, DEFAULT_FORMATS, build_report  # not at import: see above
+            from metaopt.analysis.metrics import DEFAULT_TARGETS
 
             sweep = Path(str(config.hydra.sweep.dir))
             targets = tuple(float(t) for t in self.targets) if self.targets else DEFAULT_TARGETS
