@@ -1105,7 +1105,10 @@ def main(argv: list[str] | None = None) -> None:
     if parsed.shell_completion:
         _shell_completion(run, parsed.overrides)
     else:
-        run()
+        from metaopt.outcome import watching_hydra_main
+
+        with watching_hydra_main():  # a sweep's outcome (metaopt.outcome), as in _run
+            run()
 
 
 def _run_or_sweep(args: Any) -> bool:

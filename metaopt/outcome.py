@@ -18,9 +18,10 @@ is touched, :func:`metaopt.cli._task`). A record that cannot be read is not coun
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -185,6 +186,27 @@ class SweepWatch:
             raise SystemExit(outcome.exit_code)
 
 
+@contextlib.contextmanager
+def watching_hydra_main() -> Iterator[None]:
+    """For Hydra's own entry point (``hydra.main``, which keeps the sweeper's return to itself: the command
+    line's ``--config-path``): every ``Hydra.multirun`` made inside ends as :meth:`SweepWatch.finish` says."""
+    from hydra._internal.hydra import Hydra
+
+    multirun = Hydra.multirun
+
+    def watched(self: Any, *args: Any, **kwargs: Any) -> Any:
+        watch = SweepWatch(self)
+        returns = multirun(self, *args, **kwargs)
+        watch.finish(returns)
+        return returns
+
+    Hydra.multirun = watched  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        Hydra.multirun = multirun  # type: ignore[method-assign]
+
+
 __all__ = [
     "FAILED_EXIT_CODE",
     "SweepOutcome",
@@ -194,4 +216,5 @@ __all__ = [
     "records_of",
     "records_since",
     "sweep_outcome",
+    "watching_hydra_main",
 ]

@@ -116,3 +116,10 @@ def test_a_malformed_record_is_refused_with_the_same_message_by_every_reader(tmp
     capsys.readouterr()
     assert report_main([str(tmp_path), "--out", str(tmp_path / "report")]) == 2
     assert capsys.readouterr().err.strip() == f"error: {message}"
+
+
+def test_a_sweep_through_hydras_own_entry_point_has_the_same_outcome(tmp_path):
+    """``--config-path`` goes through ``hydra.main``, which keeps the sweeper's return to itself."""
+    _, p = _sweep(tmp_path, "--config-path", str(REPO / "conf"), "problem=sphere", "problem.dim=0,2")
+    assert p.returncode == 1, p.stderr
+    assert _last_line(p).startswith(FAILED_LINE.format(2))
