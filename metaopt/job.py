@@ -10,8 +10,8 @@ error in ``artifact_errors`` (:func:`save_artifacts`). A job whose directory alr
 complete ``result.json`` for the same config is skipped, so an interrupted sweep re-runs only
 what is missing or incomplete; the fingerprint covers the contents of the input files the
 problem's options name (``inputs.json``: their SHA-256), so a job whose recording was edited
-runs again, saying why. The config is type-checked against the
-constructors' signatures (:func:`metaopt.config_types.check_job_config`) before anything runs or is written.
+runs again, saying why. The config is type-checked against the constructors' signatures
+(:func:`metaopt.config_types.check_job_config`) before anything runs or is written.
 """
 
 from __future__ import annotations

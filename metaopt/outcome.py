@@ -14,6 +14,10 @@ a list of batches of ``JobReturn``, each job's directory in its ``hydra_cfg``
 among the sweep's jobs, as done. A sweeper that returns nothing (optuna) leaves the records of
 the sweep directory written or touched since the sweep started (a skipped job's ``result.json``
 is touched, :func:`metaopt.cli._task`). A record that cannot be read is not counted.
+
+The command line starts a :class:`SweepWatch` before ``app.multirun`` and hands what it returned
+to :meth:`SweepWatch.finish` (:func:`metaopt.cli._run`); a sweep through ``hydra.main``
+(``--config-path``) is watched by :func:`watching_hydra_main`.
 """
 
 from __future__ import annotations
