@@ -358,7 +358,7 @@ class MetaoptSlurmLauncher(SlurmLauncher):
         p.ret = ret
         p.outcome = "ok"
         record = _read_record(p.outdir) if p.outdir is not None else None
-        if record is not None and not record.ok:
+        if record is not None and not record.complete:
             p.outcome = "failed"
         if ret.status == JobStatus.FAILED:  # the task itself raised: Hydra's own handling (the sweep stops)
             p.outcome = "failed"
@@ -377,7 +377,7 @@ class MetaoptSlurmLauncher(SlurmLauncher):
         if p.outdir is None or p.config is None:
             log.warning(f"metaopt slurm: job #{p.idx} failed ({message}); its directory is unknown, nothing written")
             return
-        if already_done(p.outdir, p.config):  # finished its work, then was killed: the result stands
+        if already_done(p.outdir, p.config, complete=False):  # finished its work, then was killed: the result stands
             p.outcome = "ok"
             return
         p.outdir.mkdir(parents=True, exist_ok=True)

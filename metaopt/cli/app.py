@@ -13,6 +13,7 @@ from metaopt.cli import hydra_door
 from metaopt.cli.task import note_run_dir, task
 from metaopt.configs import config_dir
 from metaopt.errors import MetaoptError
+from metaopt.outcome import SweepWatch, sweep_dir_of
 
 if TYPE_CHECKING:
     from hydra.core.config_loader import ConfigLoader
@@ -64,8 +65,11 @@ def run_hydra(app: Any, args: Any, config_mode: str | None, multirun: bool) -> A
     mode (the argument check knows it); a sweep returns what its sweeper returned."""
     overrides = run_overrides(args, config_mode, multirun)
     config_name = args.config_name or "config"
-    if multirun:
-        return hydra_door.run_and_report(
+    if multirun:  # the sweep's outcome is decided from its jobs' records, whether the report runs or not
+        watch = SweepWatch(lambda: sweep_dir_of(getattr(app, "multirun_config", None)))
+        returns = hydra_door.run_and_report(
             lambda: app.multirun(config_name=config_name, task_function=task, overrides=overrides)
         )
+        watch.finish(returns)  # a failed job: "N of M jobs failed ..." on stderr, exit 1
+        return returns
     return hydra_door.run_and_report(lambda: app.run(config_name=config_name, task_function=task, overrides=overrides))

@@ -44,8 +44,8 @@ _WITHOUT = {
     "shared_store": "Hydra copies its config store for every composition (slower start)",
     "sweep_reuse": "sweeping with Hydra's basic sweeper (every job composed in full)",
 }
-COMPOSE_PARAMETERS = ("self", "config_name", "overrides", "run_mode", "with_log_configuration", "from_shell")
-COMPOSE_PARAMETERS += ("validate_sweep_overrides",)
+COMPOSE_PARAMETERS: tuple[str, ...] = ("self", "config_name", "overrides", "run_mode", "with_log_configuration")
+COMPOSE_PARAMETERS += ("from_shell", "validate_sweep_overrides")
 LOAD_PARAMETERS = ("self", "config_name", "overrides", "run_mode", "from_shell", "validate_sweep_overrides")
 
 
@@ -230,7 +230,8 @@ def keep_for_run(loader: Any, config_name: str | None, overrides: list[str], cfg
 def create_app(config_dir: str, extra_dir: str | None, on_run_config: Callable[[Any], None] | None) -> Any:
     """Hydra with the search path ``hydra.main`` builds for ``config_path=config_dir`` (and
     ``--config-dir``, before the generated configs, as Hydra adds it), registered as the global
-    Hydra. ``on_run_config`` sees a single run's config before the run directory is created."""
+    Hydra. ``on_run_config`` sees a single run's config before the run directory is created; a
+    sweep's composed config is kept as ``multirun_config``."""
     from hydra._internal.hydra import Hydra
     from hydra._internal.utils import create_config_search_path
     from hydra.core.config_search_path import SearchPathQuery
@@ -238,10 +239,14 @@ def create_app(config_dir: str, extra_dir: str | None, on_run_config: Callable[[
     from hydra.types import RunMode
 
     class MetaoptHydra(Hydra):
+        multirun_config: Any = None  # a sweep's config as composed for it (its outcome reads the sweep directory)
+
         def compose_config(self, *a: Any, **kw: Any) -> Any:
             cfg = super().compose_config(*a, **kw)
             if on_run_config is not None and kw.get("run_mode") == RunMode.RUN:
                 on_run_config(cfg)
+            if kw.get("run_mode") == RunMode.MULTIRUN and self.multirun_config is None:
+                self.multirun_config = cfg
             return cfg
 
     search_path = create_config_search_path(config_dir)
@@ -296,13 +301,13 @@ def share_config_store() -> None:
     out deep copies of what it holds, so sharing it changes no result."""
     if not available("shared_store"):
         return
-    from hydra._internal.core_plugins.structured_config_source import StructuredConfigSource
+    from hydra._internal.core_plugins import structured_config_source
     from hydra._internal.sources_registry import SourcesRegistry
     from hydra.core.plugins import Plugins
 
-    hydras = StructuredConfigSource
+    hydras: type = structured_config_source.StructuredConfigSource
 
-    class StructuredConfigSource(hydras):  # type: ignore[no-redef]  # Hydra checks the source by this name
+    class StructuredConfigSource(structured_config_source.StructuredConfigSource):  # Hydra checks it by this name
         shared_by_metaopt = True
 
         def __deepcopy__(self, memo: dict[int, Any]) -> Any:

@@ -15,6 +15,7 @@ from metaopt.cli.help import help_text, list_plugins
 from metaopt.cli.task import task
 from metaopt.configs import config_dir
 from metaopt.errors import MetaoptError, fail
+from metaopt.outcome import OUTCOME_CALLBACK
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -28,7 +29,7 @@ def main(argv: list[str] | None = None) -> None:
             print(f"metaopt {__version__}")
             return
         if not hydra_door.available("arguments"):
-            return _hydra_main(args, shell_completion_of=None)
+            return _hydra_main(args, shell_completion_of=None, multirun=bool({"-m", "--multirun"} & set(args)))
         parsed = hydra_door.parse_arguments(args)
         if parsed.help:
             print(help_text(parsed), end="")
@@ -43,32 +44,41 @@ def main(argv: list[str] | None = None) -> None:
         checked = with_metaopt_sweeper(check_command(args))
     except MetaoptError as exc:
         fail(str(exc))
-    _hydra_main(checked.argv, shell_completion_of=parsed.overrides if parsed.shell_completion else None)
+    completion = parsed.overrides if parsed.shell_completion else None
+    sweep = checked.multirun and run_or_sweep(parsed, config_path=False)
+    _hydra_main(checked.argv, shell_completion_of=completion, multirun=sweep)
 
 
-def _hydra_main(argv: list[str], shell_completion_of: list[str] | None) -> None:
-    """``hydra.main`` on metaopt's configs and task, as Hydra runs any app."""
+def _hydra_main(argv: list[str], shell_completion_of: list[str] | None, multirun: bool) -> None:
+    """``hydra.main`` on metaopt's configs and task, as Hydra runs any app; a sweep gets the
+    callback that decides its outcome (:class:`metaopt.analysis.callback.OutcomeCallback`)."""
     import hydra
 
+    from metaopt.analysis.callback import OUTCOMES
     from metaopt.cli.generated import register_generated_configs
 
     register_generated_configs()
-    sys.argv = [sys.argv[0], *argv]
+    sys.argv = [sys.argv[0], *argv, *([OUTCOME_CALLBACK] if multirun else [])]
     run = hydra.main(config_path=str(config_dir()), config_name="config", version_base="1.3")(task)
     if shell_completion_of is not None:
         shell_completion(run, shell_completion_of)
-    else:
-        run()
+        return
+    run()
+    failed = [o for o in OUTCOMES if o.failed]
+    if failed:
+        print(failed[-1].message(), file=sys.stderr)
+        raise SystemExit(failed[-1].exit_code)
 
 
-def run_or_sweep(args: Any) -> bool:
-    """A run or a sweep, none of Hydra's other commands or flags (those go through ``hydra.main``)."""
+def run_or_sweep(args: Any, config_path: bool = True) -> bool:
+    """A run or a sweep, none of Hydra's other commands or flags (those go through ``hydra.main``, as
+    does ``--config-path`` unless ``config_path`` is false)."""
     return not (
         args.cfg
         or args.info
         or args.shell_completion
         or args.hydra_help
         or args.resolve
-        or args.config_path is not None
+        or (config_path and args.config_path is not None)
         or args.experimental_rerun is not None
     )

@@ -102,7 +102,7 @@ def task(cfg: Any) -> float:
     if already_done(outdir, config, say=True):
         print(f"skipped: {outdir} already holds this job's result")
         if multirun:
-            _touch(outdir / "result.json")  # counted among this sweep's jobs at its end (metaopt.analysis.callback)
+            _touch(outdir / "result.json")  # a sweep's job, for a sweeper that returns no jobs (metaopt.outcome)
         return objective(previous_record(outdir))
     try:
         record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)
@@ -111,6 +111,8 @@ def task(cfg: Any) -> float:
         fail(str(exc))
     if not multirun and not record.ok:
         raise SystemExit(1)
+    if not multirun and record.artifact_errors:  # the result is written, a file the problem writes is not
+        raise SystemExit(4)
     failure = quality_failure(record) if config.get("strict") and not multirun else None
     if failure is not None:  # the results are written; the exit code tells a script they are not good enough
         print(f"error: {failure}", file=sys.stderr)
