@@ -15,9 +15,10 @@ from matplotlib.lines import Line2D
 from omegaconf import OmegaConf
 
 from metaopt.analysis import export, load_results, plots, ranking, tables
-from metaopt.analysis.build import _ert_wide, build_report
+from metaopt.analysis.build import build_report
 from metaopt.analysis.markdown import column_format, markdown_table
 from metaopt.analysis.names import setting_title
+from metaopt.analysis.page import ert_wide
 from metaopt.analysis.style import KNOWN, PALETTE, optimizer_label, style_for, styles
 from metaopt.job import run_job, write_failure
 from metaopt.report import main as report_main
@@ -204,7 +205,7 @@ def test_one_number_format_per_column() -> None:
             "runs": [3, 3, 3],
         }
     )
-    cells = _ert_wide(ft)["1e+00"].tolist()
+    cells = ert_wide(ft)["1e+00"].tolist()
     assert cells == ["1020 (3/3)", "1138 (3/3)", "inf (0/3)"]  # not 1.02e+03 beside 1138
     f = column_format([1e-9, 0.5, 20.0])
     assert [f(v) for v in (1e-9, 0.5, 20.0)] == ["1.00e-09", "5.00e-01", "2.00e+01"]
