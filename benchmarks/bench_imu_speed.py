@@ -37,8 +37,8 @@ import numpy as np
 from _imu_common import GRAVITY, NOISE_FLOOR, header, table, timed, verdict, write_output, xsens_files
 
 import metaopt
-from problems.imu.data import load_recording
-from problems.imu.static import detect_static
+from problems.imu.data.recording import load_recording
+from problems.imu.data.static import detect_static
 
 BATCH = 50
 DEFAULT_THREADS = "default"

@@ -1,18 +1,18 @@
 """Synthetic data with known truth: LM estimates of the identifiable IMU models against the Cramer-Rao bound.
 
-For several seeds of :func:`problems.imu.synthetic.make_synthetic` (through
+For several seeds of :func:`problems.imu.data.synthetic.make_synthetic` (through
 ``metaopt.get_problem(..., data="synthetic", data_seed=seed)``, the paper-magnitude truth):
 
 * accelerometer, tri9 model, moments cost, LM: estimate, truth, CRB standard deviation
-  (:func:`problems.imu.crb.accel_crb`) and z-score per parameter;
+  (:func:`problems.imu.judge.crb.accel_crb`) and z-score per parameter;
 * gyroscope, gravity method (9 parameters, still-period bias), LM: the same with
-  :func:`problems.imu.crb.gyro_crb` (bias as a nuisance with the still period's information).
+  :func:`problems.imu.judge.crb.gyro_crb` (bias as a nuisance with the still period's information).
 
 Target (docs/IMU.md section 7): every estimate within 3 standard deviations of the truth.
 The truth is put in the estimate's gauge: the tri9 body frame is the (orthogonalised)
 accelerometer frame, so the accelerometer truth is the unique tri9 vector with the same
-``K^T K`` (:func:`problems.imu.model.gram_to_tri9`, checked here on the samples) and the gyro
-truth is ``R0 K_g`` (:func:`problems.imu.synthetic.truth_in_accelerometer_frame`). If the bound
+``K^T K`` (:func:`problems.imu.model.triad.gram_to_tri9`, checked here on the samples) and the gyro
+truth is ``R0 K_g`` (:func:`problems.imu.data.synthetic.truth_in_accelerometer_frame`). If the bound
 is attained, the z-scores are standard normal: RMS about 1, 99.7 % within 3.
 
 Usage::
@@ -30,9 +30,9 @@ from _imu_common import header, table, verdict, write_output
 
 import metaopt
 from metaopt.errors import MetaoptError
-from problems.imu.crb import CramerRao, accel_crb, gyro_crb
-from problems.imu.model import gram, gram_to_tri9, params_to_Kb, squared_norms
-from problems.imu.synthetic import truth_in_accelerometer_frame
+from problems.imu.judge.crb import CramerRao, accel_crb, gyro_crb
+from problems.imu.model.triad import gram, gram_to_tri9, params_to_Kb, squared_norms
+from problems.imu.data.synthetic import truth_in_accelerometer_frame
 
 Z_LIMIT = 3.0
 

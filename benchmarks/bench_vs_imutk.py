@@ -16,7 +16,7 @@ Side by side, interleaved, ``--repeats`` times (medians), on the shared Xsens re
    from the box centre, as the command line runs it;
 4. IMU-TK's own timer around ``calibrateAccGyro`` (``CALIB_SECONDS`` on stderr: from loaded
    data, both calibrations);
-5. recording length: synthetic recordings (:func:`problems.imu.synthetic.make_synthetic`,
+5. recording length: synthetic recordings (:func:`problems.imu.data.synthetic.make_synthetic`,
    more poses) written as files, the in-process calibration of 3 from files at each length.
 
 The residuals reached are printed for both tools in metaopt's costs (IMU-TK's parameters
@@ -200,7 +200,7 @@ def inprocess(acc: Path, gyro: Path) -> dict[str, Any]:
 
 
 def acc_bias(g: Any) -> np.ndarray:
-    from problems.imu.model import params_to_Kb
+    from problems.imu.model.triad import params_to_Kb
 
     p = np.asarray(g.acc_params, dtype=float)
     return np.asarray(params_to_Kb(p[None], "tri9" if p.size == 9 else "paper12")[1][0])
@@ -215,7 +215,7 @@ def acc_rms(g: Any, K: np.ndarray, b: np.ndarray) -> float:
 
 def imutk_residuals(calib: Path, g: Any) -> tuple[float, float]:
     """IMU-TK's parameters (``full_precision.calib``: acc T, K, b; gyro T, K, b) in metaopt's two costs."""
-    from problems.imu.kinematics import direction_residual_degrees, gravity_residuals
+    from problems.imu.model.kinematics import direction_residual_degrees, gravity_residuals
 
     v = np.array([float(s) for s in calib.read_text().split()])
     Ta, Ka, ba = v[0:9].reshape(3, 3), v[9:18].reshape(3, 3), v[18:21]
@@ -243,7 +243,7 @@ def cli_residuals(rundir: Path) -> tuple[float | None, float | None]:
 # -- recording length ------------------------------------------------------------------------
 def synthetic_files(n_samples: int, folder: Path) -> tuple[Path, Path, int]:
     """A synthetic recording of about ``n_samples`` samples written as two Xsens-style text files."""
-    from problems.imu.synthetic import make_synthetic
+    from problems.imu.data.synthetic import make_synthetic
 
     n_poses = max(12, round((n_samples / 100.0 - 50.0) / 8.5))  # 50 s still, then ~5.5 s static + ~3 s motion
     rec, _ = make_synthetic(0, n_poses=n_poses, t_init=50.0)  # the problems' default t_init

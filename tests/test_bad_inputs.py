@@ -32,7 +32,7 @@ class Case:
 
 # -- recordings the cases read (written into the test's directory) ----------------------------
 def _synthetic_rows() -> np.ndarray:
-    from problems.imu.synthetic import make_synthetic
+    from problems.imu.data.synthetic import make_synthetic
 
     rec, _ = make_synthetic(seed=0, t_init=50.0)
     return np.column_stack([rec.t, rec.acc])
@@ -266,7 +266,7 @@ def _write_record(run: Path, args: tuple[str, ...]) -> None:
 
 
 def test_a_bom_csv_loads_like_a_plain_one(files):
-    from problems.imu.data import load_recording
+    from problems.imu.data.recording import load_recording
 
     a, b = load_recording(files / "good.csv"), load_recording(files / "bom.csv")
     assert np.array_equal(a.acc, b.acc) and np.array_equal(a.t, b.t)

@@ -7,8 +7,8 @@ from conftest import xsens_dir
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
-from problems.imu.accel import ImuAccel
-from problems.imu.model import gram, gram_to_tri9, paper_K
+from problems.imu.fit.accel import ImuAccel
+from problems.imu.model.triad import gram, gram_to_tri9, paper_K
 
 
 @pytest.fixture(scope="module")
@@ -156,7 +156,7 @@ def test_all_samples_without_static_intervals_still_works():
 
 
 def test_static_k_sweep_keeps_the_best_fitting_threshold():
-    from problems.imu.moments import calibrate_accelerometer
+    from problems.imu.fit.moments import calibrate_accelerometer
 
     p = ImuAccel(model="tri9", cost="moments", static_k="sweep")
     k = p.dataset.static.k

@@ -12,8 +12,8 @@ import yaml
 
 from metaopt import RunRecord, get_problem, minimize
 from metaopt.errors import MetaoptError
-from problems.imu.artifacts import save_calibration_artifacts
-from problems.imu.calibration import (
+from problems.imu.output.artifacts import save_calibration_artifacts
+from problems.imu.output.calibration import (
     Calibration,
     SensorCalibration,
     apply_calibration,
@@ -21,8 +21,8 @@ from problems.imu.calibration import (
     nominal_accelerometer,
     save_calibration,
 )
-from problems.imu.data import load_recording
-from problems.imu.synthetic import make_synthetic
+from problems.imu.data.recording import load_recording
+from problems.imu.data.synthetic import make_synthetic
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -6,18 +6,18 @@ import pytest
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
-from problems.imu.crb import (
+from problems.imu.judge.crb import (
     accel_crb,
     crb_covariance,
     gyro_crb,
     gyro_residual_covariance,
     jacobian,
 )
-from problems.imu.gyro import ImuGyro
-from problems.imu.kinematics import Motions, gravity_residuals
-from problems.imu.model import gram, gram_to_tri9, paper_K, params_to_Kb, squared_norms
-from problems.imu.moments import calibrate_accelerometer
-from problems.imu.synthetic import make_synthetic, truth_in_accelerometer_frame
+from problems.imu.fit.gyro import ImuGyro
+from problems.imu.model.kinematics import Motions, gravity_residuals
+from problems.imu.model.triad import gram, gram_to_tri9, paper_K, params_to_Kb, squared_norms
+from problems.imu.fit.moments import calibrate_accelerometer
+from problems.imu.data.synthetic import make_synthetic, truth_in_accelerometer_frame
 
 
 @pytest.fixture(scope="module")

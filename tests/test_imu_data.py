@@ -16,9 +16,9 @@ import pytest
 from conftest import xsens_dir
 from metaopt.errors import MetaoptError
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.data import ImuRecording, load_recording, saturated_axes
-from problems.imu.formats import detect_format, guess_role
-from problems.imu.synthetic import make_synthetic
+from problems.imu.data.recording import ImuRecording, load_recording, saturated_axes
+from problems.imu.data.formats import detect_format, guess_role
+from problems.imu.data.synthetic import make_synthetic
 
 
 @pytest.fixture(scope="module")
@@ -319,7 +319,7 @@ def test_plain_number_files_are_read_without_pandas_and_match_its_values(synth, 
     import subprocess
     import sys
 
-    from problems.imu import formats
+    from problems.imu.data import formats
 
     rec, _ = synth
     good = write_txt(tmp_path / "acc.txt", rec.t, rec.acc)
@@ -329,7 +329,7 @@ def test_plain_number_files_are_read_without_pandas_and_match_its_values(synth, 
     )
     assert np.array_equal(fast.acc, slow.acc) and np.array_equal(fast.t, slow.t)
     probe = (
-        "import sys; from pathlib import Path; from problems.imu.formats import read_txt; "
+        "import sys; from pathlib import Path; from problems.imu.data.formats import read_txt; "
         f"read_txt(Path({str(good)!r})); print('pandas' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout

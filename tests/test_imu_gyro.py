@@ -9,10 +9,10 @@ from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
 from problems.imu.constants import EARTH_RATE
-from problems.imu.gyro import ImuGyro
-from problems.imu.kinematics import Motions, chain_product, quat_multiply, quat_to_matrix, rk4_step_propagators
-from problems.imu.model import paper_K
-from problems.imu.synthetic import truth_in_accelerometer_frame
+from problems.imu.fit.gyro import ImuGyro
+from problems.imu.model.kinematics import Motions, chain_product, quat_multiply, quat_to_matrix, rk4_step_propagators
+from problems.imu.model.triad import paper_K
+from problems.imu.data.synthetic import truth_in_accelerometer_frame
 
 
 @pytest.fixture(scope="module")
@@ -158,7 +158,7 @@ def test_gravity_bias_method_fits_bias_too(gravity_problem):
 
 def test_given_paper12_accelerometer_sets_the_frame():
     """With the generator's own accelerometer K (paper12 truth), the gyro fit lands on the generator's gyro truth."""
-    from problems.imu.synthetic import make_synthetic
+    from problems.imu.data.synthetic import make_synthetic
 
     truth = make_synthetic(seed=0, t_init=50.0)[1]
     p = ImuGyro(method="gravity", acc_params=truth.acc_params12().tolist())

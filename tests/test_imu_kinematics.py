@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from problems.imu import kinematics
-from problems.imu.kinematics import Motions, chain_product, quat_multiply, quat_to_matrix, rk4_step_propagators
+from problems.imu.model import kinematics
+from problems.imu.model.kinematics import Motions, chain_product, quat_multiply, quat_to_matrix, rk4_step_propagators
 
 
 def _rk4_stages(a, c, h):
@@ -83,7 +83,7 @@ def test_absurd_rates_stay_finite(long_motions):
 
 def test_scale_start_is_the_one_dimensional_minimum():
     """The Gauss-Newton refinement ends at the minimum of the isotropic cost, as the old 0.1 % grids did."""
-    from problems.imu.gyro import ImuGyro
+    from problems.imu.fit.gyro import ImuGyro
 
     p = ImuGyro(method="gravity")
     s = p.nominal_scale

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from metaopt.errors import MetaoptError
-from problems.imu.model import (
+from problems.imu.model.triad import (
     PAPER12_NAMES,
     TRI9_NAMES,
     Kb_to_paper12,
@@ -18,7 +18,7 @@ from problems.imu.model import (
     squared_norms,
     tri_K,
 )
-from problems.imu.moments import NormMoments
+from problems.imu.fit.moments import NormMoments
 
 G = 9.81744
 

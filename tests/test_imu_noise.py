@@ -1,4 +1,4 @@
-"""problems/imu/noise.py: Allan deviation, white noise, bias instability and rate random walk of the still period."""
+"""problems/imu/model/noise.py: Allan deviation, white noise, bias instability and rate random walk of the still period."""
 
 from __future__ import annotations
 
@@ -9,10 +9,10 @@ import yaml
 from conftest import xsens_dir
 from metaopt.errors import MetaoptError
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.data import ImuRecording, load_recording
-from problems.imu.model import params_to_Kb
-from problems.imu.moments import calibrate_accelerometer
-from problems.imu.noise import (
+from problems.imu.data.recording import ImuRecording, load_recording
+from problems.imu.model.triad import params_to_Kb
+from problems.imu.fit.moments import calibrate_accelerometer
+from problems.imu.model.noise import (
     BIAS_INSTABILITY_FACTOR,
     allan_deviation,
     axis_noise,
@@ -21,8 +21,8 @@ from problems.imu.noise import (
     save_allan_plot,
     sensor_noise,
 )
-from problems.imu.static import detect_static
-from problems.imu.synthetic import make_synthetic
+from problems.imu.data.static import detect_static
+from problems.imu.data.synthetic import make_synthetic
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -234,9 +234,9 @@ def test_other_bad_input_raises():
 
 
 def test_the_allan_deviation_equals_allantools_oadev():
-    """The estimator written in problems/imu/noise.py gives allantools' numbers to rounding."""
+    """The estimator written in problems/imu/model/noise.py gives allantools' numbers to rounding."""
     allantools = pytest.importorskip("allantools", reason="allantools is a test dependency ([test] extra)")
-    from problems.imu.noise import octave_taus, overlapping_adev
+    from problems.imu.model.noise import octave_taus, overlapping_adev
 
     rng = np.random.default_rng(3)
     y = rng.normal(size=6000) + 0.02 * np.cumsum(rng.normal(size=6000))  # white noise and a random walk

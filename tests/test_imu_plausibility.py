@@ -8,11 +8,11 @@ import pytest
 
 from conftest import REPO, run_cli
 from metaopt.errors import MetaoptError
-from problems.imu.calibration import SensorCalibration
+from problems.imu.output.calibration import SensorCalibration
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.dataset import DataOptions, load_dataset
-from problems.imu.plausibility import EARTH_GRAVITY_RANGE, normal_gravity
-from problems.imu.synthetic import make_synthetic
+from problems.imu.data.dataset import DataOptions, load_dataset
+from problems.imu.data.plausibility import EARTH_GRAVITY_RANGE, normal_gravity
+from problems.imu.data.synthetic import make_synthetic
 
 
 def write_txt(path: Path, t, acc, gyro=None, fmt: str = "%.6f", header: bool = True) -> Path:
@@ -145,13 +145,13 @@ def test_every_option_a_message_recommends_exists():
     import dataclasses
     import inspect
 
-    from problems.imu.accel import ImuAccel
-    from problems.imu.gyro import ImuGyro
+    from problems.imu.fit.accel import ImuAccel
+    from problems.imu.fit.gyro import ImuGyro
 
     options = {f.name for f in dataclasses.fields(DataOptions)}
     options |= set(inspect.signature(ImuAccel).parameters) | set(inspect.signature(ImuGyro).parameters)
     recommended: set[str] = set()
-    for path in sorted((REPO / "problems" / "imu").glob("*.py")):
+    for path in sorted((REPO / "problems" / "imu").rglob("*.py")):
         text = path.read_text()
         recommended |= set(re.findall(r"pass (\w+)=", text))
         recommended |= set(re.findall(r"\b(\w+)=<", text))

@@ -1,4 +1,4 @@
-"""Uncertainty per parameter and the noise-floor verdict (problems/imu/quality.py).
+"""Uncertainty per parameter and the noise-floor verdict (problems/imu/judge/quality.py).
 
 Calibration of the uncertainties: over 10 synthetic recordings (data_seed 0..9) the RMS of
 ``(estimate - truth) / sd`` must lie in [0.7, 1.4]. Verdicts: LM's solutions are at the noise
@@ -16,10 +16,10 @@ import pytest
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
-from problems.imu.accel import ImuAccel
-from problems.imu.gyro import ImuGyro
-from problems.imu.model import TRI9_NAMES, gram, gram_to_tri9, params_to_Kb
-from problems.imu.quality import (
+from problems.imu.fit.accel import ImuAccel
+from problems.imu.fit.gyro import ImuGyro
+from problems.imu.model.triad import TRI9_NAMES, gram, gram_to_tri9, params_to_Kb
+from problems.imu.judge.quality import (
     AT_FLOOR,
     CLOSE,
     DEGENERATE,
@@ -31,7 +31,7 @@ from problems.imu.quality import (
     uncertainty,
     verdict,
 )
-from problems.imu.synthetic import truth_in_accelerometer_frame
+from problems.imu.data.synthetic import truth_in_accelerometer_frame
 
 SEEDS = range(10)
 

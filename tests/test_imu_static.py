@@ -8,8 +8,8 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from conftest import xsens_dir
 from metaopt.errors import MetaoptError
-from problems.imu.data import load_recording
-from problems.imu.static import (
+from problems.imu.data.recording import load_recording
+from problems.imu.data.static import (
     StaticIntervals,
     detect_static,
     detect_static_sweep,
@@ -17,7 +17,7 @@ from problems.imu.static import (
     rolling_variance_norm,
     runs,
 )
-from problems.imu.synthetic import make_synthetic
+from problems.imu.data.synthetic import make_synthetic
 
 
 @pytest.fixture(scope="module")

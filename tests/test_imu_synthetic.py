@@ -7,8 +7,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from metaopt.errors import MetaoptError
-from problems.imu.static import detect_static
-from problems.imu.synthetic import (
+from problems.imu.data.static import detect_static
+from problems.imu.data.synthetic import (
     EARTH_RATE,
     ImuTruth,
     default_truth,

@@ -13,7 +13,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
 from metaopt.cli import check_arguments, config_dir
-from problems.imu.synthetic import make_synthetic
+from problems.imu.data.synthetic import make_synthetic
 from problems.imu.tables import ROWS
 
 REPO = Path(__file__).resolve().parents[1]

@@ -65,7 +65,7 @@ def test_restarts_spend_the_whole_budget_and_keep_the_best():
 
 
 def test_lm_stops_at_convergence_on_a_single_basin_problem():
-    from problems.imu.accel import ImuAccel
+    from problems.imu.fit.accel import ImuAccel
 
     p = ImuAccel(model="tri9", cost="moments")
     res = minimize(p, LevenbergMarquardt(), budget=10_000, seed=0)
@@ -109,7 +109,7 @@ def test_polish_continues_the_books():
 
 
 def test_polish_imu_accel_after_a_short_pso():
-    from problems.imu.accel import ImuAccel
+    from problems.imu.fit.accel import ImuAccel
 
     p = ImuAccel(model="tri9", cost="moments")
     first = minimize(p, "pso", budget=500, seed=0)

@@ -13,7 +13,7 @@
 #   python -m problems.imu.tables multirun/paper_tables                  # rebuild the tables later
 # data / gyro_data / gravity reach every IMU job (problem.data=... does too); they are left out of the
 # job directory names (paths have slashes), so give each recording its own hydra.sweep.dir.
-data: synthetic       # "synthetic" (problems.imu.synthetic, seed 0) or the path of a recording
+data: synthetic       # "synthetic" (problems.imu.data.synthetic, seed 0) or the path of a recording
 gyro_data: null       # a separate gyroscope file with the same timestamps (the Xsens sample recording)
 gravity: null         # local gravity, m/s^2; null: the synthetic truth's, else 9.80665
 problem:

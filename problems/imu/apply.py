@@ -5,12 +5,12 @@ Usage::
     python -m problems.imu.apply calibration.yaml recording.csv [--gyro GYRO_FILE] [--format auto]
         [--out calibrated.csv] [--gravity G] [--t-init 50]
 
-Loads the calibration (:func:`problems.imu.calibration.load_calibration`) and the recording
-(:func:`problems.imu.data.load_recording`), applies ``K (y - b)`` to each sensor the
+Loads the calibration (:func:`problems.imu.output.calibration.load_calibration`) and the recording
+(:func:`problems.imu.data.recording.load_recording`), applies ``K (y - b)`` to each sensor the
 calibration holds (seed paper, Sinha and Maurya, Eq. 1-5), and writes a CSV
 ``t [s], ax [m/s^2], ay, az[, gx [rad/s], gy, gz]`` atomically; the header names the units,
 so the file loads back with ``load_recording``. It reports the RMS of ``||a|| - g`` over the
-static samples (:func:`problems.imu.static.detect_static`) before (no fit: mid-range bias,
+static samples (:func:`problems.imu.data.static.detect_static`) before (no fit: mid-range bias,
 isotropic scale; raw values for SI recordings) and after, and, with both sensors, the
 gravity-direction residual per transition of the calibrated gyro (Tedaldi et al. 2014).
 
@@ -32,7 +32,7 @@ import numpy as np
 from metaopt.errors import MetaoptError
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
-from problems.imu.calibration import (
+from problems.imu.output.calibration import (
     Calibration,
     apply_calibration,
     load_calibration,
@@ -40,9 +40,9 @@ from problems.imu.calibration import (
     norm_rms,
 )
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.data import ImuRecording, load_recording
-from problems.imu.plausibility import check_static_poses
-from problems.imu.static import StaticIntervals, detect_static
+from problems.imu.data.recording import ImuRecording, load_recording
+from problems.imu.data.plausibility import check_static_poses
+from problems.imu.data.static import StaticIntervals, detect_static
 
 DEFAULT_T_INIT = 50.0  # s, the initial still period assumed by the static detector
 
@@ -100,7 +100,7 @@ def _check_units(cal: Calibration, rec: ImuRecording, recording: str) -> None:
 
 
 def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t_init: float) -> Applied:
-    """Calibrate ``rec`` (an :class:`~problems.imu.data.ImuRecording`) with ``cal``; compute the statistics."""
+    """Calibrate ``rec`` (an :class:`~problems.imu.data.recording.ImuRecording`) with ``cal``; compute the statistics."""
     t = np.asarray(rec.t, dtype=float)
     acc_raw = np.asarray(rec.acc, dtype=float)
     gyro_raw = None if rec.gyro is None else np.asarray(rec.gyro, dtype=float)
@@ -156,7 +156,7 @@ def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t
 
 def _direction_rms(t: FloatArray, acc: FloatArray, gyro: FloatArray, st: StaticIntervals) -> float:
     """RMS angle (degrees) between integrated and measured gravity directions over the transitions."""
-    from problems.imu.kinematics import Motions, direction_residual_degrees, gravity_residuals
+    from problems.imu.model.kinematics import Motions, direction_residual_degrees, gravity_residuals
 
     u = st.means(acc)
     u = u / np.linalg.norm(u, axis=1, keepdims=True)

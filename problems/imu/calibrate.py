@@ -13,7 +13,7 @@
 The fits are the ones that reach the noise floor: the accelerometer with the identifiable
 tri9 model by Levenberg-Marquardt on the moments cost, the gyroscope (when the recording has
 one) by gravity directions between static poses, in the calibrated accelerometer frame. Any
-optimizer name and any data option of :class:`problems.imu.dataset.DataOptions` can be passed.
+optimizer name and any data option of :class:`problems.imu.data.dataset.DataOptions` can be passed.
 """
 
 from __future__ import annotations
@@ -30,9 +30,9 @@ from metaopt.minimize import minimize
 from metaopt.record import RunRecord
 from metaopt.registry import get_problem
 from metaopt.space import FloatArray
-from problems.imu.artifacts import calibration_of, with_noise_model
-from problems.imu.calibration import Calibration, load_calibration, save_calibration
-from problems.imu.data import ImuRecording
+from problems.imu.output.artifacts import calibration_of, with_noise_model
+from problems.imu.output.calibration import Calibration, load_calibration, save_calibration
+from problems.imu.data.recording import ImuRecording
 
 _STAMP = "%Y%m%dT%H%M%SZ"
 _NAME = re.compile(r"^(?P<sensor>.+)_(?P<stamp>\d{8}T\d{6}Z)\.yaml$")
@@ -104,7 +104,7 @@ def _has_gyro(options: dict[str, Any]) -> bool:
         return True
     if options["data"] == "synthetic":
         return True
-    from problems.imu.data import load_recording  # one file may hold both triads
+    from problems.imu.data.recording import load_recording  # one file may hold both triads
 
     keys = ("format", "columns", "acc_units", "gyro_units", "rate", "check_saturation")
     rec = load_recording(options["data"], **{k: options[k] for k in keys if k in options})

@@ -40,8 +40,8 @@ from metaopt.errors import MetaoptError
 from metaopt.record import RESULT_FILE, RunRecord
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
-from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K
-from problems.imu.reports import AccelSolution, GyroSolution
+from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K
+from problems.imu.fit.reports import AccelSolution, GyroSolution
 
 log = logging.getLogger(__name__)
 

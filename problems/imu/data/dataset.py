@@ -21,11 +21,11 @@ import numpy as np
 from metaopt.config_types import shown
 from metaopt.errors import MetaoptError
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.data import ImuRecording, load_recording
-from problems.imu.moments import calibrate_accelerometer
-from problems.imu.plausibility import check_gravity, check_static_poses, normal_gravity
-from problems.imu.static import StaticIntervals, detect_static, detect_static_sweep
-from problems.imu.synthetic import ImuTruth, make_synthetic
+from problems.imu.data.recording import ImuRecording, load_recording
+from problems.imu.fit.moments import calibrate_accelerometer
+from problems.imu.data.plausibility import check_gravity, check_static_poses, normal_gravity
+from problems.imu.data.static import StaticIntervals, detect_static, detect_static_sweep
+from problems.imu.data.synthetic import ImuTruth, make_synthetic
 
 SWEEP_KS = tuple(range(2, 11))  # static_k="sweep": the thresholds of Tedaldi et al.
 
@@ -171,7 +171,7 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
     Synthetic data are generated with an initial still period of ``t_init`` seconds. The
     local gravity is also what the loader's SI plausibility check compares with.
 
-    ``static_k="sweep"`` tries k = 2..10 (:func:`problems.imu.static.detect_static_sweep`),
+    ``static_k="sweep"`` tries k = 2..10 (:func:`problems.imu.data.static.detect_static_sweep`),
     fits the tri9 accelerometer model on each set of static samples and keeps the k with
     the smallest mean squared cost (a mean over samples, so sets of different sizes compare),
     as Tedaldi et al. and IMU-TK do (docs/IMU.md section 4). Without ``require_static`` a

@@ -2,7 +2,7 @@
 
 Fields that do not apply to a run (truth on recorded data, invariants of the identifiable
 model) are None and left out of the file. The calibration file writer
-(:mod:`problems.imu.artifacts`) and the paper tables (:mod:`problems.imu.tables`) read these
+(:mod:`problems.imu.output.artifacts`) and the paper tables (:mod:`problems.imu.tables`) read these
 by attribute, so a renamed field is a type error, not a silently blank table.
 """
 
@@ -17,7 +17,7 @@ AT_FLOOR = "at the noise floor"
 
 
 class _Judged(SolutionReport):
-    """A report carrying a quality verdict (:func:`problems.imu.quality.verdict`, as a plain dict)."""
+    """A report carrying a quality verdict (:func:`problems.imu.judge.quality.verdict`, as a plain dict)."""
 
     verdict: dict[str, Any] | None
 

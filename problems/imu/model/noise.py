@@ -63,7 +63,7 @@ from metaopt.plain import to_plain
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.data import ImuRecording
+from problems.imu.data.recording import ImuRecording
 
 SENSORS = ("accelerometer", "gyroscope")
 AXES = ("x", "y", "z")

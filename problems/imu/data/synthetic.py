@@ -35,8 +35,8 @@ from numpy.typing import ArrayLike, NDArray
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
 from problems.imu.constants import EARTH_RATE
-from problems.imu.data import ImuRecording
-from problems.imu.model import Kb_to_paper12
+from problems.imu.data.recording import ImuRecording
+from problems.imu.model.triad import Kb_to_paper12
 
 if TYPE_CHECKING:
     from scipy.spatial.transform import Rotation

@@ -5,7 +5,7 @@ gyroscope) sampled at the same instants, in raw counts or SI units. The calibrat
 model of the seed paper (Sinha and Maurya, Eq. 1-5; ``docs/IMU.md`` section 1) is
 ``a = K (y - b)`` applied to the raw triad ``y``; this module only reads and checks ``y``.
 
-:func:`load_recording` reads the formats of :mod:`problems.imu.formats` and refuses, with a
+:func:`load_recording` reads the formats of :mod:`problems.imu.data.formats` and refuses, with a
 message naming the file, the problem and the fix: missing files or columns, non-numeric
 values, NaN rows, non-increasing or mismatched timestamps, too few samples, constant or
 saturated axes, and values whose magnitude does not fit the stated units. Units not
@@ -26,8 +26,8 @@ from numpy.typing import ArrayLike
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.formats import Columns, read_columns
-from problems.imu.static import check_outliers
+from problems.imu.data.formats import Columns, read_columns
+from problems.imu.data.static import check_outliers
 
 ACC_UNITS = ("counts", "m/s^2")  # stored units; "g" and "mg" are accepted on input and converted
 GYRO_UNITS = ("counts", "rad/s")  # stored units; "deg/s" is accepted on input and converted
@@ -420,7 +420,7 @@ def load_recording(
     gyro_path : path, optional
         A separate gyroscope file with the same timestamps (as the IMU-TK sample recording).
     format : {"auto", "txt", "csv", "xsens", "xlsx"}
-        File format (:mod:`problems.imu.formats`); "auto" decides by extension and content.
+        File format (:mod:`problems.imu.data.formats`); "auto" decides by extension and content.
         Both files are read in this format (each is detected separately with "auto").
     columns : mapping, optional
         ``{"t": ..., "ax": ..., "ay": ..., "az": ..., "gx": ..., "gy": ..., "gz": ...}``: column

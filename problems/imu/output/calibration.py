@@ -107,10 +107,10 @@ class SensorCalibration:
         For the 12-parameter norm model: the quantities the data do determine.
     verdict : dict or None
         How good the fit is: the residual against the noise floor predicted for the
-        recording, the no-fit baseline, one word and the next step (:mod:`problems.imu.quality`).
+        recording, the no-fit baseline, one word and the next step (:mod:`problems.imu.judge.quality`).
     noise : dict or None
         The stochastic error model of the triad from the initial still period (Allan
-        deviation figures, :mod:`problems.imu.noise`), or why it could not be made.
+        deviation figures, :mod:`problems.imu.model.noise`), or why it could not be made.
     notes : tuple of str
         Warnings a user must read (identifiability, degeneracy, frames).
     """

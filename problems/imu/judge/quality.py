@@ -28,7 +28,7 @@ Gyroscope (``imu_gyro``, ``method="gravity"`` or ``"gravity_bias"``). The residu
 ``e_k = R_k^T u_k - u_k+1`` are neither independent nor of one variance (each lies in a plane,
 longer motions integrate more noise, neighbouring transitions share a static mean), so the
 plain ``s^2 (J^T J)^-1`` with ``m = 3P`` overstates the degrees of freedom. Used instead: the
-noise covariance ``C`` of the residuals (:func:`problems.imu.crb.gyro_residual_covariance`,
+noise covariance ``C`` of the residuals (:func:`problems.imu.judge.crb.gyro_residual_covariance`,
 from the still-period noise of both sensors, plus the still-period bias error for
 ``gravity``) in the least-squares sandwich ``A C A^T``, ``A = (J^T J)^-1 J^T``
 (``errors="white"``), by default (``"robust"``) scaled by ``phi = ||e||^2 / tr(M C M^T)``
@@ -63,13 +63,13 @@ from numpy.typing import ArrayLike, NDArray
 from metaopt.errors import MetaoptError, check_choice
 from metaopt.plain import to_plain
 from metaopt.space import FloatArray
-from problems.imu.accel import ImuAccel
-from problems.imu.calibration import apply_calibration, nominal_accelerometer, norm_rms
-from problems.imu.crb import crb_covariance, gyro_residual_covariance, jacobian
-from problems.imu.gyro import GRAVITY_NAMES, ImuGyro
-from problems.imu.kinematics import Motions, gravity_residuals
-from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, gram, gram_to_tri9, paper_K, params_to_Kb
-from problems.imu.reports import AT_FLOOR
+from problems.imu.fit.accel import ImuAccel
+from problems.imu.output.calibration import apply_calibration, nominal_accelerometer, norm_rms
+from problems.imu.judge.crb import crb_covariance, gyro_residual_covariance, jacobian
+from problems.imu.fit.gyro import GRAVITY_NAMES, ImuGyro
+from problems.imu.model.kinematics import Motions, gravity_residuals
+from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, gram, gram_to_tri9, paper_K, params_to_Kb
+from problems.imu.fit.reports import AT_FLOOR
 
 CLOSE = "close"
 NOT_CONVERGED = "not converged"

@@ -2,13 +2,13 @@
 
 :func:`save_calibration_artifacts` is the body of the problems' ``save_artifacts`` hook
 (:meth:`metaopt.problem.Problem.save_artifacts`, called by the command line after a run).
-It builds a :class:`~problems.imu.calibration.Calibration` from the problem's public state
+It builds a :class:`~problems.imu.output.calibration.Calibration` from the problem's public state
 (``dataset``, ``model``/``method``, ``solution_report``, ``static_norm_rms``,
 ``direction_residuals_deg``, ``initial_guess``) and writes it with
-:func:`~problems.imu.calibration.save_calibration`.
+:func:`~problems.imu.output.calibration.save_calibration`.
 
 * ``imu_accel``: the accelerometer section. Residuals: RMS of ``||a|| - g`` over the static
-  samples, before (no fit: :func:`~problems.imu.calibration.nominal_accelerometer`) and
+  samples, before (no fit: :func:`~problems.imu.output.calibration.nominal_accelerometer`) and
   after. ``paper12`` adds the identifiability note and the invariants (biases, ``K^T K``,
   the equivalent identifiable tri9 parameters): docs/IMU.md section 2.
 * ``imu_gyro``: the gyroscope section. Residuals: gravity-direction residual per transition
@@ -37,8 +37,8 @@ import metaopt
 from metaopt.errors import MetaoptError
 from metaopt.record import RunRecord
 from metaopt.space import FloatArray
-from problems.imu.accel import ImuAccel
-from problems.imu.calibration import (
+from problems.imu.fit.accel import ImuAccel
+from problems.imu.output.calibration import (
     NOMINAL_DESCRIPTION,
     Calibration,
     SensorCalibration,
@@ -48,10 +48,10 @@ from problems.imu.calibration import (
     parameter_units,
     save_calibration,
 )
-from problems.imu.gyro import ImuGyro
-from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, params_to_Kb
-from problems.imu.noise import NoiseModel, noise_model, save_allan_plot
-from problems.imu.reports import AccelSolution, GyroSolution
+from problems.imu.fit.gyro import ImuGyro
+from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, params_to_Kb
+from problems.imu.model.noise import NoiseModel, noise_model, save_allan_plot
+from problems.imu.fit.reports import AccelSolution, GyroSolution
 
 CALIBRATION_FILE = "calibration.yaml"
 ALLAN_PLOT_FILE = "allan.png"

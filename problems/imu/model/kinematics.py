@@ -4,7 +4,7 @@ The gravity-direction method (Tedaldi, Pretto, Menegatti, ICRA 2014; docs/IMU.md
 integrates the calibrated rate ``omega = K (y - b)`` over each motion between two static
 intervals and compares the rotated gravity direction with the next one. This module holds
 that integration, vectorised over candidates and steps, and nothing about optimisation, so
-the Cramer-Rao code (:mod:`problems.imu.crb`), the ``apply`` tool and the problem share it.
+the Cramer-Rao code (:mod:`problems.imu.judge.crb`), the ``apply`` tool and the problem share it.
 
 Vectorisation: the RK4 step of ``q' = q (x) (0, omega)/2`` is linear in ``q``, so
 ``q_{l+1} = q_l (x) Phi_l`` with ``Phi_l`` the step started from the identity. All steps of

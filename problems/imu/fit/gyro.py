@@ -1,7 +1,7 @@
 """``imu_gyro``: gyroscope calibration, the paper's Earth-rate fitness and the method that works.
 
 ``method="paper"``: the seed paper's Eq. 11-15 (Sinha and Maurya): ``omega = K (y - b)``,
-``K = S M`` (:mod:`problems.imu.model`), per-sample fitness
+``K = S M`` (:mod:`problems.imu.model.triad`), per-sample fitness
 ``f = sqrt(| omega_x^2 + omega_y^2 + omega_z^2 - Omega_E^2 |)`` with the Earth rate
 ``Omega_E = 7.292115e-5 rad/s``, mean over samples (the paper does not say how samples
 are combined), 12 parameters in the paper's order. Reproduced faithfully, and
@@ -31,7 +31,7 @@ a_xy, a_yx]`` for ``"gravity"``, 12 with the bias ``[b_x, b_y, b_z, ...]`` (pape
 for ``"gravity_bias"``. (IMU-TK writes ``T_g S_g``; with all six misalignments free both
 forms cover the same matrices near the identity; the paper's ``S M`` keeps its layout.)
 
-The integration lives in :mod:`problems.imu.kinematics`.
+The integration lives in :mod:`problems.imu.model.kinematics`.
 Units: gyro raw units (counts or rad/s), scales in rad/s per raw unit, times in s.
 """
 
@@ -48,14 +48,14 @@ from metaopt.problem import Problem
 from metaopt.record import RunRecord
 from metaopt.registry import register_problem
 from metaopt.space import FloatArray
-from problems.imu.bounds import GYRO_MISALIGNMENT_HALF_WIDTH, MISALIGNMENT_HALF_WIDTH, PAPER_GYRO_SCALE, paper_bounds
+from problems.imu.fit.bounds import GYRO_MISALIGNMENT_HALF_WIDTH, MISALIGNMENT_HALF_WIDTH, PAPER_GYRO_SCALE, paper_bounds
 from problems.imu.constants import EARTH_RATE
-from problems.imu.dataset import DataOptions, load_dataset, with_data_options
-from problems.imu.kinematics import Motions, direction_residual_degrees, gravity_residuals
-from problems.imu.model import PAPER12_NAMES, norm_costs, paper_K, params_to_Kb, squared_norms
-from problems.imu.moments import calibrate_accelerometer
-from problems.imu.reports import GyroSolution
-from problems.imu.synthetic import truth_in_accelerometer_frame
+from problems.imu.data.dataset import DataOptions, load_dataset, with_data_options
+from problems.imu.model.kinematics import Motions, direction_residual_degrees, gravity_residuals
+from problems.imu.model.triad import PAPER12_NAMES, norm_costs, paper_K, params_to_Kb, squared_norms
+from problems.imu.fit.moments import calibrate_accelerometer
+from problems.imu.fit.reports import GyroSolution
+from problems.imu.data.synthetic import truth_in_accelerometer_frame
 
 GRAVITY_NAMES = PAPER12_NAMES[3:]
 
@@ -73,7 +73,7 @@ class ImuGyro(Problem):
     Parameters
     ----------
     data, data_seed, gyro_data, format, gravity, t_init, static_k, window, min_length, min_intervals
-        The data options of :class:`problems.imu.dataset.DataOptions` (default: the synthetic
+        The data options of :class:`problems.imu.data.dataset.DataOptions` (default: the synthetic
         recording of seed 0). ``gravity`` is used by the accelerometer step; the initial still
         period ``t_init`` also gives the gyro bias; ``static_k="sweep"`` keeps the k in 2..10
         whose accelerometer fit is best.
@@ -296,8 +296,8 @@ class ImuGyro(Problem):
         return direction_residual_degrees(self._gravity_e(P12))[0]
 
     def save_artifacts(self, record: RunRecord, outdir: Path) -> list[Path]:
-        """Write ``outdir/calibration.yaml`` for the record's solution (:mod:`problems.imu.artifacts`)."""
-        from problems.imu.artifacts import save_calibration_artifacts
+        """Write ``outdir/calibration.yaml`` for the record's solution (:mod:`problems.imu.output.artifacts`)."""
+        from problems.imu.output.artifacts import save_calibration_artifacts
 
         return save_calibration_artifacts(self, record, Path(outdir))
 
@@ -330,7 +330,7 @@ class ImuGyro(Problem):
             }
         static = self.dataset.static
         assert static is not None  # the gyro problem requires static intervals
-        from problems.imu.quality import report_fields  # quality builds on this module
+        from problems.imu.judge.quality import report_fields  # quality builds on this module
 
         quality = report_fields(self, x)
         return GyroSolution(

@@ -15,7 +15,7 @@ residual ``e_i = ||K (y_i - b)|| - G`` with standard deviation ``s_i = sigma ||K
 (m/s^2), so the bound is ``(J^T diag(s^-2) J)^-1`` with ``J = de/dtheta``
 (:func:`accel_crb`). Rounding to counts adds ``1/12`` count^2 to ``sigma^2``.
 
-Gyroscope (gravity method, Tedaldi et al.; :mod:`problems.imu.gyro`). The residual of
+Gyroscope (gravity method, Tedaldi et al.; :mod:`problems.imu.fit.gyro`). The residual of
 transition ``k`` is ``e_k = R_k^T u_k - u_k+1``. White gyro noise ``n_j`` (counts) perturbs
 the integrated rotation by ``dphi_k = sum_j w_j C_j K_g n_j`` in the end frame (``C_j`` the
 rotation from the body frame at sample ``j`` to the end, ``w_j`` the trapezoid weight of
@@ -40,8 +40,8 @@ from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
-from problems.imu.kinematics import Motions, gravity_residuals, quat_multiply, quat_to_matrix, rk4_step_propagators
-from problems.imu.model import paper_K, param_names, params_to_Kb, squared_norms
+from problems.imu.model.kinematics import Motions, gravity_residuals, quat_multiply, quat_to_matrix, rk4_step_propagators
+from problems.imu.model.triad import paper_K, param_names, params_to_Kb, squared_norms
 
 QUANTIZATION_VARIANCE = 1.0 / 12.0  # count^2: rounding to integer counts (uniform error of width 1)
 
@@ -171,8 +171,8 @@ def motion_rotations(
 
     Entry ``[p, c]`` is the orientation of sample ``first_p + c`` relative to the start of
     transition ``p`` (``c = 0`` the identity), by the RK4 steps of
-    :func:`problems.imu.kinematics.rk4_step_propagators`; entries past a transition's end repeat
-    its last rotation. Also returns the :class:`~problems.imu.kinematics.Motions` used.
+    :func:`problems.imu.model.kinematics.rk4_step_propagators`; entries past a transition's end repeat
+    its last rotation. Also returns the :class:`~problems.imu.model.kinematics.Motions` used.
     """
     mot = Motions(t, np.asarray(starts), np.asarray(stops))
     w = (np.asarray(gyro, dtype=float) - b) @ np.asarray(K, dtype=float).T  # rad/s (N, 3)
@@ -280,8 +280,8 @@ def gyro_crb(
     ``t`` (N,) s, ``gyro``/``acc`` (N, 3) raw counts, static intervals ``[starts, stops)``;
     ``acc_params`` the accelerometer calibration (tri9 (9,) or paper12 (12,)) that defines the
     gravity directions ``u_k``, ``gyro_params12`` (12,) the true gyro parameters in that frame
-    (``[b_x, b_y, b_z, s_x, ..., a_yx]``, see :func:`problems.imu.synthetic.truth_in_accelerometer_frame`).
-    Residuals ``e_k`` as in :mod:`problems.imu.gyro` (same kernels), their covariance from
+    (``[b_x, b_y, b_z, s_x, ..., a_yx]``, see :func:`problems.imu.data.synthetic.truth_in_accelerometer_frame`).
+    Residuals ``e_k`` as in :mod:`problems.imu.fit.gyro` (same kernels), their covariance from
     :func:`gyro_residual_covariance`, both projected on the tangent planes of ``R_k^T u_k``.
     ``n_init``: samples of the still period whose mean gives the gyro bias (prior information
     ``n_init / sigma^2`` per axis); None leaves the bias free without a prior. Take

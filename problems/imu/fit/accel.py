@@ -1,7 +1,7 @@
 """``imu_accel``: accelerometer calibration against the gravity norm (paper Eq. 6-10).
 
 Seed paper (Sinha and Maurya, PSO and HOD calibration): with ``g = K (l - b)``
-(Eq. 6-8, :mod:`problems.imu.model`) the per-sample fitness is (Eq. 9)::
+(Eq. 6-8, :mod:`problems.imu.model.triad`) the per-sample fitness is (Eq. 9)::
 
     f = sqrt(| g_x^2 + g_y^2 + g_z^2 - G^2 |)
 
@@ -15,7 +15,7 @@ problem takes the **mean over samples** (``cost="paper"``). Options beside the p
 * ``cost="squared"``: ``mean_i (||K (y_i - b)||^2 - G^2)^2``, Tedaldi's least-squares form;
   residuals ``r_i = (||a_i||^2 - G^2) / sqrt(N)`` are exposed for least-squares solvers.
 * ``cost="moments"``: the same value from precomputed data moments
-  (:mod:`problems.imu.moments`), O(1) per evaluation in the number of samples; its
+  (:mod:`problems.imu.fit.moments`), O(1) per evaluation in the number of samples; its
   residuals are the 10 numbers ``R theta`` with the same sum of squares.
 * ``samples="static"`` (default): only samples inside detected static intervals. The model
   ``||a|| = G`` holds only when the sensor is still; during motion the dynamic acceleration
@@ -38,11 +38,11 @@ from metaopt.problem import Problem
 from metaopt.record import RunRecord
 from metaopt.registry import register_problem
 from metaopt.space import FloatArray
-from problems.imu.bounds import PAPER_ACC_SCALE, data_bounds, paper_bounds
-from problems.imu.dataset import DataOptions, Dataset, load_dataset, with_data_options
-from problems.imu.model import gram, gram_to_tri9, param_names, params_to_Kb, squared_norms
-from problems.imu.moments import NormMoments, coefficients, features
-from problems.imu.reports import AccelSolution
+from problems.imu.fit.bounds import PAPER_ACC_SCALE, data_bounds, paper_bounds
+from problems.imu.data.dataset import DataOptions, Dataset, load_dataset, with_data_options
+from problems.imu.model.triad import gram, gram_to_tri9, param_names, params_to_Kb, squared_norms
+from problems.imu.fit.moments import NormMoments, coefficients, features
+from problems.imu.fit.reports import AccelSolution
 
 _CHUNK_FLOATS = 4_000_000  # candidates x samples per chunk of the direct costs (32 MB)
 
@@ -60,7 +60,7 @@ class ImuAccel(Problem):
     Parameters
     ----------
     data, data_seed, gyro_data, format, gravity, t_init, static_k, window, min_length, min_intervals
-        The data options of :class:`problems.imu.dataset.DataOptions` (default: the synthetic
+        The data options of :class:`problems.imu.data.dataset.DataOptions` (default: the synthetic
         recording of seed 0; the gyroscope file is unused by this cost).
     model : str
         ``"paper12"`` (default, Eq. 10) or ``"tri9"`` (identifiable upper-triangular model).
@@ -99,7 +99,7 @@ class ImuAccel(Problem):
         samples: str = "static",
         bounds: str = "data",
     ) -> ImuAccel:
-        """The problem on an already loaded :class:`~problems.imu.dataset.Dataset` (no file is read again)."""
+        """The problem on an already loaded :class:`~problems.imu.data.dataset.Dataset` (no file is read again)."""
         self = cls.__new__(cls)
         self._set_options(model=model, cost=cost, samples=samples, bounds=bounds)
         self._build(dataset)
@@ -184,8 +184,8 @@ class ImuAccel(Problem):
         return float(np.sqrt(np.mean((np.sqrt(np.maximum(n2, 0.0)) - self.gravity) ** 2)))
 
     def save_artifacts(self, record: RunRecord, outdir: Path) -> list[Path]:
-        """Write ``outdir/calibration.yaml`` for the record's solution (:mod:`problems.imu.artifacts`)."""
-        from problems.imu.artifacts import save_calibration_artifacts
+        """Write ``outdir/calibration.yaml`` for the record's solution (:mod:`problems.imu.output.artifacts`)."""
+        from problems.imu.output.artifacts import save_calibration_artifacts
 
         return save_calibration_artifacts(self, record, Path(outdir))
 
@@ -222,7 +222,7 @@ class ImuAccel(Problem):
                 "truth_static_norm_rms_m_s2": self.static_norm_rms(truth12 if self.model == "paper12" else tri_t),
             }
         static = self.dataset.static
-        from problems.imu.quality import report_fields  # quality builds on this module
+        from problems.imu.judge.quality import report_fields  # quality builds on this module
 
         quality = report_fields(self, x)
         return AccelSolution(

@@ -2,8 +2,8 @@
 
 Each reader turns one file into a :class:`Columns` table: the time column and the 3-axis
 triads the file holds, as float arrays, before any unit handling or validation of the
-values. :mod:`problems.imu.data` checks the values and assembles an
-:class:`~problems.imu.data.ImuRecording`. Nothing here writes a file.
+values. :mod:`problems.imu.data.recording` checks the values and assembles an
+:class:`~problems.imu.data.recording.ImuRecording`. Nothing here writes a file.
 
 Formats
 -------

@@ -22,7 +22,7 @@ import numpy as np
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
-from problems.imu.static import StaticIntervals
+from problems.imu.data.static import StaticIntervals
 
 EARTH_GRAVITY_RANGE = (9.76, 9.84)  # m/s^2
 # WGS84 (NIMA TR8350.2): normal gravity at the equator and pole, eccentricity, axes, m = w^2 a^2 b / GM

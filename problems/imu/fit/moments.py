@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from metaopt.space import FloatArray
-from problems.imu.bounds import data_bounds
-from problems.imu.model import SYM_INDEX, gram, params_to_Kb
+from problems.imu.fit.bounds import data_bounds
+from problems.imu.model.triad import SYM_INDEX, gram, params_to_Kb
 
 
 def features(Z: FloatArray) -> FloatArray:
@@ -104,7 +104,7 @@ class NormMoments:
 def calibrate_accelerometer(acc_static: FloatArray, gravity: float) -> tuple[FloatArray, float]:
     """tri9 accelerometer parameters (9,) and their mean squared norm cost, by LM on static samples.
 
-    Solved in the unit cube of :func:`problems.imu.bounds.data_bounds` (``trf``, the box as
+    Solved in the unit cube of :func:`problems.imu.fit.bounds.data_bounds` (``trf``, the box as
     bounds) from its centre, on the 10 moment residuals (O(1) per evaluation). ``gravity``
     is the local gravity in m/s^2.
     """

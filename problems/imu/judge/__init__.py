@@ -1,0 +1,7 @@
+"""The judges: how good a calibration is, from plain arrays (they know no problem class).
+
+* :mod:`~problems.imu.judge.verdict`: :class:`Verdict` and :class:`Uncertainty`, the words and their one format.
+* :mod:`~problems.imu.judge.accel`: the accelerometer's uncertainty and verdict.
+* :mod:`~problems.imu.judge.gyro`: the gyroscope's uncertainty and verdict.
+* :mod:`~problems.imu.judge.crb`: Cramér-Rao bounds, Jacobians and residual covariances.
+"""
