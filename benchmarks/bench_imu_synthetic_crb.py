@@ -30,9 +30,9 @@ from _imu_common import header, table, verdict, write_output
 
 import metaopt
 from metaopt.errors import MetaoptError
+from problems.imu.data.synthetic import truth_in_accelerometer_frame
 from problems.imu.judge.crb import CramerRao, accel_crb, gyro_crb
 from problems.imu.model.triad import gram, gram_to_tri9, params_to_Kb, squared_norms
-from problems.imu.data.synthetic import truth_in_accelerometer_frame
 
 Z_LIMIT = 3.0
 

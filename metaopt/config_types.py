@@ -19,6 +19,7 @@ from typing import Any, Literal, Union
 from metaopt.errors import MetaoptError
 from metaopt.minimize import minimize
 from metaopt.registry import optimizers, problems
+from metaopt.text import shown  # re-exported: the command line's checks and tests import it from here
 
 RUN_KEYS = ("space", "target", "max_iterations", "stagnation", "time_limit")  # minimize's options a job passes on
 
@@ -111,13 +112,6 @@ def describe_type(tp: Any) -> str:
     if tp is dict or origin in (dict, collections.abc.Mapping):
         return "a mapping"
     return getattr(tp, "__name__", str(tp))
-
-
-def shown(value: Any) -> str:
-    """A value as a message shows it: numpy scalars as plain numbers (``np.int64(2)`` is 2)."""
-    if hasattr(value, "item") and callable(value.item) and getattr(value, "ndim", None) == 0:
-        value = value.item()
-    return repr(value)
 
 
 _WANTED = {"seed": "a non-negative integer", "budget": "a positive integer"}

@@ -12,6 +12,8 @@ import yaml
 
 from metaopt import RunRecord, get_problem, minimize
 from metaopt.errors import MetaoptError
+from problems.imu.data.recording import load_recording
+from problems.imu.data.synthetic import make_synthetic
 from problems.imu.output.artifacts import save_calibration_artifacts
 from problems.imu.output.calibration import (
     Calibration,
@@ -21,8 +23,6 @@ from problems.imu.output.calibration import (
     nominal_accelerometer,
     save_calibration,
 )
-from problems.imu.data.recording import load_recording
-from problems.imu.data.synthetic import make_synthetic
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -6,6 +6,9 @@ import pytest
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
+from problems.imu.data.synthetic import make_synthetic, truth_in_accelerometer_frame
+from problems.imu.fit.gyro import ImuGyro
+from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.judge.crb import (
     accel_crb,
     crb_covariance,
@@ -13,11 +16,8 @@ from problems.imu.judge.crb import (
     gyro_residual_covariance,
     jacobian,
 )
-from problems.imu.fit.gyro import ImuGyro
 from problems.imu.model.kinematics import Motions, gravity_residuals
 from problems.imu.model.triad import gram, gram_to_tri9, paper_K, params_to_Kb, squared_norms
-from problems.imu.fit.moments import calibrate_accelerometer
-from problems.imu.data.synthetic import make_synthetic, truth_in_accelerometer_frame
 
 
 @pytest.fixture(scope="module")

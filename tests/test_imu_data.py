@@ -16,8 +16,8 @@ import pytest
 from conftest import xsens_dir
 from metaopt.errors import MetaoptError
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.data.recording import ImuRecording, load_recording, saturated_axes
 from problems.imu.data.formats import detect_format, guess_role
+from problems.imu.data.recording import ImuRecording, load_recording, saturated_axes
 from problems.imu.data.synthetic import make_synthetic
 
 

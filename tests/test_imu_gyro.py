@@ -9,10 +9,10 @@ from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
 from problems.imu.constants import EARTH_RATE
+from problems.imu.data.synthetic import truth_in_accelerometer_frame
 from problems.imu.fit.gyro import ImuGyro
 from problems.imu.model.kinematics import Motions, chain_product, quat_multiply, quat_to_matrix, rk4_step_propagators
 from problems.imu.model.triad import paper_K
-from problems.imu.data.synthetic import truth_in_accelerometer_frame
 
 
 @pytest.fixture(scope="module")

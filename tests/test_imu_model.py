@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from metaopt.errors import MetaoptError
+from problems.imu.fit.moments import NormMoments
 from problems.imu.model.triad import (
     PAPER12_NAMES,
     TRI9_NAMES,
@@ -18,7 +19,6 @@ from problems.imu.model.triad import (
     squared_norms,
     tri_K,
 )
-from problems.imu.fit.moments import NormMoments
 
 G = 9.81744
 

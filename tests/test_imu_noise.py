@@ -1,4 +1,4 @@
-"""problems/imu/model/noise.py: Allan deviation, white noise, bias instability and rate random walk of the still period."""
+"""problems/imu/model/noise.py: Allan deviation, white noise, bias instability, rate random walk of the still period."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from conftest import xsens_dir
 from metaopt.errors import MetaoptError
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data.recording import ImuRecording, load_recording
-from problems.imu.model.triad import params_to_Kb
+from problems.imu.data.static import detect_static
+from problems.imu.data.synthetic import make_synthetic
 from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.model.noise import (
     BIAS_INSTABILITY_FACTOR,
@@ -21,8 +22,7 @@ from problems.imu.model.noise import (
     save_allan_plot,
     sensor_noise,
 )
-from problems.imu.data.static import detect_static
-from problems.imu.data.synthetic import make_synthetic
+from problems.imu.model.triad import params_to_Kb
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -8,11 +8,11 @@ import pytest
 
 from conftest import REPO, run_cli
 from metaopt.errors import MetaoptError
-from problems.imu.output.calibration import SensorCalibration
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data.dataset import DataOptions, load_dataset
 from problems.imu.data.plausibility import EARTH_GRAVITY_RANGE, normal_gravity
 from problems.imu.data.synthetic import make_synthetic
+from problems.imu.output.calibration import SensorCalibration
 
 
 def write_txt(path: Path, t, acc, gyro=None, fmt: str = "%.6f", header: bool = True) -> Path:

@@ -16,9 +16,9 @@ import pytest
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from metaopt.optimizers.lm import LevenbergMarquardt
+from problems.imu.data.synthetic import truth_in_accelerometer_frame
 from problems.imu.fit.accel import ImuAccel
 from problems.imu.fit.gyro import ImuGyro
-from problems.imu.model.triad import TRI9_NAMES, gram, gram_to_tri9, params_to_Kb
 from problems.imu.judge.quality import (
     AT_FLOOR,
     CLOSE,
@@ -31,7 +31,7 @@ from problems.imu.judge.quality import (
     uncertainty,
     verdict,
 )
-from problems.imu.data.synthetic import truth_in_accelerometer_frame
+from problems.imu.model.triad import TRI9_NAMES, gram, gram_to_tri9, params_to_Kb
 
 SEEDS = range(10)
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from metaopt import get_problem, minimize
-from problems.imu.judge.quality import verdict
 from problems.imu.data.synthetic import default_truth, make_synthetic
+from problems.imu.judge.quality import verdict
 
 
 def random_truth(seed: int):

@@ -42,5 +42,5 @@ hydra:
       seed: range(5)
   callbacks:
     paper_tables:
-      _target_: problems.imu.tables.PaperTablesCallback
+      _target_: problems.imu.tables_callback.PaperTablesCallback
       out: paper_tables

@@ -32,6 +32,10 @@ import numpy as np
 from metaopt.errors import MetaoptError
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
+from problems.imu.constants import STANDARD_GRAVITY
+from problems.imu.data.plausibility import check_static_poses
+from problems.imu.data.recording import ImuRecording, load_recording
+from problems.imu.data.static import StaticIntervals, detect_static
 from problems.imu.output.calibration import (
     Calibration,
     apply_calibration,
@@ -39,10 +43,6 @@ from problems.imu.output.calibration import (
     nominal_accelerometer,
     norm_rms,
 )
-from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.data.recording import ImuRecording, load_recording
-from problems.imu.data.plausibility import check_static_poses
-from problems.imu.data.static import StaticIntervals, detect_static
 
 DEFAULT_T_INIT = 50.0  # s, the initial still period assumed by the static detector
 
@@ -100,7 +100,7 @@ def _check_units(cal: Calibration, rec: ImuRecording, recording: str) -> None:
 
 
 def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t_init: float) -> Applied:
-    """Calibrate ``rec`` (an :class:`~problems.imu.data.recording.ImuRecording`) with ``cal``; compute the statistics."""
+    """Calibrate ``rec`` (a :class:`~problems.imu.data.recording.ImuRecording`) with ``cal``; compute statistics."""
     t = np.asarray(rec.t, dtype=float)
     acc_raw = np.asarray(rec.acc, dtype=float)
     gyro_raw = None if rec.gyro is None else np.asarray(rec.gyro, dtype=float)

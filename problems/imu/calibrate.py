@@ -30,9 +30,9 @@ from metaopt.minimize import minimize
 from metaopt.record import RunRecord
 from metaopt.registry import get_problem
 from metaopt.space import FloatArray
+from problems.imu.data.recording import ImuRecording
 from problems.imu.output.artifacts import calibration_of, with_noise_model
 from problems.imu.output.calibration import Calibration, load_calibration, save_calibration
-from problems.imu.data.recording import ImuRecording
 
 _STAMP = "%Y%m%dT%H%M%SZ"
 _NAME = re.compile(r"^(?P<sensor>.+)_(?P<stamp>\d{8}T\d{6}Z)\.yaml$")

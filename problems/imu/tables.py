@@ -20,7 +20,8 @@ same frame and gauge, from the problems' ``solution_report``) and the error
 ``median - truth`` stand beside it. A summary table gives the cost and the residuals.
 
 Rebuild from a finished sweep: ``python -m problems.imu.tables SWEEP_DIR [--out DIR]``;
-the sweep's Hydra callback :class:`PaperTablesCallback` does it when the multirun ends.
+the sweep's Hydra callback (:class:`problems.imu.tables_callback.PaperTablesCallback`) does it when
+the multirun ends; this module needs no Hydra.
 """
 
 from __future__ import annotations
@@ -34,14 +35,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hydra.experimental.callback import Callback
 
 from metaopt.errors import MetaoptError
 from metaopt.record import RESULT_FILE, RunRecord
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
-from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K
 from problems.imu.fit.reports import AccelSolution, GyroSolution
+from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K
 
 log = logging.getLogger(__name__)
 
@@ -440,30 +440,7 @@ def build_tables(sweep: str | Path, out: str | Path | None = None) -> list[Path]
     return [outdir / "paper_tables.md", *written, outdir / "summary.csv"]
 
 
-# -- Hydra callback and command line ------------------------------------------------------------
-class PaperTablesCallback(Callback):
-    """Build the paper's tables in ``<sweep dir>/<out>`` when a multirun ends (never fails the sweep).
-
-    Register under ``hydra.callbacks`` (``conf/experiment/paper_tables.yaml`` does).
-    """
-
-    def __init__(self, out: str = DEFAULT_OUT) -> None:
-        self.out = out
-
-    def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
-        sweep = Path(str(config.hydra.sweep.dir))
-        try:
-            files = build_tables(sweep, sweep / self.out)
-            log.info("paper tables written to %s", files[0])
-        except Exception as exc:  # the results are on disk; python -m problems.imu.tables rebuilds the tables
-            log.warning(
-                "could not build the paper tables (%s: %s); rebuild them with python -m problems.imu.tables %s",
-                type(exc).__name__,
-                exc,
-                sweep,
-            )
-
-
+# -- command line -------------------------------------------------------------------------------
 def main(argv: Sequence[str] | None = None) -> None:
     """``python -m problems.imu.tables SWEEP_DIR [--out DIR]``; bad input: one line, exit code 2."""
     p = argparse.ArgumentParser(prog="python -m problems.imu.tables", description=__doc__.split("\n")[0])

@@ -18,14 +18,14 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from metaopt.config_types import shown
 from metaopt.errors import MetaoptError
+from metaopt.text import shown
 from problems.imu.constants import STANDARD_GRAVITY
-from problems.imu.data.recording import ImuRecording, load_recording
-from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.data.plausibility import check_gravity, check_static_poses, normal_gravity
+from problems.imu.data.recording import ImuRecording, load_recording
 from problems.imu.data.static import StaticIntervals, detect_static, detect_static_sweep
 from problems.imu.data.synthetic import ImuTruth, make_synthetic
+from problems.imu.fit.moments import calibrate_accelerometer
 
 SWEEP_KS = tuple(range(2, 11))  # static_k="sweep": the thresholds of Tedaldi et al.
 

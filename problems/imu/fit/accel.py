@@ -38,11 +38,11 @@ from metaopt.problem import Problem
 from metaopt.record import RunRecord
 from metaopt.registry import register_problem
 from metaopt.space import FloatArray
-from problems.imu.fit.bounds import PAPER_ACC_SCALE, data_bounds, paper_bounds
 from problems.imu.data.dataset import DataOptions, Dataset, load_dataset, with_data_options
-from problems.imu.model.triad import gram, gram_to_tri9, param_names, params_to_Kb, squared_norms
+from problems.imu.fit.bounds import PAPER_ACC_SCALE, data_bounds, paper_bounds
 from problems.imu.fit.moments import NormMoments, coefficients, features
 from problems.imu.fit.reports import AccelSolution
+from problems.imu.model.triad import gram, gram_to_tri9, param_names, params_to_Kb, squared_norms
 
 _CHUNK_FLOATS = 4_000_000  # candidates x samples per chunk of the direct costs (32 MB)
 

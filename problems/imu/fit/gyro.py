@@ -48,14 +48,19 @@ from metaopt.problem import Problem
 from metaopt.record import RunRecord
 from metaopt.registry import register_problem
 from metaopt.space import FloatArray
-from problems.imu.fit.bounds import GYRO_MISALIGNMENT_HALF_WIDTH, MISALIGNMENT_HALF_WIDTH, PAPER_GYRO_SCALE, paper_bounds
 from problems.imu.constants import EARTH_RATE
 from problems.imu.data.dataset import DataOptions, load_dataset, with_data_options
-from problems.imu.model.kinematics import Motions, direction_residual_degrees, gravity_residuals
-from problems.imu.model.triad import PAPER12_NAMES, norm_costs, paper_K, params_to_Kb, squared_norms
+from problems.imu.data.synthetic import truth_in_accelerometer_frame
+from problems.imu.fit.bounds import (
+    GYRO_MISALIGNMENT_HALF_WIDTH,
+    MISALIGNMENT_HALF_WIDTH,
+    PAPER_GYRO_SCALE,
+    paper_bounds,
+)
 from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.fit.reports import GyroSolution
-from problems.imu.data.synthetic import truth_in_accelerometer_frame
+from problems.imu.model.kinematics import Motions, direction_residual_degrees, gravity_residuals
+from problems.imu.model.triad import PAPER12_NAMES, norm_costs, paper_K, params_to_Kb, squared_norms
 
 GRAVITY_NAMES = PAPER12_NAMES[3:]
 

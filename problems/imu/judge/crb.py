@@ -40,7 +40,13 @@ from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
-from problems.imu.model.kinematics import Motions, gravity_residuals, quat_multiply, quat_to_matrix, rk4_step_propagators
+from problems.imu.model.kinematics import (
+    Motions,
+    gravity_residuals,
+    quat_multiply,
+    quat_to_matrix,
+    rk4_step_propagators,
+)
 from problems.imu.model.triad import paper_K, param_names, params_to_Kb, squared_norms
 
 QUANTIZATION_VARIANCE = 1.0 / 12.0  # count^2: rounding to integer counts (uniform error of width 1)

@@ -64,12 +64,12 @@ from metaopt.errors import MetaoptError, check_choice
 from metaopt.plain import to_plain
 from metaopt.space import FloatArray
 from problems.imu.fit.accel import ImuAccel
-from problems.imu.output.calibration import apply_calibration, nominal_accelerometer, norm_rms
-from problems.imu.judge.crb import crb_covariance, gyro_residual_covariance, jacobian
 from problems.imu.fit.gyro import GRAVITY_NAMES, ImuGyro
+from problems.imu.fit.reports import AT_FLOOR
+from problems.imu.judge.crb import crb_covariance, gyro_residual_covariance, jacobian
 from problems.imu.model.kinematics import Motions, gravity_residuals
 from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, gram, gram_to_tri9, paper_K, params_to_Kb
-from problems.imu.fit.reports import AT_FLOOR
+from problems.imu.output.calibration import apply_calibration, nominal_accelerometer, norm_rms
 
 CLOSE = "close"
 NOT_CONVERGED = "not converged"

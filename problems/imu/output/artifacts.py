@@ -38,6 +38,10 @@ from metaopt.errors import MetaoptError
 from metaopt.record import RunRecord
 from metaopt.space import FloatArray
 from problems.imu.fit.accel import ImuAccel
+from problems.imu.fit.gyro import ImuGyro
+from problems.imu.fit.reports import AccelSolution, GyroSolution
+from problems.imu.model.noise import NoiseModel, noise_model, save_allan_plot
+from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, params_to_Kb
 from problems.imu.output.calibration import (
     NOMINAL_DESCRIPTION,
     Calibration,
@@ -48,10 +52,6 @@ from problems.imu.output.calibration import (
     parameter_units,
     save_calibration,
 )
-from problems.imu.fit.gyro import ImuGyro
-from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, params_to_Kb
-from problems.imu.model.noise import NoiseModel, noise_model, save_allan_plot
-from problems.imu.fit.reports import AccelSolution, GyroSolution
 
 CALIBRATION_FILE = "calibration.yaml"
 ALLAN_PLOT_FILE = "allan.png"
