@@ -13,16 +13,10 @@ from problems.imu.data.recording import ImuRecording, load_recording
 from problems.imu.data.static import detect_static
 from problems.imu.data.synthetic import make_synthetic
 from problems.imu.fit.moments import calibrate_accelerometer
-from problems.imu.model.noise import (
-    BIAS_INSTABILITY_FACTOR,
-    allan_deviation,
-    axis_noise,
-    noise_model,
-    octave_taus,
-    save_allan_plot,
-    sensor_noise,
-)
+from problems.imu.model.allan import allan_deviation, octave_taus
+from problems.imu.model.noise import BIAS_INSTABILITY_FACTOR, axis_noise, noise_model, sensor_noise
 from problems.imu.model.triad import params_to_Kb
+from problems.imu.output.allan_plot import save_allan_plot
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -234,9 +228,9 @@ def test_other_bad_input_raises():
 
 
 def test_the_allan_deviation_equals_allantools_oadev():
-    """The estimator written in problems/imu/model/noise.py gives allantools' numbers to rounding."""
+    """The estimator written in problems/imu/model/allan.py gives allantools' numbers to rounding."""
     allantools = pytest.importorskip("allantools", reason="allantools is a test dependency ([test] extra)")
-    from problems.imu.model.noise import octave_taus, overlapping_adev
+    from problems.imu.model.allan import octave_taus, overlapping_adev
 
     rng = np.random.default_rng(3)
     y = rng.normal(size=6000) + 0.02 * np.cumsum(rng.normal(size=6000))  # white noise and a random walk

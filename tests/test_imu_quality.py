@@ -1,4 +1,4 @@
-"""Uncertainty per parameter and the noise-floor verdict (problems/imu/judge/quality.py).
+"""Uncertainty per parameter and the noise-floor verdict (problems/imu/judge/).
 
 Calibration of the uncertainties: over 10 synthetic recordings (data_seed 0..9) the RMS of
 ``(estimate - truth) / sd`` must lie in [0.7, 1.4]. Verdicts: LM's solutions are at the noise
@@ -19,7 +19,7 @@ from metaopt.optimizers.lm import LevenbergMarquardt
 from problems.imu.data.synthetic import truth_in_accelerometer_frame
 from problems.imu.fit.accel import ImuAccel
 from problems.imu.fit.gyro import ImuGyro
-from problems.imu.judge.quality import (
+from problems.imu.judge.verdict import (
     AT_FLOOR,
     CLOSE,
     DEGENERATE,
@@ -28,8 +28,6 @@ from problems.imu.judge.quality import (
     Uncertainty,
     Verdict,
     floor_threshold,
-    uncertainty,
-    verdict,
 )
 from problems.imu.model.triad import TRI9_NAMES, gram, gram_to_tri9, params_to_Kb
 
@@ -60,7 +58,7 @@ def accel_runs():
         x = _lm(p, 300)
         tr = p.dataset.truth
         truth = gram_to_tri9(gram(tr.acc_K()[None]), tr.acc_bias[None])[0]
-        runs.append(Run(p, x, truth, uncertainty(p, x), verdict(p, x), uncertainty(p, x, errors="white")))
+        runs.append(Run(p, x, truth, p.uncertainty(x), p.verdict(x), p.uncertainty(x, errors="white")))
     return runs
 
 
@@ -73,7 +71,7 @@ def gyro_runs():
         x = _lm(p)
         Ka = params_to_Kb(p.acc_params[None], "tri9")[0][0]
         truth = truth_in_accelerometer_frame(p.dataset.truth, Ka)[3:]
-        runs.append(Run(p, x, truth, uncertainty(p, x), verdict(p, x), uncertainty(p, x, errors="white")))
+        runs.append(Run(p, x, truth, p.uncertainty(x), p.verdict(x), p.uncertainty(x, errors="white")))
     return runs
 
 
@@ -121,7 +119,7 @@ def test_paper12_uncertainty_is_that_of_its_tri9_invariants(accel_runs):
     x9, unc9 = accel_runs[0].x, accel_runs[0].unc
     p12 = ImuAccel(model="paper12", cost="moments", data_seed=0)
     x12 = _lm(p12, 1000)
-    unc = uncertainty(p12, x12)
+    unc = p12.uncertainty(x12)
     assert unc.names == unc9.names == TRI9_NAMES
     assert "tri9 equivalent" in unc.method
     np.testing.assert_allclose(unc.values[:6], x9[:6], rtol=1e-5)
@@ -131,9 +129,9 @@ def test_paper12_uncertainty_is_that_of_its_tri9_invariants(accel_runs):
 def test_gyro_paper_method_has_no_uncertainty():
     p = ImuGyro(method="paper")
     with pytest.raises(MetaoptError, match="degenerate"):
-        uncertainty(p, p.initial_guess())
+        p.uncertainty(p.initial_guess())
     with pytest.raises(MetaoptError, match="errors"):
-        uncertainty(ImuAccel(), ImuAccel().initial_guess(), errors="gaussian")
+        ImuAccel().uncertainty(ImuAccel().initial_guess(), errors="gaussian")
 
 
 # -- verdict -------------------------------------------------------------------------------------
@@ -168,7 +166,7 @@ def test_verdict_is_a_typed_result_with_plain_values(accel_runs):
         v.verdict = CLOSE
     d = json.loads(json.dumps(v.to_dict()))
     assert d["verdict"] == AT_FLOOR and d["unit"] == "m/s^2" and "floor_g_sensitivity" not in d
-    assert "at the noise floor" in v.summary()
+    assert "AT THE NOISE FLOOR" in v.headline()  # the one format: the console's first line
 
 
 def test_each_verdict_word_and_its_next_step(accel_runs):
@@ -178,7 +176,7 @@ def test_each_verdict_word_and_its_next_step(accel_runs):
     for rel in (1e-3, 3e-3, 1e-1):  # scale errors: residual about 1.5x, 3.6x and 100x the floor
         xs = x.copy()
         xs[3:6] *= 1 + rel
-        v = verdict(p, xs)
+        v = p.verdict(xs)
         words[rel] = v
     assert words[1e-3].verdict == CLOSE, words[1e-3].ratio
     assert words[3e-3].verdict == NOT_CONVERGED and "optimizer=lm" in words[3e-3].next_step
@@ -187,20 +185,20 @@ def test_each_verdict_word_and_its_next_step(accel_runs):
     paper = ImuAccel(model="tri9", cost="paper", data_seed=0)
     xs = x.copy()
     xs[3:6] *= 1 + 3e-3
-    assert "polish=lm" in verdict(paper, xs).next_step  # on the paper cost too (its squared form, or cost=moments)
+    assert "polish=lm" in paper.verdict(xs).next_step  # on the paper cost too (its squared form, or cost=moments)
 
 
 def test_default_paper_problem_solved_by_hod_is_not_at_the_floor():
     p = ImuAccel()  # paper12, paper cost, synthetic
     res = minimize(p, "hod", budget=10000, seed=0)
-    v = verdict(p, res.x)
-    assert v.verdict in (NOT_CONVERGED, WORSE), v.summary()
+    v = p.verdict(res.x)
+    assert v.verdict in (NOT_CONVERGED, WORSE), v.headline()
     assert "problem.cost=moments" in v.next_step and "problem.model=tri9" in v.next_step
 
 
 def test_paper_gyro_method_is_degenerate():
     p = ImuGyro(method="paper")
-    v = verdict(p, p.initial_guess())
+    v = p.verdict(p.initial_guess())
     assert v.verdict == DEGENERATE and "problem.method=gravity" in v.next_step
     assert v.predicted_floor is None and v.ratio is None and "degenerate" in v.note
 
@@ -208,8 +206,8 @@ def test_paper_gyro_method_is_degenerate():
 def test_gravity_bias_method_verdict_and_uncertainty():
     p = ImuGyro(method="gravity_bias", data_seed=0)
     x = _lm(p, 600)
-    v, unc = verdict(p, x), uncertainty(p, x)
-    assert v.verdict == AT_FLOOR and v.n_params == 12, v.summary()
+    v, unc = p.verdict(x), p.uncertainty(x)
+    assert v.verdict == AT_FLOOR and v.n_params == 12, v.headline()
     assert unc.names[:3] == ("b_x", "b_y", "b_z")
     truth = truth_in_accelerometer_frame(p.dataset.truth, params_to_Kb(p.acc_params[None], "tri9")[0][0])
     assert np.all(np.abs(unc.z_scores(truth)) < 4)
@@ -219,19 +217,19 @@ def test_gravity_bias_method_verdict_and_uncertainty():
 def test_shared_recording_lm_is_at_the_noise_floor(xsens):
     kw = dict(data=str(xsens / "xsens_acc.mat"), gyro_data=str(xsens / "xsens_gyro.mat"), gravity=9.81744)
     pa = ImuAccel(model="tri9", cost="moments", **kw)
-    va = verdict(pa, _lm(pa, 300))
-    assert abs(va.residual - 0.008127) < 2e-5 and va.verdict == AT_FLOOR, va.summary()
-    assert abs(va.ratio - 1) <= 0.15 and abs(va.residual / va.floor_still_period - 1) <= 0.15, va.summary()
+    va = pa.verdict(_lm(pa, 300))
+    assert abs(va.residual - 0.008127) < 2e-5 and va.verdict == AT_FLOOR, va.headline()
+    assert abs(va.ratio - 1) <= 0.15 and abs(va.residual / va.floor_still_period - 1) <= 0.15, va.headline()
     pg = ImuGyro(method="gravity", **kw)
     xg = _lm(pg)
-    vg = verdict(pg, xg)
-    assert abs(vg.residual - 0.519) < 0.005 and vg.verdict == AT_FLOOR, vg.summary()
-    assert abs(vg.ratio - 1) <= 0.15, vg.summary()
+    vg = pg.verdict(xg)
+    assert abs(vg.residual - 0.519) < 0.005 and vg.verdict == AT_FLOOR, vg.headline()
+    assert abs(vg.ratio - 1) <= 0.15, vg.headline()
     # white noise alone explains a fifth of it: the floor is the gyro's g-sensitivity
     assert vg.floor_still_period < 0.12 and vg.floor_g_sensitivity > 0.4 and "g-sensitivity" in vg.note
-    unc = uncertainty(pg, xg)
+    unc = pg.uncertainty(xg)
     assert np.all(unc.sd[:3] / np.abs(xg[:3]) < 1e-2)  # scales known to better than 1 %
     # errors correlated within a pose: the robust sd of the accelerometer exceed the white-noise ones
     xa = _lm(pa, 300)
-    ratio = uncertainty(pa, xa).sd / uncertainty(pa, xa, errors="white").sd
+    ratio = pa.uncertainty(xa).sd / pa.uncertainty(xa, errors="white").sd
     assert np.median(ratio) > 1.5, ratio

@@ -7,7 +7,6 @@ import pytest
 
 from metaopt import get_problem, minimize
 from problems.imu.data.synthetic import default_truth, make_synthetic
-from problems.imu.judge.quality import verdict
 
 
 def random_truth(seed: int):
@@ -39,13 +38,13 @@ def recording(request, tmp_path_factory):
 def test_lm_on_the_accelerometer_is_at_the_floor_it_predicts(recording):
     path, truth = recording
     p = get_problem("imu_accel_tri9", data=path, gravity=truth.gravity)
-    v = verdict(p, minimize(p, "lm", budget=500, seed=0).x)
-    assert v.verdict == "at the noise floor", v.summary()
-    assert abs(v.residual / v.predicted_floor - 1) < 0.15, v.summary()
+    v = p.verdict(minimize(p, "lm", budget=500, seed=0).x)
+    assert v.verdict == "at the noise floor", v.headline()
+    assert abs(v.residual / v.predicted_floor - 1) < 0.15, v.headline()
 
 
 def test_lm_on_the_gyroscope_is_at_the_floor(recording):
     path, truth = recording
     p = get_problem("imu_gyro_gravity", data=path, gravity=truth.gravity)
-    v = verdict(p, minimize(p, "lm", budget=500, seed=0).x)
-    assert v.verdict == "at the noise floor", v.summary()
+    v = p.verdict(minimize(p, "lm", budget=500, seed=0).x)
+    assert v.verdict == "at the noise floor", v.headline()

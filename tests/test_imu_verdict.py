@@ -48,7 +48,7 @@ def test_identifiable_parameters_carry_a_standard_deviation(tmp_path):
         fitted = {n: p for n, p in section.parameters.items() if p.get("fitted", True)}
         assert all(p["sd"] > 0 for p in fitted.values()), section.sensor
     acc = fit.calibration.accelerometer
-    assert acc is not None and acc.verdict is not None and acc.verdict["ratio"] < 1.05
+    assert acc is not None and acc.verdict is not None and acc.verdict.ratio < 1.05
     assert acc.noise is not None and "x" in acc.noise  # the stochastic model rides along
 
 

@@ -30,7 +30,8 @@ from metaopt.minimize import minimize
 from metaopt.record import RunRecord
 from metaopt.registry import get_problem
 from metaopt.space import FloatArray
-from problems.imu.data.recording import ImuRecording
+from problems.imu.data.recording import ImuRecording, load_recording
+from problems.imu.judge.verdict import NO_VERDICT
 from problems.imu.output.artifacts import calibration_of, with_noise_model
 from problems.imu.output.calibration import Calibration, load_calibration, save_calibration
 
@@ -61,7 +62,7 @@ class CalibrationResult:
     @property
     def verdicts(self) -> dict[str, str]:
         """``{sensor: verdict word}``."""
-        return {s.sensor: str((s.verdict or {}).get("verdict", "no verdict")) for s in self.sensors}
+        return {s.sensor: NO_VERDICT if s.verdict is None else s.verdict.verdict for s in self.sensors}
 
     def save(self, path: str | PathLike[str]) -> Path:
         """Write the calibration file (YAML; ``.json`` for JSON)."""
@@ -104,8 +105,7 @@ def _has_gyro(options: dict[str, Any]) -> bool:
         return True
     if options["data"] == "synthetic":
         return True
-    from problems.imu.data.recording import load_recording  # one file may hold both triads
-
+    # one file may hold both triads
     keys = ("format", "columns", "acc_units", "gyro_units", "rate", "check_saturation")
     rec = load_recording(options["data"], **{k: options[k] for k in keys if k in options})
     return rec.gyro is not None

@@ -41,6 +41,7 @@ from metaopt.record import RESULT_FILE, RunRecord
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
 from problems.imu.fit.reports import AccelSolution, GyroSolution
+from problems.imu.judge.verdict import Verdict
 from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K
 
 log = logging.getLogger(__name__)
@@ -185,8 +186,8 @@ def estimate_of(record: RunRecord) -> Estimate | None:
         source=str(prob.get("data", "")),
         problem=variant,
         evals=record.result.n_evals,
-        verdict=None if not judged else str(judged.get("verdict")),
-        floor_ratio=None if not judged or judged.get("ratio") is None else float(judged["ratio"]),
+        verdict=None if judged is None else judged.verdict,
+        floor_ratio=judged.ratio if isinstance(judged, Verdict) else None,
     )
 
 

@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError, check_choice
 from metaopt.problem import Problem
@@ -40,9 +41,14 @@ from metaopt.registry import register_problem
 from metaopt.space import FloatArray
 from problems.imu.data.dataset import DataOptions, Dataset, load_dataset, with_data_options
 from problems.imu.fit.bounds import PAPER_ACC_SCALE, data_bounds, paper_bounds
+from problems.imu.fit.costs import SQUARED_COST, NormCost, norm_cost
 from problems.imu.fit.moments import NormMoments, coefficients, features
 from problems.imu.fit.reports import AccelSolution
-from problems.imu.model.triad import gram, gram_to_tri9, param_names, params_to_Kb, squared_norms
+from problems.imu.judge import accel as judge
+from problems.imu.judge.verdict import Uncertainty, Verdict, judgement
+from problems.imu.model.triad import PAPER12, TRI9, TRIAD_MODELS, TriadModel, gram, gram_to_tri9, squared_norms
+from problems.imu.output.artifacts import accelerometer_calibration, save_calibration_artifacts
+from problems.imu.output.calibration import Calibration
 
 _CHUNK_FLOATS = 4_000_000  # candidates x samples per chunk of the direct costs (32 MB)
 
@@ -106,8 +112,8 @@ class ImuAccel(Problem):
         return self
 
     def _set_options(self, *, model: str, cost: str, samples: str, bounds: str) -> None:
-        self.model = check_choice("model", model, ("paper12", "tri9"))
-        self.cost = check_choice("cost", cost, ("paper", "squared", "moments"))
+        self._model: TriadModel = TRIAD_MODELS[check_choice("model", model, tuple(TRIAD_MODELS))]
+        self._cost: NormCost = norm_cost(cost)
         self.samples = check_choice("samples", samples, ("static", "all"))
         self.bounds = check_choice("bounds", bounds, ("data", "paper"))
 
@@ -122,9 +128,9 @@ class ImuAccel(Problem):
         self._Y = acc[self._static_mask] if self.samples == "static" else acc
         self._Y_static = acc[self._static_mask] if self._static_mask is not None else None
         self._center = self._Y.mean(axis=0)
-        self._moments = NormMoments.from_samples(self._Y) if self.cost == "moments" else None
+        self._moments = NormMoments.from_samples(self._Y) if self._cost.from_moments else None
         self._F = features(self._Y - self._center) if self._moments is None else np.empty((0, 10))
-        names = param_names(self.model)
+        names = self._model.names
         d = len(names)
         nominal_from = self._Y_static if self._Y_static is not None else self._Y
         self._guess_lo, self._guess_hi = data_bounds(nominal_from, self.gravity, d)
@@ -134,14 +140,29 @@ class ImuAccel(Problem):
             lower, upper = paper_bounds(d, PAPER_ACC_SCALE)
         super().__init__(lower, upper, param_names=names)
 
+    @property
+    def model(self) -> str:
+        """The ``model`` option: ``"paper12"`` or ``"tri9"``."""
+        return self._model.name
+
+    @property
+    def triad_model(self) -> TriadModel:
+        """The parameterisation of ``K`` (the ``model`` option, looked up once)."""
+        return self._model
+
+    @property
+    def cost(self) -> str:
+        """The ``cost`` option: ``"paper"``, ``"squared"`` or ``"moments"``."""
+        return self._cost.name
+
     # -- the objective -------------------------------------------------------------------
     @property
     def has_residuals(self) -> bool:
         """Residuals exist for the squared and moments costs, not for the paper's sqrt fitness."""
-        return self.cost != "paper"
+        return self._cost.least_squares
 
     def _evaluate(self, X: FloatArray) -> FloatArray:
-        K, b = params_to_Kb(X, self.model)
+        K, b = self._model.Kb(X)
         if self._moments is not None:
             return self._moments.cost(K, b, self.gravity)
         # per sample: ||a_i||^2 - G^2 = theta . f(z_i), one matrix product per chunk of samples
@@ -150,19 +171,19 @@ class ImuAccel(Problem):
         step = max(1, _CHUNK_FLOATS // X.shape[0])
         for s0 in range(0, self._F.shape[0], step):
             excess = theta @ self._F[s0 : s0 + step].T
-            total += (np.sqrt(np.abs(excess)) if self.cost == "paper" else excess * excess).sum(axis=1)
+            total += self._cost.per_sample(excess).sum(axis=1)
         return total / self._F.shape[0]  # Eq. 9 (or its square) averaged over samples
 
     def least_squares_form(self) -> tuple[Problem, str] | None:
         """The squared cost of the same samples for the paper's sqrt cost (same data, same box); else itself."""
-        if self.cost != "paper":
+        if self._cost.least_squares:
             return self, "the same cost"
         squared = copy.copy(self)  # shares the loaded data and features; only the cost differs
-        squared.cost = "squared"
+        squared._cost = SQUARED_COST
         return squared, "the squared cost of the same samples (the paper's sqrt cost is not a sum of squares)"
 
     def _residuals(self, X: FloatArray) -> FloatArray:
-        K, b = params_to_Kb(X, self.model)
+        K, b = self._model.Kb(X)
         if self._moments is not None:
             return self._moments.residuals(K, b, self.gravity)
         theta = coefficients(K, b, self._center, self.gravity)
@@ -179,27 +200,52 @@ class ImuAccel(Problem):
         """RMS of ``||a|| - G`` (m/s^2) over the static samples for parameters ``x``; None without them."""
         if self._Y_static is None:
             return None
-        K, b = params_to_Kb(np.asarray(x, dtype=float)[None, :], self.model)
+        K, b = self._model.Kb(np.asarray(x, dtype=float)[None, :])
         n2 = squared_norms(K, b, self._Y_static)[0]
         return float(np.sqrt(np.mean((np.sqrt(np.maximum(n2, 0.0)) - self.gravity) ** 2)))
 
+    # -- its own judge and file ------------------------------------------------------------------
+    def evidence(self) -> judge.AccelEvidence:
+        """What the accelerometer judge reads of this problem (:mod:`problems.imu.judge.accel`)."""
+        ds = self.dataset
+        return judge.AccelEvidence(
+            recording=ds.recording,
+            static=ds.static,
+            static_error=ds.static_error,
+            t_init=float(ds.options.t_init),
+            gravity=self.gravity,
+            model=self._model,
+            formulation=f"model={self.model}, cost={self.cost}",
+            polish_works=self.has_residuals or self.least_squares_form() is not None,
+        )
+
+    def verdict(self, x: ArrayLike) -> Verdict:
+        """Residual against the noise floor of the recording, no-fit baseline, one word and the next step."""
+        return judge.verdict(self.evidence(), x)
+
+    def uncertainty(self, x: ArrayLike, *, errors: str = "robust") -> Uncertainty:
+        """Standard deviation and correlations of the identifiable (tri9 or tri9-equivalent) parameters at ``x``."""
+        return judge.uncertainty(self.evidence(), x, errors)
+
+    def calibration(self, record: RunRecord) -> Calibration:
+        """The calibration file's accelerometer section for the record's solution."""
+        return Calibration(accelerometer=accelerometer_calibration(self, record))
+
     def save_artifacts(self, record: RunRecord, outdir: Path) -> list[Path]:
         """Write ``outdir/calibration.yaml`` for the record's solution (:mod:`problems.imu.output.artifacts`)."""
-        from problems.imu.output.artifacts import save_calibration_artifacts
-
         return save_calibration_artifacts(self, record, Path(outdir))
 
     def solution_report(self, x: FloatArray) -> AccelSolution:
-        """Invariants, static residual, and (synthetic data) the truth beside the estimate."""
+        """Invariants, static residual, (synthetic data) the truth beside the estimate, verdict and uncertainty."""
         x = np.asarray(x, dtype=float)
-        K, b = params_to_Kb(x[None, :], self.model)
+        K, b = self._model.Kb(x[None, :])
         Q = gram(K)[0]
-        tri9 = param_names("tri9")
         mean_abs_sq = None
         if self._Y_static is not None:
             n2 = squared_norms(K, b, self._Y_static)[0]
             mean_abs_sq = float(np.mean(np.abs(n2 - self.gravity**2)))
         tri = _safe_tri9(Q, b[0])
+        flat = not self._model.identifiable  # paper12: report the invariants and the tri9 equivalent
         truth_fields: dict[str, Any] = {}
         truth = self.dataset.truth
         if truth is not None:
@@ -212,19 +258,13 @@ class ImuAccel(Problem):
                 "truth_bias": bt.tolist(),
                 "bias_error": (b[0] - bt).tolist(),
                 "KtK_relative_error": float(np.linalg.norm(Q - Qt) / np.linalg.norm(Qt)),
-                "truth_tri9": dict(zip(tri9, tri_t.tolist(), strict=True)),
-                "tri9_error": None if tri is None else dict(zip(tri9, (tri - tri_t).tolist(), strict=True)),
-                "truth_paper12": (
-                    dict(zip(param_names("paper12"), truth12.tolist(), strict=True))
-                    if self.model == "paper12"
-                    else None
-                ),
-                "truth_static_norm_rms_m_s2": self.static_norm_rms(truth12 if self.model == "paper12" else tri_t),
+                "truth_tri9": _named(TRI9, tri_t),
+                "tri9_error": None if tri is None else _named(TRI9, tri - tri_t),
+                "truth_paper12": _named(PAPER12, truth12) if flat else None,
+                "truth_static_norm_rms_m_s2": self.static_norm_rms(truth12 if flat else tri_t),
             }
         static = self.dataset.static
-        from problems.imu.judge.quality import report_fields  # quality builds on this module
-
-        quality = report_fields(self, x)
+        verdict, uncertainty = judgement(self, x)
         return AccelSolution(
             model=self.model,
             cost=self.cost,
@@ -238,13 +278,16 @@ class ImuAccel(Problem):
             KtK=Q.tolist(),
             static_mean_abs_sq_residual=mean_abs_sq,
             static_detection=self.dataset.static_error if self._Y_static is None else None,
-            note=FLAT_NOTE if self.model == "paper12" else None,
-            tri9_equivalent=(
-                dict(zip(tri9, tri.tolist(), strict=True)) if self.model == "paper12" and tri is not None else None
-            ),
+            note=FLAT_NOTE if flat else None,
+            tri9_equivalent=_named(TRI9, tri) if flat and tri is not None else None,
             **truth_fields,
-            **quality,
+            verdict=verdict,
+            uncertainty=uncertainty,
         )
+
+
+def _named(model: TriadModel, values: FloatArray) -> dict[str, float]:
+    return dict(zip(model.names, values.tolist(), strict=True))
 
 
 def _safe_tri9(Q: FloatArray, b: FloatArray) -> FloatArray | None:

@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError, check_choice
 from metaopt.problem import Problem
@@ -51,18 +52,27 @@ from metaopt.space import FloatArray
 from problems.imu.constants import EARTH_RATE
 from problems.imu.data.dataset import DataOptions, load_dataset, with_data_options
 from problems.imu.data.synthetic import truth_in_accelerometer_frame
+from problems.imu.fit.accel import ImuAccel
 from problems.imu.fit.bounds import (
     GYRO_MISALIGNMENT_HALF_WIDTH,
     MISALIGNMENT_HALF_WIDTH,
     PAPER_GYRO_SCALE,
     paper_bounds,
 )
+from problems.imu.fit.costs import PAPER_COST, SQUARED_COST
+from problems.imu.fit.methods import GyroMethod, gyro_method
 from problems.imu.fit.moments import calibrate_accelerometer
-from problems.imu.fit.reports import GyroSolution
+from problems.imu.fit.reports import AccelSolution, GyroSolution
+from problems.imu.judge import gyro as judge
+from problems.imu.judge.verdict import Uncertainty, Verdict, judgement
 from problems.imu.model.kinematics import Motions, direction_residual_degrees, gravity_residuals
-from problems.imu.model.triad import PAPER12_NAMES, norm_costs, paper_K, params_to_Kb, squared_norms
-
-GRAVITY_NAMES = PAPER12_NAMES[3:]
+from problems.imu.model.triad import PAPER12_NAMES, TriadModel, model_of_size, paper_K, squared_norms
+from problems.imu.output.artifacts import (
+    gyro_accelerometer_calibration,
+    gyroscope_calibration,
+    save_calibration_artifacts,
+)
+from problems.imu.output.calibration import Calibration
 
 DEGENERACY_NOTE = (
     "method='paper' (Eq. 11-15) is degenerate for MEMS gyros: the per-sample noise is far above the Earth rate "
@@ -111,10 +121,10 @@ class ImuGyro(Problem):
         bounds: str = "data",
         **data: Any,
     ) -> None:
-        self.method = check_choice("method", method, ("paper", "gravity", "gravity_bias"))
+        self._method: GyroMethod = gyro_method(method)
         self.samples = check_choice("samples", samples, ("static", "all"))
         self.bounds = check_choice("bounds", bounds, ("data", "paper"))
-        self._paper_cost = "paper"  # "squared": the least-squares form a polish uses
+        self._earth_cost = PAPER_COST  # SQUARED_COST: the least-squares form a polish uses
         options = DataOptions.from_kwargs(data, "imu_gyro")
         ds = load_dataset(options, require_static=True)
         t_init = options.t_init
@@ -135,8 +145,9 @@ class ImuGyro(Problem):
         # 1. accelerometer calibration and gravity directions
         self.acc_params = self._acc_params(acc_params, acc[mask])
         self.acc_params_given = acc_params is not None
-        Ka, ba = params_to_Kb(self.acc_params[None, :], "tri9" if self.acc_params.size == 9 else "paper12")
-        self._K_acc = Ka[0]
+        self.acc_model: TriadModel = model_of_size(self.acc_params.size)
+        Ka, ba = self.acc_model.Kb(self.acc_params[None, :])
+        self._K_acc, self._b_acc = Ka[0], ba[0]
         u = np.einsum("ij,kj->ki", Ka[0], st.means(acc) - ba[0])
         self._u = u / np.linalg.norm(u, axis=1, keepdims=True)
         # 2. gyro bias from the initial still period
@@ -150,8 +161,8 @@ class ImuGyro(Problem):
         self.nominal_scale = self._scan_scale()
         _check_gyro_unit(self.nominal_scale, rec.gyro_units, str(options.gyro_data or options.data))
 
-        names: tuple[str, ...] = PAPER12_NAMES
-        if self.method == "paper":
+        names = self._method.names
+        if self._method.earth_rate:
             Yp = self._gyro[mask] if self.samples == "static" else self._gyro
             self._Y, self._center = Yp, Yp.mean(axis=0)
             s0 = self.nominal_scale
@@ -161,14 +172,13 @@ class ImuGyro(Problem):
             else:
                 lower, upper = paper_bounds(12, PAPER_GYRO_SCALE)
         else:
-            names = GRAVITY_NAMES if self.method == "gravity" else PAPER12_NAMES
             s0 = self.nominal_scale
             lower = np.concatenate([np.full(3, 0.5 * s0), np.full(6, -GYRO_MISALIGNMENT_HALF_WIDTH)])
             upper = np.concatenate([np.full(3, 1.5 * s0), np.full(6, GYRO_MISALIGNMENT_HALF_WIDTH)])
             if self.bounds == "paper":
                 lower, upper = paper_bounds(12, PAPER_GYRO_SCALE)
-                lower, upper = (lower[3:], upper[3:]) if self.method == "gravity" else (lower, upper)
-            elif self.method == "gravity_bias":
+                lower, upper = self._method.free(lower), self._method.free(upper)
+            elif self._method.fits_bias:
                 half = 3.0 * np.maximum(noise, 1e-12 * np.maximum(1.0, np.abs(self.gyro_bias0)))
                 lower = np.concatenate([self.gyro_bias0 - half, lower])
                 upper = np.concatenate([self.gyro_bias0 + half, upper])
@@ -237,10 +247,18 @@ class ImuGyro(Problem):
         return P
 
     # -- the objective ----------------------------------------------------------------------
+    @property
+    def method(self) -> str:
+        """The ``method`` option: ``"paper"``, ``"gravity"`` or ``"gravity_bias"``."""
+        return self._method.name
+
+    @property
+    def gyro_method(self) -> GyroMethod:
+        """The method (the ``method`` option, looked up once)."""
+        return self._method
+
     def _params12(self, X: FloatArray) -> FloatArray:
-        if self.method == "gravity":
-            return np.concatenate([np.broadcast_to(self.gyro_bias0, (X.shape[0], 3)), X], axis=1)
-        return X
+        return self._method.params12(X, self.gyro_bias0)
 
     def _gravity_e(self, P12: FloatArray, first: int | None = None) -> FloatArray:
         K, b = paper_K(P12)
@@ -263,24 +281,24 @@ class ImuGyro(Problem):
     @property
     def has_residuals(self) -> bool:
         """The gravity methods are least squares; the paper's sqrt fitness is not (its squared form is)."""
-        return self.method != "paper" or self._paper_cost == "squared"
+        return not self._method.earth_rate or self._earth_cost.least_squares
 
     def least_squares_form(self) -> tuple[Problem, str] | None:
         """The paper method's squared Earth-rate cost of the same samples (still degenerate); else itself."""
         if self.has_residuals:
             return self, "the same cost"
         squared = copy.copy(self)
-        squared._paper_cost = "squared"
+        squared._earth_cost = SQUARED_COST
         return squared, "the squared Earth-rate cost of the same samples (as degenerate as the paper's)"
 
     def _evaluate(self, X: FloatArray) -> FloatArray:
-        if self.method == "paper":
+        if self._method.earth_rate:
             K, b = paper_K(X)
-            return norm_costs(squared_norms(K, b, self._Y, self._center), EARTH_RATE, self._paper_cost)
+            return self._earth_cost.mean(squared_norms(K, b, self._Y, self._center), EARTH_RATE)
         return self._gravity_cost(self._params12(X))
 
     def _residuals(self, X: FloatArray) -> FloatArray:
-        if self.method == "paper":
+        if self._method.earth_rate:
             K, b = paper_K(X)
             n2 = squared_norms(K, b, self._Y, self._center)
             return (n2 - EARTH_RATE**2) / np.sqrt(n2.shape[1])
@@ -291,28 +309,67 @@ class ImuGyro(Problem):
     def initial_guess(self) -> FloatArray:
         """Nominal isotropic scale, no misalignment, the still-period bias (d,)."""
         x = np.concatenate([self.gyro_bias0, np.full(3, self.nominal_scale), np.zeros(6)])
-        x = x[3:] if self.method == "gravity" else x
+        x = self._method.free(x)
         return np.clip(x, self.lower, self.upper)
 
     def direction_residuals_deg(self, x: FloatArray) -> FloatArray:
         """Angle (degrees) between predicted and measured gravity direction per transition (P,)."""
         x = np.asarray(x, dtype=float)[None, :]
-        P12 = self._params12(x) if self.method != "paper" else x
+        P12 = self._params12(x)
         return direction_residual_degrees(self._gravity_e(P12))[0]
+
+    # -- its own judge and file ------------------------------------------------------------------
+    def evidence(self) -> judge.GyroEvidence:
+        """What the gyroscope judge reads of this problem (:mod:`problems.imu.judge.gyro`)."""
+        ds = self.dataset
+        assert ds.static is not None  # imu_gyro requires static intervals
+        return judge.GyroEvidence(
+            recording=ds.recording,
+            static=ds.static,
+            t_init=float(ds.options.t_init),
+            gravity=self.gravity,
+            acc_K=self._K_acc,
+            acc_b=self._b_acc,
+            names=self._method.names,
+            formulation=f"method={self.method}",
+            degenerate=self._method.earth_rate,
+            fits_bias=self._method.fits_bias,
+            params12=self._params12,
+            residuals_deg=self.direction_residuals_deg,
+            baseline_x=self.initial_guess(),
+        )
+
+    def verdict(self, x: ArrayLike) -> Verdict:
+        """Direction residual against the noise floor of the recording, no-fit baseline, one word, next step."""
+        return judge.verdict(self.evidence(), x)
+
+    def uncertainty(self, x: ArrayLike, *, errors: str = "robust") -> Uncertainty:
+        """Standard deviation and correlations of the parameters at ``x`` (the gravity methods; paper raises)."""
+        return judge.uncertainty(self.evidence(), x, errors)
+
+    def accelerometer_report(self) -> AccelSolution:
+        """The accelerometer step judged as an ``imu_accel`` problem on the same (already loaded) data."""
+        return ImuAccel.from_dataset(self.dataset, model=self.acc_model.name).solution_report(self.acc_params)
+
+    def calibration(self, record: RunRecord) -> Calibration:
+        """The calibration file's sections: the gyroscope and, for the gravity methods, the accelerometer it used."""
+        gyro = gyroscope_calibration(self, record)
+        if self._method.earth_rate:
+            return Calibration(gyroscope=gyro)
+        acc = gyro_accelerometer_calibration(self, self.accelerometer_report())
+        return Calibration(accelerometer=acc, gyroscope=gyro)
 
     def save_artifacts(self, record: RunRecord, outdir: Path) -> list[Path]:
         """Write ``outdir/calibration.yaml`` for the record's solution (:mod:`problems.imu.output.artifacts`)."""
-        from problems.imu.output.artifacts import save_calibration_artifacts
-
         return save_calibration_artifacts(self, record, Path(outdir))
 
     def solution_report(self, x: FloatArray) -> GyroSolution:
         """Direction residuals per transition, the accelerometer step, warnings and truth."""
         x = np.asarray(x, dtype=float)
-        P12 = self._params12(x[None, :])[0] if self.method != "paper" else x
+        P12 = self._params12(x[None, :])[0]
         ang = self.direction_residuals_deg(x)
         paper: dict[str, Any] = {}
-        if self.method == "paper":
+        if self._method.earth_rate:
             K, b = paper_K(x[None, :])
             n2 = squared_norms(K, b, self._gyro[self._static_mask])[0]
             paper = {
@@ -335,9 +392,7 @@ class ImuGyro(Problem):
             }
         static = self.dataset.static
         assert static is not None  # the gyro problem requires static intervals
-        from problems.imu.judge.quality import report_fields  # quality builds on this module
-
-        quality = report_fields(self, x)
+        verdict, uncertainty = judgement(self, x)
         return GyroSolution(
             method=self.method,
             static_intervals=len(static),
@@ -352,7 +407,8 @@ class ImuGyro(Problem):
             acc_params=self.acc_params.tolist(),
             **paper,
             **truth_fields,
-            **quality,
+            verdict=verdict,
+            uncertainty=uncertainty,
         )
 
 

@@ -3,51 +3,55 @@
 Fields that do not apply to a run (truth on recorded data, invariants of the identifiable
 model) are None and left out of the file. The calibration file writer
 (:mod:`problems.imu.output.artifacts`) and the paper tables (:mod:`problems.imu.tables`) read these
-by attribute, so a renamed field is a type error, not a silently blank table.
+by attribute, and the verdict and uncertainty travel as their types (:mod:`problems.imu.judge.verdict`),
+so a renamed field is a type error, not a silently blank table.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from metaopt.record import SolutionReport
+from problems.imu.judge.verdict import NoVerdict, Uncertainty, Verdict
 
-AT_FLOOR = "at the noise floor"
+_J = TypeVar("_J", bound="_Judged")
 
 
 class _Judged(SolutionReport):
-    """A report carrying a quality verdict (:func:`problems.imu.judge.quality.verdict`, as a plain dict)."""
+    """A report carrying a quality verdict and an uncertainty (:mod:`problems.imu.judge`), typed."""
 
-    verdict: dict[str, Any] | None
+    verdict: Verdict | NoVerdict | None
+    uncertainty: Uncertainty | None
 
     def headline(self) -> str | None:
-        v = self.verdict
-        if not v:
-            return None
-        if "residual" not in v:
-            return f"NO VERDICT: {v.get('reason', 'the quality could not be judged')}"
-        unit = v.get("unit", "")
-        floor = v.get("predicted_floor")
-        against = "" if floor is None else f" against a noise floor of {floor:.4g} (ratio {v.get('ratio', 0):.2f})"
-        return (
-            f"{str(v['verdict']).upper()}: residual {v['residual']:.4g} {unit}{against}; "
-            f"no calibration gives {v['baseline']:.4g}. Next: {v['next_step']}"
-        )
+        return None if self.verdict is None else self.verdict.headline()
 
     def acceptable(self) -> bool | None:
-        if not self.verdict or "residual" not in self.verdict:
-            return None  # nothing to judge by
-        return self.verdict.get("verdict") == AT_FLOOR
+        return None if self.verdict is None else self.verdict.acceptable
 
     def printable(self) -> dict[str, Any]:
         """The report without the verdict (the headline says it) and with each parameter as value +- sd."""
         d = self.to_dict()
         d.pop("verdict", None)
-        unc = d.pop("uncertainty", None)
-        if unc:
-            d["uncertainty (1 sd)"] = {n: f"{p['value']:.8g} +- {p['sd']:.2g}" for n, p in unc["parameters"].items()}
+        d.pop("uncertainty", None)
+        unc = self.uncertainty
+        if unc is not None:
+            d["uncertainty (1 sd)"] = {
+                n: f"{v:.8g} +- {s:.2g}" for n, v, s in zip(unc.names, unc.values, unc.sd, strict=True)
+            }
         return d
+
+    @classmethod
+    def from_dict(cls: type[_J], d: Mapping[str, Any]) -> _J:
+        """The report of a ``result.json``: the verdict and uncertainty back as their types."""
+        typed = dict(d)
+        if typed.get("verdict") is not None:
+            typed["verdict"] = Verdict.from_dict(typed["verdict"])
+        if typed.get("uncertainty") is not None:
+            typed["uncertainty"] = Uncertainty.from_dict(typed["uncertainty"])
+        return super().from_dict(typed)
 
 
 @dataclass(frozen=True)
@@ -79,8 +83,8 @@ class AccelSolution(_Judged):
     tri9_error: dict[str, float] | None = None
     truth_paper12: dict[str, float] | None = None
     truth_static_norm_rms_m_s2: float | None = None
-    verdict: dict[str, Any] | None = None  # the residual against the predicted noise floor, and what to do
-    uncertainty: dict[str, Any] | None = None  # sd and correlations of the identifiable parameters
+    verdict: Verdict | NoVerdict | None = None  # the residual against the predicted noise floor, and what to do
+    uncertainty: Uncertainty | None = None  # sd and correlations of the identifiable parameters
 
 
 @dataclass(frozen=True)
@@ -110,8 +114,8 @@ class GyroSolution(_Judged):
     truth_params12: dict[str, float] | None = None
     params12_error: dict[str, float] | None = None
     truth_direction_residual_rms_deg: float | None = None
-    verdict: dict[str, Any] | None = None
-    uncertainty: dict[str, Any] | None = None
+    verdict: Verdict | NoVerdict | None = None
+    uncertainty: Uncertainty | None = None
 
 
 __all__ = ["AccelSolution", "GyroSolution"]

@@ -14,7 +14,8 @@ Method, per axis of each sensor:
    (``m/s^2``, ``rad/s``) and are used as they are. The mean of each axis is removed before
    the deviation is computed, for numerical hygiene only.
 2. **Allan deviation.** The overlapping Allan deviation of each SI axis (rate data, the
-   estimator of ``allantools.oadev(..., data_type="freq")``, :func:`overlapping_adev`) at octave-spaced averaging times
+   estimator of ``allantools.oadev(..., data_type="freq")``, :func:`~problems.imu.model.allan.overlapping_adev`) at
+   octave-spaced averaging times
    ``tau = 2^k / rate``, ``k = 0, 1, ...``, up to a ninth of the still period's length
    ``T = N / rate``: beyond ``T/9`` fewer than nine independent averages remain and the
    estimate scatters by more than about 25 %.
@@ -41,18 +42,16 @@ Method, per axis of each sensor:
 
 :func:`noise_model` returns a :class:`NoiseModel` (frozen dataclasses down to each axis,
 holding the tau and deviation arrays); :meth:`NoiseModel.to_dict` gives plain values for a
-YAML file and :func:`save_allan_plot` writes the log-log Allan plot (PNG, atomically).
+YAML file and :func:`problems.imu.output.allan_plot.save_allan_plot` writes the log-log Allan plot. The
+estimator itself (step 2) is :mod:`problems.imu.model.allan`.
 The samples must be evenly spaced (a gap of 1.5 sample intervals or more is refused) and
 finite.
 """
 
 from __future__ import annotations
 
-import io
 import math
 from dataclasses import dataclass
-from os import PathLike
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -60,15 +59,13 @@ from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.plain import to_plain
-from metaopt.result import write_atomic
 from metaopt.space import FloatArray
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data.recording import ImuRecording
+from problems.imu.model.allan import allan_deviation
 
 SENSORS = ("accelerometer", "gyroscope")
 AXES = ("x", "y", "z")
-TAU_MAX_FRACTION = 1.0 / 9.0  # longest tau: a ninth of the still period
-MIN_TAUS = 3  # fewest octave taus for any slope fit (a still period of 4 * 9 = 36 samples)
 SLOPE_TOLERANCE = 0.25  # a segment "follows" a -1/2 or +1/2 slope within this
 MIN_RRW_POINTS = 2  # octave taus past the minimum needed to call a +1/2 slope
 BIAS_INSTABILITY_FACTOR = 0.664  # sqrt(2 ln 2 / pi): sigma of the flicker floor / B (IEEE Std 952)
@@ -86,7 +83,7 @@ METHOD = (
 )
 
 # per sensor: (series unit, white-noise name, its unit, rate-random-walk unit, datasheet conversions)
-_UNITS: dict[str, dict[str, str]] = {
+UNITS: dict[str, dict[str, str]] = {
     "accelerometer": {
         "adev": "m/s^2",
         "white_name": "velocity random walk",
@@ -219,7 +216,7 @@ class SensorNoise:
 
     def to_dict(self, curve: bool = True) -> dict[str, Any]:
         """Plain values (floats, strings, lists, None) for a YAML/JSON file; ``curve`` adds the tau/adev arrays."""
-        u = _UNITS[self.sensor]
+        u = UNITS[self.sensor]
         white_key = u["white_name"].replace(" ", "_")
         rrw_key = u["rrw_name"].replace(" ", "_")
         d: dict[str, Any] = {
@@ -314,65 +311,6 @@ class NoiseModel:
 
 
 # -- computation ---------------------------------------------------------------------------
-def octave_taus(n_samples: int, rate: float) -> FloatArray:
-    """Octave averaging times ``2^k / rate`` (s) from ``1/rate`` up to ``n_samples / rate / 9``."""
-    m_max = n_samples * TAU_MAX_FRACTION
-    k = np.arange(int(np.floor(np.log2(m_max))) + 1) if m_max >= 1 else np.arange(0)
-    return np.asarray((2.0**k) / rate, dtype=float)
-
-
-def allan_deviation(series: ArrayLike, rate: float) -> tuple[FloatArray, FloatArray]:
-    """``(tau, adev)``: overlapping Allan deviation of a rate series (N,) at :func:`octave_taus`.
-
-    :func:`overlapping_adev` (allantools' ``oadev`` estimator) of the mean-removed series.
-    Raises :class:`MetaoptError` for non-finite samples or a series too short for ``MIN_TAUS`` taus.
-    """
-    x = np.asarray(series, dtype=float)
-    if x.ndim != 1:
-        raise MetaoptError(f"allan_deviation: the series must be 1-D, got shape {x.shape}")
-    if not (np.isfinite(rate) and rate > 0):
-        raise MetaoptError(f"allan_deviation: rate must be a positive number of Hz, got {rate!r}")
-    bad = np.flatnonzero(~np.isfinite(x))
-    if bad.size:
-        raise MetaoptError(
-            f"the still-period series has {bad.size} NaN or infinite sample(s), the first at sample {int(bad[0])}; "
-            "the Allan deviation needs finite samples: remove or fill them"
-        )
-    if x.size and np.ptp(x) == 0:
-        raise MetaoptError(
-            f"the still-period series is constant ({x[0]:.9g} in all {x.size} samples): a dead channel, or noise "
-            "below one count; its Allan deviation is zero and no noise figure can be read"
-        )
-    taus = octave_taus(x.size, rate)
-    if taus.size < MIN_TAUS:
-        need = int(2 ** (MIN_TAUS - 1) / TAU_MAX_FRACTION)
-        raise MetaoptError(
-            f"the still period has {x.size} samples ({x.size / rate:.3g} s at {rate:.4g} Hz): too short for an "
-            f"Allan deviation, whose octave taus run from 1/rate up to a ninth of the period ({x.size / rate / 9:.3g} "
-            f"s) and must number at least {MIN_TAUS}; record a still period of at least {need} samples "
-            f"({need / rate:.3g} s), preferably tens of seconds, or pass a longer t_init"
-        )
-    adev = overlapping_adev(x - x.mean(), rate, np.rint(taus * rate).astype(np.int64))
-    return taus, adev
-
-
-def overlapping_adev(y: FloatArray, rate: float, m: np.ndarray) -> FloatArray:
-    """Overlapping Allan deviation of rate samples ``y`` (N,) at averaging factors ``m`` (tau = m / rate).
-
-    The estimator of IEEE Std 1139 / allantools' ``oadev`` for frequency data: with the phase
-    ``x = [0, cumsum(y)] / rate`` (N + 1 points), ``sigma^2(tau) = sum_i (x_{i+2m} - 2 x_{i+m} +
-    x_i)^2 / (2 tau^2 (N + 1 - 2m))``. Written here rather than imported: allantools pulls in
-    scipy.stats and scipy.interpolate, about 0.7 s of import for a calibration whose whole fit
-    takes 0.2 s; tests/test_imu_noise.py checks it against allantools to rounding.
-    """
-    x = np.concatenate([[0.0], np.cumsum(np.asarray(y, dtype=float))]) / float(rate)
-    out = np.empty(m.size)
-    for j, mj in enumerate(m.tolist()):
-        d = x[2 * mj :] - 2.0 * x[mj:-mj] + x[: -2 * mj]
-        out[j] = np.sqrt(np.dot(d, d) / (2.0 * (mj / rate) ** 2 * d.size))
-    return out
-
-
 def _line_at(tau: FloatArray, adev: FloatArray, slope: float, at: float) -> float:
     """The fixed-slope line through ``(tau, adev)`` (least squares in log10), evaluated at ``at``."""
     c = np.mean(np.log10(adev) - slope * np.log10(tau))
@@ -601,105 +539,6 @@ def noise_model(
     )
 
 
-# -- plot ----------------------------------------------------------------------------------
-def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 120) -> Path:
-    """Write the log-log Allan plot of ``model`` as a PNG at ``path`` (atomically); return the path.
-
-    One panel per sensor, the three axes in each, with the fitted -1/2 and +1/2 lines (dashed
-    and dotted), the white-noise density marked at tau = 1 s, the bias-instability minimum
-    (an open marker, ``0.664 B``) and the rate random walk at tau = 3 s; the figures are in
-    the legend. matplotlib (Agg) is imported here, not with the module.
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.ticker import LogLocator, NullFormatter
-
-    out = Path(path)
-    sensors = model.sensors
-    fig = Figure(figsize=(6.4 * len(sensors), 5.2))  # fixed margins: constrained layout was 30 % of the plot's time
-    fig.subplots_adjust(left=0.1 / len(sensors) + 0.02, right=0.98, bottom=0.1, top=0.88, wspace=0.25)
-    FigureCanvasAgg(fig)
-    colours = ("tab:red", "tab:green", "tab:blue")
-    for k, s in enumerate(sensors):
-        ax = fig.add_subplot(1, len(sensors), k + 1)
-        u = _UNITS[s.sensor]
-        t_line = np.geomspace(float(s.tau[0]), max(float(s.tau[-1]), RRW_READ_TAU), 50)
-        for a, c in zip(s.axes, colours, strict=True):
-            parts = []
-            if a.white_density is not None:
-                parts.append(f"N={a.white_density:.3g}")
-            bound = "<" if a.bias_instability_is_bound else "="
-            parts.append(f"B{bound}{a.bias_instability:.3g}")
-            if a.rate_random_walk is not None:
-                parts.append(f"K={a.rate_random_walk:.3g}")
-            ax.loglog(a.tau, a.adev, "o-", color=c, ms=3.5, lw=1.4, label=f"{a.axis}: " + ", ".join(parts))
-            if a.white_density is not None:
-                ax.loglog(t_line, a.white_density / np.sqrt(t_line), "--", color=c, lw=0.9, alpha=0.8)
-                ax.plot([WHITE_READ_TAU], [a.white_density], "s", color=c, ms=6, mfc="none", mew=1.5)
-            ax.plot(
-                [a.bias_instability_tau], [a.bias_instability * BIAS_INSTABILITY_FACTOR], "v", color=c, ms=8, mfc="none"
-            )
-            if a.rate_random_walk is not None:
-                ax.loglog(t_line, a.rate_random_walk * np.sqrt(t_line / 3.0), ":", color=c, lw=1.2)
-                ax.plot([RRW_READ_TAU], [a.rate_random_walk], "D", color=c, ms=6, mfc="none", mew=1.5)
-        _label_slopes(ax, s, t_line)
-        ax.axvline(WHITE_READ_TAU, color="0.6", lw=0.6, zorder=0)
-        ax.set_xlabel(r"averaging time $\tau$ [s]")
-        ax.set_ylabel(rf"Allan deviation $\sigma(\tau)$ [{_tex_unit(s.units)}]")
-        ax.set_title(f"{s.sensor}: {s.n_samples} still samples, {s.duration:.4g} s at {s.rate:.4g} Hz", fontsize=10)
-        for axis in (ax.xaxis, ax.yaxis):  # minor ticks at 2 and 5 only: the default 8 a decade were 20 % of the plot
-            axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
-            axis.set_minor_formatter(NullFormatter())
-        ax.grid(True, which="both", lw=0.3, alpha=0.6)
-        ax.legend(
-            fontsize=7.5,
-            loc="best",
-            title=(
-                f"N {u['white_name']} [{_tex_unit(u['white'])}] (square at 1 s, dashed -1/2)\n"
-                f"B bias instability [{_tex_unit(u['bias'])}] (triangle: min = 0.664 B)\n"
-                f"K {u['rrw_name']} [{_tex_unit(u['rrw'])}] (diamond at 3 s, dotted +1/2)"
-            ),
-            title_fontsize=7,
-        )
-    names = " + ".join(Path(p).name for p in model.source.split(" + "))
-    fig.suptitle(f"Allan deviation of the initial still period of {names}", fontsize=10)
-    buf = io.BytesIO()
-    fig.savefig(buf, dpi=dpi, format="png")
-    write_atomic(out, buf.getvalue())  # synced and renamed into place, as every file metaopt writes
-    return out
-
-
-def _label_slopes(ax: Any, s: SensorNoise, t_line: FloatArray) -> None:
-    """Write "slope -1/2" and "slope +1/2" beside the first fitted line of each kind."""
-    white = [a.white_density for a in s.axes if a.white_density is not None]
-    rrw = [a.rate_random_walk for a in s.axes if a.rate_random_walk is not None]
-    if white:
-        t0 = float(t_line[0]) * 1.3
-        ax.annotate(
-            "slope -1/2",
-            (t0, max(white) / math.sqrt(t0)),
-            xytext=(6, 6),
-            textcoords="offset points",
-            fontsize=8,
-            color="0.25",
-        )
-    if rrw:
-        t1 = float(t_line[-1])
-        ax.annotate(
-            "slope +1/2",
-            (t1, max(rrw) * math.sqrt(t1 / 3.0)),
-            xytext=(-58, 6),
-            textcoords="offset points",
-            fontsize=8,
-            color="0.25",
-        )
-
-
-def _tex_unit(unit: str) -> str:
-    """``m/s^2`` as mathtext (``m/s$^2$``), ``sqrt(s)`` as a root sign, for the plot's labels."""
-    return unit.replace("^2", "$^2$").replace("sqrt(s)", r"$\sqrt{\mathrm{s}}$")
-
-
 # -- helpers -------------------------------------------------------------------------------
 def _white_datasheet(sensor: str, n: float) -> float:
     """ug/sqrt(Hz) (accelerometer, the unit g) or deg/sqrt(h) (gyroscope) from the SI density."""
@@ -716,11 +555,8 @@ __all__ = [
     "AxisNoise",
     "NoiseModel",
     "SensorNoise",
-    "allan_deviation",
     "axis_noise",
     "noise_model",
-    "octave_taus",
-    "save_allan_plot",
     "sensor_noise",
     "still_period",
 ]

@@ -29,6 +29,8 @@ Shapes: a population of parameter vectors ``P`` is ``(n, 12)`` or ``(n, 9)``, ma
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -54,10 +56,7 @@ _CHUNK_FLOATS = 4_000_000
 
 def param_names(model: str) -> tuple[str, ...]:
     """The parameter names of ``model`` ("paper12" or "tri9")."""
-    try:
-        return MODEL_NAMES[model]
-    except KeyError:
-        raise MetaoptError(f"unknown IMU model {model!r}; choose 'paper12' or 'tri9'") from None
+    return triad_model(model).names
 
 
 def _as_population(P: FloatArray, d: int) -> FloatArray:
@@ -104,12 +103,7 @@ def tri_K(P: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def params_to_Kb(P: FloatArray, model: str) -> tuple[FloatArray, FloatArray]:
     """``(K (n, 3, 3), b (n, 3))`` for parameters ``P`` of ``model``."""
-    if model == "paper12":
-        return paper_K(P)
-    if model == "tri9":
-        return tri_K(P)
-    param_names(model)  # raises the error with the choices
-    raise AssertionError
+    return triad_model(model).Kb(P)
 
 
 def Kb_to_paper12(K: FloatArray, b: FloatArray) -> FloatArray:
@@ -191,31 +185,108 @@ def squared_norms(K: FloatArray, b: FloatArray, Y: FloatArray, center: FloatArra
     return out
 
 
-def norm_costs(n2: FloatArray, G: float, cost: str) -> FloatArray:
-    """Per-candidate cost (n,) from squared norms ``n2`` (n, N): "paper" mean sqrt fitness (Eq. 9), else squared."""
-    e = n2 - G * G  # a new (n, N) array: the in-place steps below touch nothing of the caller's
-    if cost == "paper":
-        np.abs(e, out=e)
-        return np.sqrt(e, out=e).mean(axis=1)  # Eq. 9, mean over samples
-    return np.einsum("ij,ij->i", e, e) / e.shape[1]
+@dataclass(frozen=True)
+class TriadModel:
+    """One parameterisation of the triad's ``K``: looked up once from its name, then asked, never compared.
+
+    Attributes
+    ----------
+    name : str
+        ``"paper12"`` or ``"tri9"`` (the ``model`` option of ``imu_accel``, the calibration file's ``model``).
+    names : tuple of str
+        The parameter names, in order.
+    Kb : callable
+        ``(K (n, 3, 3), b (n, 3))`` of parameters (n, d).
+    identifiable : bool
+        Whether a norm cost determines every parameter; paper12's 12 have 3 flat directions
+        (``K -> R K``), so only its invariants (biases, ``K^T K``, the tri9 equivalent) are measured.
+    """
+
+    name: str
+    names: tuple[str, ...]
+    Kb: Callable[[FloatArray], tuple[FloatArray, FloatArray]]
+    identifiable: bool
+
+    def to_tri9(self, x: FloatArray, K: FloatArray, b: FloatArray) -> FloatArray:
+        """The tri9 (equivalent) parameters (9,) of ``x`` whose ``(K, b)`` (1, 3, 3), (1, 3) are given."""
+        return np.asarray(x, dtype=float) if self.identifiable else gram_to_tri9(gram(K), b)[0]
+
+
+PAPER12 = TriadModel("paper12", PAPER12_NAMES, paper_K, identifiable=False)
+TRI9 = TriadModel("tri9", TRI9_NAMES, tri_K, identifiable=True)
+TRIAD_MODELS = {m.name: m for m in (PAPER12, TRI9)}
+
+
+def triad_model(name: str) -> TriadModel:
+    """The :class:`TriadModel` called ``name``; an unknown name is one line naming the choices."""
+    try:
+        return TRIAD_MODELS[name]
+    except KeyError:
+        raise MetaoptError(f"unknown IMU model {name!r}; choose 'paper12' or 'tri9'") from None
+
+
+def model_of_size(n: int) -> TriadModel:
+    """The model of a parameter vector of ``n`` numbers (9: tri9, else paper12), as ``acc_params`` is read."""
+    return TRI9 if n == 9 else PAPER12
+
+
+# -- one triad, one calibration ---------------------------------------------------------------------
+def apply_calibration(K: FloatArray, b: FloatArray, raw: FloatArray) -> FloatArray:
+    """``K (y - b)`` (N, 3) for ``K`` (3, 3), ``b`` (3,) and raw samples ``y`` (N, 3)."""
+    return (np.asarray(raw, dtype=float) - np.asarray(b, dtype=float)) @ np.asarray(K, dtype=float).T
+
+
+def nominal_accelerometer(acc_static: FloatArray, gravity: float) -> tuple[FloatArray, FloatArray]:
+    """The "before" calibration ``(K (3, 3), b (3,))`` of raw static samples (N, 3): no fit at all.
+
+    ``b`` = per-axis mid-range ``(max + min) / 2`` of the static samples, ``K = s I`` with the
+    isotropic scale ``s = 2 G / mean(max - min)`` (an axis pointing up and down spans ``2 G``).
+    """
+    Y = np.asarray(acc_static, dtype=float)
+    lo, hi = Y.min(axis=0), Y.max(axis=0)
+    span = float(np.mean(hi - lo))
+    if not span > 0:
+        raise MetaoptError("the static accelerometer samples do not vary; no nominal scale can be formed")
+    return np.eye(3) * (2.0 * gravity / span), 0.5 * (lo + hi)
+
+
+NOMINAL_DESCRIPTION = (
+    "before = no fit: bias = per-axis mid-range (max + min)/2 of the static samples, isotropic scale "
+    "2 g / mean per-axis range, no misalignment"
+)
+
+
+def norm_rms(calibrated: FloatArray, gravity: float) -> float:
+    """RMS of ``||a|| - G`` over calibrated samples ``a`` (N, 3), in the samples' unit."""
+    a = np.asarray(calibrated, dtype=float)
+    return float(np.sqrt(np.mean((np.linalg.norm(a, axis=1) - gravity) ** 2)))
 
 
 __all__ = [
     "MODEL_NAMES",
+    "NOMINAL_DESCRIPTION",
+    "PAPER12",
     "PAPER12_NAMES",
     "SYM_INDEX",
+    "TRI9",
     "TRI9_NAMES",
+    "TRIAD_MODELS",
     "Kb_to_paper12",
     "Kb_to_tri9",
     "Model",
+    "TriadModel",
     "apply",
+    "apply_calibration",
     "gram",
     "gram_to_tri9",
     "misalignment_paper",
-    "norm_costs",
+    "model_of_size",
+    "nominal_accelerometer",
+    "norm_rms",
     "paper_K",
     "param_names",
     "params_to_Kb",
     "squared_norms",
     "tri_K",
+    "triad_model",
 ]

@@ -2,9 +2,11 @@
 
 :func:`save_calibration_artifacts` is the body of the problems' ``save_artifacts`` hook
 (:meth:`metaopt.problem.Problem.save_artifacts`, called by the command line after a run).
-It builds a :class:`~problems.imu.output.calibration.Calibration` from the problem's public state
-(``dataset``, ``model``/``method``, ``solution_report``, ``static_norm_rms``,
-``direction_residuals_deg``, ``initial_guess``) and writes it with
+Each problem builds its own sections (``ImuAccel.calibration``, ``ImuGyro.calibration``) with
+the functions here, which read the problem's public state through the protocols
+:class:`AccelFit` and :class:`GyroFit` (``dataset``, ``model``/``method``,
+``solution_report``, ``static_norm_rms``, ``direction_residuals_deg``, ``initial_guess``):
+this module imports no problem class. The file is written with
 :func:`~problems.imu.output.calibration.save_calibration`.
 
 * ``imu_accel``: the accelerometer section. Residuals: RMS of ``||a|| - g`` over the static
@@ -29,7 +31,7 @@ import dataclasses
 import re
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -37,21 +39,21 @@ import metaopt
 from metaopt.errors import MetaoptError
 from metaopt.record import RunRecord
 from metaopt.space import FloatArray
-from problems.imu.fit.accel import ImuAccel
-from problems.imu.fit.gyro import ImuGyro
+from problems.imu.data.dataset import Dataset
+from problems.imu.fit.methods import GyroMethod
 from problems.imu.fit.reports import AccelSolution, GyroSolution
-from problems.imu.model.noise import NoiseModel, noise_model, save_allan_plot
-from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, params_to_Kb
-from problems.imu.output.calibration import (
+from problems.imu.model.noise import NoiseModel, noise_model
+from problems.imu.model.triad import (
     NOMINAL_DESCRIPTION,
-    Calibration,
-    SensorCalibration,
+    PAPER12_NAMES,
+    TriadModel,
     apply_calibration,
     nominal_accelerometer,
     norm_rms,
-    parameter_units,
-    save_calibration,
+    params_to_Kb,
 )
+from problems.imu.output.allan_plot import save_allan_plot
+from problems.imu.output.calibration import Calibration, SensorCalibration, parameter_units, save_calibration
 
 CALIBRATION_FILE = "calibration.yaml"
 ALLAN_PLOT_FILE = "allan.png"
@@ -66,6 +68,49 @@ GYRO_BEFORE_DESCRIPTION = (
     "before = no fit: bias = mean raw gyro over the initial still period, isotropic scale from a 1-D scan of the "
     "gravity-direction cost, no misalignment"
 )
+
+
+class AccelFit(Protocol):
+    """What the accelerometer section reads of an ``imu_accel`` problem."""
+
+    dataset: Dataset
+    samples: str
+
+    @property
+    def triad_model(self) -> TriadModel: ...
+
+    @property
+    def cost(self) -> str: ...
+
+    def static_norm_rms(self, x: FloatArray) -> float | None: ...
+
+    def solution_report(self, x: FloatArray) -> AccelSolution: ...
+
+
+class GyroFit(Protocol):
+    """What the gyroscope sections read of an ``imu_gyro`` problem."""
+
+    dataset: Dataset
+    acc_params: FloatArray
+    acc_params_given: bool
+    acc_model: TriadModel
+
+    @property
+    def gyro_method(self) -> GyroMethod: ...
+
+    def initial_guess(self) -> FloatArray: ...
+
+    def direction_residuals_deg(self, x: FloatArray) -> FloatArray: ...
+
+    def solution_report(self, x: FloatArray) -> GyroSolution: ...
+
+
+class Calibrated(Protocol):
+    """A problem that writes its own calibration sections (``imu_accel``, ``imu_gyro``)."""
+
+    dataset: Dataset
+
+    def calibration(self, record: RunRecord) -> Calibration: ...
 
 
 def _now() -> str:
@@ -89,8 +134,7 @@ def _fit_section(record: RunRecord) -> dict[str, Any]:
     return {k: v for k, v in fit.items() if v is not None or k in ("optimizer", "seed", "evaluations")}
 
 
-def _data_section(problem: ImuAccel | ImuGyro, sensor: str) -> dict[str, Any]:
-    ds = problem.dataset
+def _data_section(ds: Dataset, sensor: str) -> dict[str, Any]:
     rec = ds.recording
     st = ds.static
     units = rec.acc_units if sensor == "accelerometer" else rec.gyro_units
@@ -121,7 +165,7 @@ def _parameters(names: tuple[str, ...], values: FloatArray, sensor: str, units: 
     return {n: {"value": float(v), "unit": unit[n]} for n, v in zip(names, values, strict=True)}
 
 
-def _solution(record: RunRecord, problem: ImuAccel | ImuGyro, cls: type[Any]) -> Any:
+def _solution(record: RunRecord, problem: AccelFit | GyroFit, cls: type[Any]) -> Any:
     """The record's typed report, or the problem's report on the record's best point."""
     rep = record.solution_as(cls)
     if rep is None:
@@ -136,10 +180,11 @@ def _best_x(record: RunRecord) -> FloatArray:
     return np.asarray(record.result.x, dtype=float)
 
 
-def accelerometer_calibration(problem: ImuAccel, record: RunRecord) -> SensorCalibration:
+def accelerometer_calibration(problem: AccelFit, record: RunRecord) -> SensorCalibration:
     """The accelerometer section for the solution of an ``imu_accel`` run."""
     x = _best_x(record)
-    K, b = params_to_Kb(x[None, :], problem.model)
+    triad = problem.triad_model
+    K, b = triad.Kb(x[None, :])
     rec, ds = problem.dataset.recording, problem.dataset
     rep: AccelSolution = _solution(record, problem, AccelSolution)
     residuals: dict[str, Any] = {"metric": "RMS of ||a|| - g over the static samples, m/s^2"}
@@ -157,30 +202,29 @@ def accelerometer_calibration(problem: ImuAccel, record: RunRecord) -> SensorCal
     if rep.truth_static_norm_rms_m_s2 is not None:
         residuals["truth"] = rep.truth_static_norm_rms_m_s2
     invariants, notes = None, []
-    if problem.model == "paper12":
+    if not triad.identifiable:  # paper12: only its invariants are identifiable
         invariants = {"biases": rep.biases, "KtK": rep.KtK, "tri9_equivalent": rep.tri9_equivalent}
         if rep.note:
             notes.append(rep.note)
-    names = PAPER12_NAMES if problem.model == "paper12" else TRI9_NAMES
-    parameters = _parameters(names, x, "accelerometer", rec.acc_units)
+    parameters = _parameters(triad.names, x, "accelerometer", rec.acc_units)
     if rep.uncertainty is not None:
-        sds = {n: p["sd"] for n, p in rep.uncertainty["parameters"].items()}
-        if problem.model == "paper12" and invariants is not None:  # only the invariants are identifiable
+        sds = rep.uncertainty.sd_by_name()
+        if invariants is not None:
             invariants["tri9_equivalent_sd"] = sds
-            invariants["tri9_equivalent_correlation"] = rep.uncertainty["correlation"]
+            invariants["tri9_equivalent_correlation"] = rep.uncertainty.rounded_correlation()
         else:
             for n, sd in sds.items():
                 parameters[n]["sd"] = sd
-            residuals["parameter_correlation"] = {"names": list(sds), "matrix": rep.uncertainty["correlation"]}
+            residuals["parameter_correlation"] = {"names": list(sds), "matrix": rep.uncertainty.rounded_correlation()}
     return SensorCalibration(
         sensor="accelerometer",
-        model=problem.model,
+        model=triad.name,
         verdict=rep.verdict,
         K=K[0],
         b=b[0],
         input_units=rec.acc_units,
         parameters=parameters,
-        data={**_data_section(problem, "accelerometer"), "cost": problem.cost, "samples": problem.samples},
+        data={**_data_section(problem.dataset, "accelerometer"), "cost": problem.cost, "samples": problem.samples},
         residuals=residuals,
         fit=_fit_section(record),
         invariants=invariants,
@@ -188,31 +232,32 @@ def accelerometer_calibration(problem: ImuAccel, record: RunRecord) -> SensorCal
     )
 
 
-def gyro_accelerometer_calibration(problem: ImuGyro) -> SensorCalibration:
-    """The accelerometer calibration an ``imu_gyro`` gravity method used (its own first step, or ``acc_params``)."""
+def gyro_accelerometer_calibration(problem: GyroFit, acc_rep: AccelSolution) -> SensorCalibration:
+    """The accelerometer calibration an ``imu_gyro`` gravity method used (its own first step, or ``acc_params``).
+
+    ``acc_rep``: that calibration judged as an ``imu_accel`` problem on the same data.
+    """
     p = np.asarray(problem.acc_params, dtype=float)
-    model = "tri9" if p.size == 9 else "paper12"
-    K, b = params_to_Kb(p[None, :], model)
+    model = problem.acc_model
+    K, b = model.Kb(p[None, :])
     rec, ds = problem.dataset.recording, problem.dataset
     assert ds.static is not None  # imu_gyro requires static intervals
     Y = ds.static.samples(rec.acc)
     K0, b0 = nominal_accelerometer(Y, ds.gravity)
     given = problem.acc_params_given
-    # the same accelerometer fit judged as an imu_accel problem on the same (already loaded) data
-    acc_rep = ImuAccel.from_dataset(ds, model=model).solution_report(p)
-    parameters = _parameters(TRI9_NAMES if model == "tri9" else PAPER12_NAMES, p, "accelerometer", rec.acc_units)
-    if acc_rep.uncertainty is not None and model == "tri9":
-        for n, q in acc_rep.uncertainty["parameters"].items():
-            parameters[n]["sd"] = q["sd"]
+    parameters = _parameters(model.names, p, "accelerometer", rec.acc_units)
+    if acc_rep.uncertainty is not None and model.identifiable:  # paper12's sd are of its tri9 equivalent
+        for n, sd in acc_rep.uncertainty.sd_by_name().items():
+            parameters[n]["sd"] = sd
     return SensorCalibration(
         sensor="accelerometer",
-        model=model,
+        model=model.name,
         verdict=acc_rep.verdict,
         K=K[0],
         b=b[0],
         input_units=rec.acc_units,
         parameters=parameters,
-        data={**_data_section(problem, "accelerometer"), "cost": "squared", "samples": "static"},
+        data={**_data_section(ds, "accelerometer"), "cost": "squared", "samples": "static"},
         residuals={
             "metric": "RMS of ||a|| - g over the static samples, m/s^2",
             "before": norm_rms(apply_calibration(K0, b0, Y), ds.gravity),
@@ -229,7 +274,7 @@ def gyro_accelerometer_calibration(problem: ImuGyro) -> SensorCalibration:
     )
 
 
-def gyroscope_calibration(problem: ImuGyro, record: RunRecord) -> SensorCalibration:
+def gyroscope_calibration(problem: GyroFit, record: RunRecord) -> SensorCalibration:
     """The gyroscope section for the solution of an ``imu_gyro`` run."""
     x = _best_x(record)
     rep: GyroSolution = _solution(record, problem, GyroSolution)
@@ -252,7 +297,8 @@ def gyroscope_calibration(problem: ImuGyro, record: RunRecord) -> SensorCalibrat
     if rep.truth_direction_residual_rms_deg is not None:
         residuals["truth_rms_deg"] = rep.truth_direction_residual_rms_deg
     notes: list[str] = []
-    if problem.method == "paper":
+    method = problem.gyro_method
+    if method.earth_rate:
         if rep.note:
             notes.append(rep.note)
         residuals.update(
@@ -263,25 +309,23 @@ def gyroscope_calibration(problem: ImuGyro, record: RunRecord) -> SensorCalibrat
     else:
         notes.append(GYRO_FRAME_NOTE)
     parameters = _parameters(PAPER12_NAMES, P12, "gyroscope", rec.gyro_units)
-    if problem.method == "gravity":  # the bias is the still-period mean, not a parameter of the fit
+    if not method.fits_bias:  # the bias is the still-period mean, not a parameter of the fit
         for n in PAPER12_NAMES[:3]:
             parameters[n]["fitted"] = False
     if rep.uncertainty is not None:
-        for n, p in rep.uncertainty["parameters"].items():
-            parameters[n]["sd"] = p["sd"]
-        residuals["parameter_correlation"] = {
-            "names": list(rep.uncertainty["parameters"]),
-            "matrix": rep.uncertainty["correlation"],
-        }
+        sds = rep.uncertainty.sd_by_name()
+        for n, sd in sds.items():
+            parameters[n]["sd"] = sd
+        residuals["parameter_correlation"] = {"names": list(sds), "matrix": rep.uncertainty.rounded_correlation()}
     return SensorCalibration(
         sensor="gyroscope",
         verdict=rep.verdict,
-        model="paper12" if problem.method == "paper" else problem.method,
+        model=method.calibration_model,
         K=K[0],
         b=b[0],
         input_units=rec.gyro_units,
         parameters=parameters,
-        data={**_data_section(problem, "gyroscope"), "method": problem.method},
+        data={**_data_section(problem.dataset, "gyroscope"), "method": method.name},
         residuals=residuals,
         fit=_fit_section(record),
         notes=tuple(notes),
@@ -289,18 +333,17 @@ def gyroscope_calibration(problem: ImuGyro, record: RunRecord) -> SensorCalibrat
 
 
 def calibration_of(problem: Any, record: RunRecord) -> Calibration:
-    """The :class:`Calibration` of the solution of an ``imu_accel`` or ``imu_gyro`` run."""
-    if isinstance(problem, ImuGyro):
-        gyro = gyroscope_calibration(problem, record)
-        acc = None if problem.method == "paper" else gyro_accelerometer_calibration(problem)
-        return Calibration(accelerometer=acc, gyroscope=gyro)
-    if isinstance(problem, ImuAccel):
-        return Calibration(accelerometer=accelerometer_calibration(problem, record))
+    """The :class:`Calibration` of the solution of an ``imu_accel`` or ``imu_gyro`` run (each builds its own)."""
+    build = getattr(problem, "calibration", None)
+    if callable(build):
+        cal = build(record)
+        if isinstance(cal, Calibration):
+            return cal
     kind = getattr(problem, "name", "") or type(problem).__name__
     raise MetaoptError(f"problem {kind!r} is not an IMU calibration problem (imu_accel or imu_gyro)")
 
 
-def with_noise_model(problem: ImuAccel | ImuGyro, cal: Calibration) -> tuple[Calibration, NoiseModel | None]:
+def with_noise_model(problem: Calibrated, cal: Calibration) -> tuple[Calibration, NoiseModel | None]:
     """``cal`` with each sensor's stochastic error model from the initial still period (or why there is none)."""
     ds = problem.dataset
     try:

@@ -50,6 +50,8 @@ from metaopt.errors import MetaoptError
 from metaopt.plain import to_plain
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
+from problems.imu.judge.verdict import NoVerdict, Verdict
+from problems.imu.model.triad import NOMINAL_DESCRIPTION, apply_calibration, nominal_accelerometer, norm_rms
 
 FORMAT_NAME = "metaopt-imu-calibration"
 FORMAT_VERSION = 1
@@ -105,9 +107,9 @@ class SensorCalibration:
         Where the fit came from, how well it fits (before and after), how it was found.
     invariants : dict or None
         For the 12-parameter norm model: the quantities the data do determine.
-    verdict : dict or None
+    verdict : Verdict, NoVerdict or None
         How good the fit is: the residual against the noise floor predicted for the
-        recording, the no-fit baseline, one word and the next step (:mod:`problems.imu.judge.quality`).
+        recording, the no-fit baseline, one word and the next step (:mod:`problems.imu.judge.verdict`).
     noise : dict or None
         The stochastic error model of the triad from the initial still period (Allan
         deviation figures, :mod:`problems.imu.model.noise`), or why it could not be made.
@@ -127,7 +129,7 @@ class SensorCalibration:
     invariants: dict[str, Any] | None = None
     notes: tuple[str, ...] = ()
     noise: dict[str, Any] | None = None
-    verdict: dict[str, Any] | None = None
+    verdict: Verdict | NoVerdict | None = None
 
     def __post_init__(self) -> None:
         where = f"{self.sensor} calibration"
@@ -163,7 +165,7 @@ class SensorCalibration:
         """Plain-Python mapping in the file's key order."""
         d: dict[str, Any] = {"sensor": self.sensor, "model": self.model}
         if self.verdict is not None:  # what a reader must see first
-            d["verdict"] = to_plain(self.verdict)
+            d["verdict"] = self.verdict.to_dict()
         d |= {
             "equation": EQUATION,
             "input_units": self.input_units,
@@ -220,7 +222,7 @@ class SensorCalibration:
                 invariants=None if d.get("invariants") is None else dict(d["invariants"]),
                 notes=tuple(notes),
                 noise=None if d.get("noise") is None else dict(d["noise"]),
-                verdict=None if d.get("verdict") is None else dict(d["verdict"]),
+                verdict=None if d.get("verdict") is None else Verdict.from_dict(d["verdict"]),
             )
         except MetaoptError as exc:
             raise MetaoptError(f"{where}: {exc}") from None
@@ -271,37 +273,6 @@ def _represent_flow_dict(dumper: yaml.SafeDumper, data: _FlowDict) -> yaml.Node:
 
 _Dumper.add_representer(list, _represent_list)
 _Dumper.add_representer(_FlowDict, _represent_flow_dict)
-
-
-def apply_calibration(K: FloatArray, b: FloatArray, raw: FloatArray) -> FloatArray:
-    """``K (y - b)`` (N, 3) for ``K`` (3, 3), ``b`` (3,) and raw samples ``y`` (N, 3)."""
-    return (np.asarray(raw, dtype=float) - np.asarray(b, dtype=float)) @ np.asarray(K, dtype=float).T
-
-
-def nominal_accelerometer(acc_static: FloatArray, gravity: float) -> tuple[FloatArray, FloatArray]:
-    """The "before" calibration ``(K (3, 3), b (3,))`` of raw static samples (N, 3): no fit at all.
-
-    ``b`` = per-axis mid-range ``(max + min) / 2`` of the static samples, ``K = s I`` with the
-    isotropic scale ``s = 2 G / mean(max - min)`` (an axis pointing up and down spans ``2 G``).
-    """
-    Y = np.asarray(acc_static, dtype=float)
-    lo, hi = Y.min(axis=0), Y.max(axis=0)
-    span = float(np.mean(hi - lo))
-    if not span > 0:
-        raise MetaoptError("the static accelerometer samples do not vary; no nominal scale can be formed")
-    return np.eye(3) * (2.0 * gravity / span), 0.5 * (lo + hi)
-
-
-NOMINAL_DESCRIPTION = (
-    "before = no fit: bias = per-axis mid-range (max + min)/2 of the static samples, isotropic scale "
-    "2 g / mean per-axis range, no misalignment"
-)
-
-
-def norm_rms(calibrated: FloatArray, gravity: float) -> float:
-    """RMS of ``||a|| - G`` over calibrated samples ``a`` (N, 3), in the samples' unit."""
-    a = np.asarray(calibrated, dtype=float)
-    return float(np.sqrt(np.mean((np.linalg.norm(a, axis=1) - gravity) ** 2)))
 
 
 def save_calibration(calibration: Calibration, path: str | PathLike[str]) -> Path:

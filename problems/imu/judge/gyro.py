@@ -1,0 +1,317 @@
+"""The gyroscope's judge: uncertainty of the gravity methods and the verdict, from the recording.
+
+It reads a :class:`GyroEvidence` (the recording, its static intervals, the accelerometer
+calibration that gives the frame, how the problem turns its parameters into the paper's 12 and
+into direction residuals), never the problem: ``imu_gyro`` builds the evidence and asks
+(``ImuGyro.verdict``, ``ImuGyro.uncertainty``).
+
+The residuals ``e_k = R_k^T u_k - u_k+1`` are neither independent nor of one variance (each
+lies in a plane, longer motions integrate more noise, neighbouring transitions share a static
+mean), so the plain ``s^2 (J^T J)^-1`` with ``m = 3P`` overstates the degrees of freedom. Used
+instead: the noise covariance ``C`` of the residuals
+(:func:`problems.imu.judge.crb.gyro_residual_covariance`, from the still-period noise of both
+sensors, plus the still-period bias error for ``gravity``) in the least-squares sandwich
+``A C A^T``, ``A = (J^T J)^-1 J^T`` (``errors="white"``), by default (``"robust"``) scaled by
+``phi = ||e||^2 / tr(M C M^T)`` (``M = I - J A``): observed over expected residual, the analogue
+of ``s^2`` (for ``C = sigma^2 I`` it is exactly ``s^2 (J^T J)^-1``). Predicted floor:
+``sqrt(tr(M C M^T) / P)`` as an angle. On real sensors the gyro bias also moves with the
+orientation (g-sensitivity): when the static gyro means depend on the calibrated specific force
+(weighted regression on ``[1, a_k]``, chi-square test against white noise, ``p < 1e-3``), that
+dependence is applied along the actual motions and its contribution to the residuals added to
+the floor: a perfect calibration of this model, which has one constant bias, cannot remove it.
+On the shared recording it is most of the floor (``floor_g_sensitivity`` against
+``floor_still_period``; tests/test_imu_quality.py). The paper's Earth-rate fitness has no
+uncertainty and the verdict ``"degenerate fitness"`` (docs/IMU.md section 3).
+
+Units: gyro residuals in degrees (direction angle per transition), parameters in their units.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from metaopt.errors import MetaoptError, check_choice
+from metaopt.space import FloatArray
+from problems.imu.data.recording import ImuRecording
+from problems.imu.data.static import StaticIntervals
+from problems.imu.judge.crb import crb_covariance, gyro_residual_covariance, jacobian
+from problems.imu.judge.verdict import (
+    AT_FLOOR,
+    CLOSE,
+    DEGENERATE,
+    NOT_CONVERGED,
+    Uncertainty,
+    Verdict,
+    correlation,
+    floor_threshold,
+    low_note,
+    still_noise,
+    word,
+)
+from problems.imu.model.kinematics import Motions, gravity_residuals
+from problems.imu.model.triad import apply_calibration, paper_K
+
+G_SENSITIVITY_P = 1e-3  # significance of the static gyro means' dependence on the specific force
+
+Kernel = Callable[[FloatArray, FloatArray], FloatArray]  # P12 (n, 12), gyro (N, 3) -> e (n, 3P)
+
+
+@dataclass(frozen=True, eq=False)
+class GyroEvidence:
+    """What the gyroscope judge reads of a fit.
+
+    Attributes
+    ----------
+    recording : ImuRecording
+        Raw accelerometer and gyro samples with their times.
+    static : StaticIntervals
+        The static intervals the transitions run between.
+    t_init, gravity : float
+        Initial still period (s) and local gravity (m/s^2).
+    acc_K, acc_b : (3, 3), (3,) arrays
+        The accelerometer calibration whose frame and gravity directions the gyro is fitted in.
+    names : tuple of str
+        The fitted parameters' names.
+    formulation : str
+        How the verdict names the fit (``"method=gravity"``).
+    degenerate : bool
+        The paper's Earth-rate fitness: no floor, no uncertainty.
+    fits_bias : bool
+        The bias is fitted (else it is the still-period mean, whose error adds to the noise).
+    params12 : callable
+        The paper's 12 parameters (n, 12) of candidates (n, d).
+    residuals_deg : callable
+        Direction residual per transition (P,) of a solution (d,), degrees.
+    baseline_x : (d,) array
+        The no-fit solution (the problem's initial guess).
+    """
+
+    recording: ImuRecording
+    static: StaticIntervals
+    t_init: float
+    gravity: float
+    acc_K: FloatArray
+    acc_b: FloatArray
+    names: tuple[str, ...]
+    formulation: str
+    degenerate: bool
+    fits_bias: bool
+    params12: Callable[[FloatArray], FloatArray]
+    residuals_deg: Callable[[FloatArray], FloatArray]
+    baseline_x: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class _GyroFit:
+    e: FloatArray  # stacked residuals (3P,)
+    J: FloatArray  # de/dx (3P, d)
+    C: FloatArray  # noise covariance of e (3P, 3P)
+    M: FloatArray  # I - J (J^T J)^-1 J^T
+    A: FloatArray  # (J^T J)^-1 J^T
+    P12: FloatArray
+    sd_gyro: FloatArray
+    sd_acc: FloatArray
+    kernel: Kernel
+    u: FloatArray
+
+
+def _kernel(ev: GyroEvidence) -> tuple[Kernel, FloatArray]:
+    """``e(P12, gyro)`` (n, 3P) on the evidence's motions and gravity directions, and those directions (P+1, 3)."""
+    st = ev.static
+    acc = np.asarray(ev.recording.acc, dtype=float)
+    u = apply_calibration(ev.acc_K, ev.acc_b, np.asarray(st.means(acc)))
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    mot = Motions(np.asarray(ev.recording.t, dtype=float), st.starts, st.stops)
+
+    def kernel(P12: FloatArray, gyro: FloatArray) -> FloatArray:
+        K, b = paper_K(P12)
+        e = gravity_residuals(mot.rotations(K, b, gyro), u)
+        return np.asarray(e.reshape(e.shape[0], -1))
+
+    return kernel, u
+
+
+def _fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:
+    if ev.degenerate:
+        raise MetaoptError("method='paper' has a degenerate fitness (docs/IMU.md section 3); use method='gravity'")
+    rec, st = ev.recording, ev.static
+    assert rec.gyro is not None  # imu_gyro requires gyroscope samples
+    gyro = np.asarray(rec.gyro, dtype=float)
+    sd_acc, sd_gyro, n_init = still_noise(rec, ev.t_init)
+    assert sd_gyro is not None
+    kernel, u = _kernel(ev)
+    xx = np.asarray(x, dtype=float)
+    P12 = ev.params12(xx[None, :])[0]
+    e = kernel(P12[None], gyro)[0]
+    step = np.concatenate([1e-3 * np.maximum(sd_gyro, 1e-12), 1e-6 * np.abs(P12[3:6]), np.full(6, 1e-6)])
+    step = step if ev.fits_bias else step[3:]
+    J = jacobian(lambda X: kernel(ev.params12(X), gyro), xx, step)
+    K, b = paper_K(P12[None])
+    # per-axis noise: scaling the raw axes by their sd makes the noise isotropic of unit sd
+    C = gyro_residual_covariance(
+        np.asarray(rec.t, dtype=float), gyro / sd_gyro, st.starts, st.stops, K[0] * sd_gyro[None, :],
+        b[0] / sd_gyro, u, 1.0, acc_K=ev.acc_K * sd_acc[None, :], acc_noise=1.0,
+        gravity=ev.gravity, quantized=False,
+    )  # fmt: skip
+    if not ev.fits_bias:  # the still-period bias is a mean of n_init noisy samples
+        bias_J = jacobian(
+            lambda B: kernel(np.concatenate([B, np.broadcast_to(P12[3:], (B.shape[0], 9))], axis=1), gyro),
+            P12[:3],
+            1e-3 * np.maximum(sd_gyro, 1e-12),
+        )
+        C = C + bias_J @ np.diag(sd_gyro**2 / n_init) @ bias_J.T
+    JtJ_inv = crb_covariance(J)
+    A = JtJ_inv @ J.T
+    M = np.eye(J.shape[0]) - J @ A
+    return _GyroFit(e, J, C, M, A, P12, sd_gyro, sd_acc, kernel, u)
+
+
+def uncertainty(ev: GyroEvidence, x: ArrayLike, errors: str = "robust") -> Uncertainty:
+    """Standard deviation per parameter and their correlations at ``x`` (gravity methods; the paper's raises).
+
+    ``errors="robust"`` (default): the sandwich scaled by observed over expected residual;
+    ``"white"``: unscaled (module docstring).
+    """
+    check_choice("errors", errors, ("robust", "white"))
+    fit = _fit(ev, x)
+    expected = float(np.trace(fit.M @ fit.C @ fit.M.T))
+    phi = float(fit.e @ fit.e) / expected if errors == "robust" else 1.0
+    cov = phi * fit.A @ fit.C @ fit.A.T
+    sd, corr = correlation(cov)
+    P = fit.e.size // 3
+    scale = (
+        f"scaled by phi = |e|^2 / tr(M C M^T) = {phi:.3g} (observed over expected residual, M = I - J A)"
+        if errors == "robust"
+        else "unscaled (phi = 1)"
+    )
+    method = (
+        f"{errors}: phi A C A^T, A = (J^T J)^-1 J^T over the {P} transition residuals e_k (3 each); C = their "
+        "covariance from the still-period white noise of both sensors (crb.gyro_residual_covariance"
+        + ("" if ev.fits_bias else ", plus the still-period bias error")
+        + f"), {scale}"
+    )
+    return Uncertainty("gyroscope", ev.names, np.asarray(x, dtype=float), sd, corr, method)
+
+
+def _g_sensitivity(ev: GyroEvidence, fit: _GyroFit) -> tuple[FloatArray | None, float, float]:
+    """Residual part (3P,) due to the bias's dependence on specific force, when significant; p-value, max coef.
+
+    Weighted regression of the static gyro means on ``[1, a_k]`` (``a_k`` the calibrated mean
+    specific force of interval ``k``, weights ``n_k / sd^2``): the chi-square drop against a
+    constant mean tests the dependence (9 degrees of freedom). When ``p < 1e-3`` the bias
+    ``c + G a(t)`` is applied along the recording and the change of the residuals returned.
+    """
+    st, rec = ev.static, ev.recording
+    assert rec.gyro is not None
+    gyro = np.asarray(rec.gyro, dtype=float)
+    acc = np.asarray(rec.acc, dtype=float)
+    Ka, ba = ev.acc_K, ev.acc_b
+    means = np.asarray(st.means(gyro))
+    a_k = apply_calibration(Ka, ba, np.asarray(st.means(acc)))
+    n_k = np.asarray(st.lengths, dtype=float)
+    X1 = np.column_stack([np.ones(n_k.size), a_k])
+    w = np.sqrt(n_k)[:, None]
+    coef = np.linalg.lstsq(X1 * w, means * w, rcond=None)[0]  # (4, 3)
+    rss1 = np.sum((means - X1 @ coef) ** 2 * n_k[:, None], axis=0)
+    c0 = np.sum(means * n_k[:, None], axis=0) / n_k.sum()
+    rss0 = np.sum((means - c0) ** 2 * n_k[:, None], axis=0)
+    drop = float(np.sum((rss0 - rss1) / fit.sd_gyro**2))
+    from scipy.special import chdtrc  # on use: scipy.special costs import time
+
+    pval = float(chdtrc(9, drop))
+    gmax = float(np.max(np.abs(coef[1:])))
+    if pval >= G_SENSITIVITY_P:
+        return None, pval, gmax
+    bias_t = coef[0] + apply_calibration(Ka, ba, acc) @ coef[1:]  # (N, 3) raw units
+    corrected = fit.kernel(fit.P12[None], gyro - (bias_t - fit.P12[:3]))[0]
+    return fit.e - corrected, pval, gmax
+
+
+def _angle(chord2_mean: float) -> float:
+    """Degrees of an RMS chord (small angles: chord = angle)."""
+    return float(np.degrees(np.sqrt(max(chord2_mean, 0.0))))
+
+
+def _degenerate(ev: GyroEvidence, residual: float, baseline: float, P: int) -> Verdict:
+    _, sd_gyro, _ = still_noise(ev.recording, ev.t_init)
+    return Verdict(
+        sensor="gyroscope",
+        formulation=ev.formulation,
+        unit="deg",
+        residual=residual,
+        predicted_floor=None,
+        ratio=None,
+        baseline=baseline,
+        verdict=DEGENERATE,
+        next_step="problem.method=gravity (gravity directions between static poses, Tedaldi et al. 2014)",
+        threshold=None,
+        noise_sd=tuple(float(v) for v in (sd_gyro if sd_gyro is not None else ())),
+        n_residuals=P,
+        n_params=len(ev.names),
+        note=(
+            "the paper's Earth-rate fitness (Eq. 11-15) is degenerate for MEMS gyros: their noise is far above "
+            "the Earth rate, so it is minimised by shrinking the scale, not by the true calibration; the residual "
+            "shown is the gravity-direction residual of this solution"
+        ),
+    )
+
+
+def verdict(ev: GyroEvidence, x: ArrayLike) -> Verdict:
+    """Residual, predicted noise floor, no-fit baseline, verdict word and next step for the solution ``x``."""
+    xx = np.asarray(x, dtype=float)
+    angles = ev.residuals_deg(xx)
+    residual = float(np.sqrt(np.mean(angles**2)))
+    baseline = float(np.sqrt(np.mean(ev.residuals_deg(ev.baseline_x) ** 2)))
+    P = int(angles.size)
+    if ev.degenerate:
+        return _degenerate(ev, residual, baseline, P)
+    fit = _fit(ev, xx)
+    MCM = fit.M @ fit.C @ fit.M.T
+    white = float(np.trace(MCM)) / P
+    d, pval, gmax = _g_sensitivity(ev, fit)
+    gs = 0.0 if d is None else float(np.sum((fit.M @ d) ** 2)) / P
+    floor = _angle(white + gs)
+    lam = np.linalg.eigvalsh(MCM)
+    dof = float(lam.sum() ** 2 / np.sum(lam**2))
+    threshold = floor_threshold(dof)
+    said = word(residual, floor, baseline, threshold)
+    if said == AT_FLOOR:
+        step = "nothing to do: the residual is at the noise floor of this recording"
+    elif said in (CLOSE, NOT_CONVERGED):
+        step = "run optimizer=lm or add polish=lm, or raise budget"
+    else:
+        step = "the solution is worse than no fit: run optimizer=lm from problem.initial_guess(), or raise budget"
+    note = low_note(residual / floor, threshold) if said == AT_FLOOR else None
+    if d is not None:
+        sig = "p < 1e-12" if pval < 1e-12 else f"p = {pval:.2g}"
+        gnote = (
+            f"the gyro bias depends on the specific force (g-sensitivity, up to {gmax:.3g} raw units per m/s^2, "
+            f"{sig} against white noise in the static means); it sets {_angle(gs):.3g} deg of the "
+            f"{floor:.3g} deg floor, which a model with one constant bias cannot go below"
+        )
+        note = gnote if note is None else f"{note}; {gnote}"
+    return Verdict(
+        sensor="gyroscope",
+        formulation=ev.formulation,
+        unit="deg",
+        residual=residual,
+        predicted_floor=floor,
+        ratio=residual / floor,
+        baseline=baseline,
+        verdict=said,
+        next_step=step,
+        threshold=threshold,
+        noise_sd=tuple(float(v) for v in fit.sd_gyro),
+        n_residuals=P,
+        n_params=len(ev.names),
+        floor_still_period=_angle(white),
+        floor_g_sensitivity=None if d is None else _angle(gs),
+        note=note,
+    )
+
+
+__all__ = ["G_SENSITIVITY_P", "GyroEvidence", "uncertainty", "verdict"]

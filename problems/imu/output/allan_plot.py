@@ -1,0 +1,126 @@
+"""The log-log Allan plot of a noise model (``allan.png`` beside ``calibration.yaml``).
+
+matplotlib (Agg) is imported when a plot is drawn, not with the module.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from metaopt.result import write_atomic
+from metaopt.space import FloatArray
+from problems.imu.model.noise import (
+    BIAS_INSTABILITY_FACTOR,
+    RRW_READ_TAU,
+    UNITS,
+    WHITE_READ_TAU,
+    NoiseModel,
+    SensorNoise,
+)
+
+
+def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 120) -> Path:
+    """Write the log-log Allan plot of ``model`` as a PNG at ``path`` (atomically); return the path.
+
+    One panel per sensor, the three axes in each, with the fitted -1/2 and +1/2 lines (dashed
+    and dotted), the white-noise density marked at tau = 1 s, the bias-instability minimum
+    (an open marker, ``0.664 B``) and the rate random walk at tau = 3 s; the figures are in
+    the legend. matplotlib (Agg) is imported here, not with the module.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import LogLocator, NullFormatter
+
+    out = Path(path)
+    sensors = model.sensors
+    fig = Figure(figsize=(6.4 * len(sensors), 5.2))  # fixed margins: constrained layout was 30 % of the plot's time
+    fig.subplots_adjust(left=0.1 / len(sensors) + 0.02, right=0.98, bottom=0.1, top=0.88, wspace=0.25)
+    FigureCanvasAgg(fig)
+    colours = ("tab:red", "tab:green", "tab:blue")
+    for k, s in enumerate(sensors):
+        ax = fig.add_subplot(1, len(sensors), k + 1)
+        u = UNITS[s.sensor]
+        t_line = np.geomspace(float(s.tau[0]), max(float(s.tau[-1]), RRW_READ_TAU), 50)
+        for a, c in zip(s.axes, colours, strict=True):
+            parts = []
+            if a.white_density is not None:
+                parts.append(f"N={a.white_density:.3g}")
+            bound = "<" if a.bias_instability_is_bound else "="
+            parts.append(f"B{bound}{a.bias_instability:.3g}")
+            if a.rate_random_walk is not None:
+                parts.append(f"K={a.rate_random_walk:.3g}")
+            ax.loglog(a.tau, a.adev, "o-", color=c, ms=3.5, lw=1.4, label=f"{a.axis}: " + ", ".join(parts))
+            if a.white_density is not None:
+                ax.loglog(t_line, a.white_density / np.sqrt(t_line), "--", color=c, lw=0.9, alpha=0.8)
+                ax.plot([WHITE_READ_TAU], [a.white_density], "s", color=c, ms=6, mfc="none", mew=1.5)
+            ax.plot(
+                [a.bias_instability_tau], [a.bias_instability * BIAS_INSTABILITY_FACTOR], "v", color=c, ms=8, mfc="none"
+            )
+            if a.rate_random_walk is not None:
+                ax.loglog(t_line, a.rate_random_walk * np.sqrt(t_line / 3.0), ":", color=c, lw=1.2)
+                ax.plot([RRW_READ_TAU], [a.rate_random_walk], "D", color=c, ms=6, mfc="none", mew=1.5)
+        _label_slopes(ax, s, t_line)
+        ax.axvline(WHITE_READ_TAU, color="0.6", lw=0.6, zorder=0)
+        ax.set_xlabel(r"averaging time $\tau$ [s]")
+        ax.set_ylabel(rf"Allan deviation $\sigma(\tau)$ [{_tex_unit(s.units)}]")
+        ax.set_title(f"{s.sensor}: {s.n_samples} still samples, {s.duration:.4g} s at {s.rate:.4g} Hz", fontsize=10)
+        for axis in (ax.xaxis, ax.yaxis):  # minor ticks at 2 and 5 only: the default 8 a decade were 20 % of the plot
+            axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+            axis.set_minor_formatter(NullFormatter())
+        ax.grid(True, which="both", lw=0.3, alpha=0.6)
+        ax.legend(
+            fontsize=7.5,
+            loc="best",
+            title=(
+                f"N {u['white_name']} [{_tex_unit(u['white'])}] (square at 1 s, dashed -1/2)\n"
+                f"B bias instability [{_tex_unit(u['bias'])}] (triangle: min = 0.664 B)\n"
+                f"K {u['rrw_name']} [{_tex_unit(u['rrw'])}] (diamond at 3 s, dotted +1/2)"
+            ),
+            title_fontsize=7,
+        )
+    names = " + ".join(Path(p).name for p in model.source.split(" + "))
+    fig.suptitle(f"Allan deviation of the initial still period of {names}", fontsize=10)
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="png")
+    write_atomic(out, buf.getvalue())  # synced and renamed into place, as every file metaopt writes
+    return out
+
+
+def _label_slopes(ax: Any, s: SensorNoise, t_line: FloatArray) -> None:
+    """Write "slope -1/2" and "slope +1/2" beside the first fitted line of each kind."""
+    white = [a.white_density for a in s.axes if a.white_density is not None]
+    rrw = [a.rate_random_walk for a in s.axes if a.rate_random_walk is not None]
+    if white:
+        t0 = float(t_line[0]) * 1.3
+        ax.annotate(
+            "slope -1/2",
+            (t0, max(white) / math.sqrt(t0)),
+            xytext=(6, 6),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.25",
+        )
+    if rrw:
+        t1 = float(t_line[-1])
+        ax.annotate(
+            "slope +1/2",
+            (t1, max(rrw) * math.sqrt(t1 / 3.0)),
+            xytext=(-58, 6),
+            textcoords="offset points",
+            fontsize=8,
+            color="0.25",
+        )
+
+
+def _tex_unit(unit: str) -> str:
+    """``m/s^2`` as mathtext (``m/s$^2$``), ``sqrt(s)`` as a root sign, for the plot's labels."""
+    return unit.replace("^2", "$^2$").replace("sqrt(s)", r"$\sqrt{\mathrm{s}}$")
+
+
+__all__ = ["save_allan_plot"]
