@@ -25,6 +25,7 @@ from problems.imu.judge.verdict import (
     DEGENERATE,
     NOT_CONVERGED,
     WORSE,
+    NoVerdict,
     Uncertainty,
     Verdict,
     floor_threshold,
@@ -167,6 +168,23 @@ def test_verdict_is_a_typed_result_with_plain_values(accel_runs):
     d = json.loads(json.dumps(v.to_dict()))
     assert d["verdict"] == AT_FLOOR and d["unit"] == "m/s^2" and "floor_g_sensitivity" not in d
     assert "AT THE NOISE FLOOR" in v.headline()  # the one format: the console's first line
+
+
+def test_verdict_uncertainty_and_report_come_back_typed_from_their_plain_form(accel_runs, gyro_runs):
+    """One to_dict / from_dict pair each: result.json and calibration.yaml hold what the judge said."""
+    for r in (accel_runs[0], gyro_runs[0]):
+        for obj in (r.verdict, r.unc):
+            plain = json.loads(json.dumps(obj.to_dict()))
+            back = type(obj).from_dict(plain)
+            assert type(back) is type(obj) and back.to_dict() == plain
+        rep = r.problem.solution_report(r.x)
+        plain = json.loads(json.dumps(rep.to_dict()))
+        back = type(rep).from_dict(plain)
+        assert isinstance(back.verdict, Verdict) and isinstance(back.uncertainty, Uncertainty)
+        assert back.to_dict() == plain and back.headline() == rep.headline()
+    none = Verdict.from_dict({"verdict": "no verdict", "reason": "no static intervals"})
+    assert isinstance(none, NoVerdict) and none.headline() == "NO VERDICT: no static intervals"
+    assert none.to_dict() == {"verdict": "no verdict", "reason": "no static intervals"}
 
 
 def test_each_verdict_word_and_its_next_step(accel_runs):

@@ -8,7 +8,7 @@ they are put into words, and each class's ``to_dict`` / ``from_dict`` pair is th
 they become plain values (JSON, YAML) and come back. The words, the threshold of "at the noise
 floor" and the still-period noise are shared by the accelerometer and gyroscope judges
 (:mod:`problems.imu.judge.accel`, :mod:`problems.imu.judge.gyro`; the method is described in
-docs/IMU.md, "How good is a calibration").
+docs/IMU.md section 11).
 """
 
 from __future__ import annotations
@@ -198,8 +198,8 @@ class Verdict:
         """The inverse of :meth:`to_dict`, and of :meth:`NoVerdict.to_dict` (no ``residual``: no verdict)."""
         if "residual" not in d:
             return NoVerdict(str(d.get("reason", "the quality could not be judged")))
-        known = {f.name for f in fields(cls)}
-        values = {k: v for k, v in d.items() if k in known}
+        # to_dict leaves out the fields that are None: they come back as None
+        values = {f.name: d.get(f.name) for f in fields(cls) if f.name in d or "None" in str(f.type)}
         values["noise_sd"] = tuple(float(v) for v in values.get("noise_sd") or ())
         try:
             return cls(**values)
