@@ -199,7 +199,7 @@ class Verdict:
         if "residual" not in d:
             return NoVerdict(str(d.get("reason", "the quality could not be judged")))
         # to_dict leaves out the fields that are None: they come back as None
-        values = {f.name: d.get(f.name) for f in fields(cls) if f.name in d or "None" in str(f.type)}
+        values: dict[str, Any] = {f.name: d.get(f.name) for f in fields(cls) if f.name in d or "None" in str(f.type)}
         values["noise_sd"] = tuple(float(v) for v in values.get("noise_sd") or ())
         try:
             return cls(**values)
