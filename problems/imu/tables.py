@@ -40,9 +40,10 @@ from metaopt.errors import MetaoptError
 from metaopt.record import RESULT_FILE, RunRecord
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
+from problems.imu.fit.methods import gyro_method
 from problems.imu.fit.reports import AccelSolution, GyroSolution
 from problems.imu.judge.verdict import Verdict
-from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K
+from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K, triad_model
 
 log = logging.getLogger(__name__)
 
@@ -146,7 +147,7 @@ def estimate_of(record: RunRecord) -> Estimate | None:
         if acc is None:
             return None
         sensor, model = "accelerometer", acc.model
-        if model == "paper12":
+        if not triad_model(model).identifiable:  # the paper's 12 parameters, as printed
             formulation, values, truth = "paper", x, _vector(acc.truth_paper12)
         else:
             formulation, values = "identifiable", _tri9_to_paper12(x)
@@ -159,7 +160,7 @@ def estimate_of(record: RunRecord) -> Estimate | None:
             return None
         sensor, method = "gyroscope", gyro.method
         values = np.asarray(_vector(gyro.gyro_params12))
-        if method == "paper":
+        if gyro_method(method).earth_rate:  # the paper's Earth-rate fitness
             formulation, truth = "paper", _vector(gyro.truth_params12_sensor_frame)
             son = None if gyro.scale_over_nominal is None else float(np.mean(gyro.scale_over_nominal))
         else:
