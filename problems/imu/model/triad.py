@@ -25,6 +25,12 @@ Shapes: a population of parameter vectors ``P`` is ``(n, 12)`` or ``(n, 9)``, ma
 ``K`` are ``(n, 3, 3)``, biases ``(n, 3)``, samples ``Y`` are ``(N, 3)`` in raw units
 (counts or SI); outputs ``(n, N, 3)`` or norms ``(n, N)`` in the calibrated unit
 (m/s^2 or rad/s, whatever the scales convert to).
+
+Each parameterisation is a :class:`TriadModel` (:data:`PAPER12`, :data:`TRI9`): the problems,
+judges and file writers look it up once from its name (:func:`triad_model`) and ask it for its
+names, its ``K`` and whether it is identifiable, instead of comparing names. One calibrated
+triad (``K`` (3, 3), ``b`` (3,)): :func:`apply_calibration`, and the no-fit baseline
+:func:`nominal_accelerometer` with its residual :func:`norm_rms`.
 """
 
 from __future__ import annotations
