@@ -14,7 +14,7 @@ from hydra.core.global_hydra import GlobalHydra
 
 from metaopt.cli.check import check_arguments
 from metaopt.configs import config_dir
-from problems.imu.synthetic import make_synthetic
+from problems.imu.data.synthetic import make_synthetic
 from problems.imu.tables import ROWS
 
 REPO = Path(__file__).resolve().parents[1]

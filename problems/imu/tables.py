@@ -20,7 +20,8 @@ same frame and gauge, from the problems' ``solution_report``) and the error
 ``median - truth`` stand beside it. A summary table gives the cost and the residuals.
 
 Rebuild from a finished sweep: ``python -m problems.imu.tables SWEEP_DIR [--out DIR]``;
-the sweep's Hydra callback :class:`PaperTablesCallback` does it when the multirun ends.
+the sweep's Hydra callback (:class:`problems.imu.tables_callback.PaperTablesCallback`) does it when
+the multirun ends; this module needs no Hydra.
 """
 
 from __future__ import annotations
@@ -34,14 +35,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from hydra.experimental.callback import Callback
 
 from metaopt.errors import MetaoptError
 from metaopt.record import RESULT_FILE, RunRecord
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
-from problems.imu.model import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K
-from problems.imu.reports import AccelSolution, GyroSolution
+from problems.imu.fit.methods import gyro_method
+from problems.imu.fit.reports import AccelSolution, GyroSolution
+from problems.imu.judge.verdict import Verdict
+from problems.imu.model.triad import PAPER12_NAMES, TRI9_NAMES, Kb_to_paper12, tri_K, triad_model
 
 log = logging.getLogger(__name__)
 
@@ -145,7 +147,7 @@ def estimate_of(record: RunRecord) -> Estimate | None:
         if acc is None:
             return None
         sensor, model = "accelerometer", acc.model
-        if model == "paper12":
+        if not triad_model(model).identifiable:  # the paper's 12 parameters, as printed
             formulation, values, truth = "paper", x, _vector(acc.truth_paper12)
         else:
             formulation, values = "identifiable", _tri9_to_paper12(x)
@@ -158,7 +160,7 @@ def estimate_of(record: RunRecord) -> Estimate | None:
             return None
         sensor, method = "gyroscope", gyro.method
         values = np.asarray(_vector(gyro.gyro_params12))
-        if method == "paper":
+        if gyro_method(method).earth_rate:  # the paper's Earth-rate fitness
             formulation, truth = "paper", _vector(gyro.truth_params12_sensor_frame)
             son = None if gyro.scale_over_nominal is None else float(np.mean(gyro.scale_over_nominal))
         else:
@@ -185,8 +187,8 @@ def estimate_of(record: RunRecord) -> Estimate | None:
         source=str(prob.get("data", "")),
         problem=variant,
         evals=record.result.n_evals,
-        verdict=None if not judged else str(judged.get("verdict")),
-        floor_ratio=None if not judged or judged.get("ratio") is None else float(judged["ratio"]),
+        verdict=None if judged is None else judged.verdict,
+        floor_ratio=judged.ratio if isinstance(judged, Verdict) else None,
     )
 
 
@@ -440,30 +442,7 @@ def build_tables(sweep: str | Path, out: str | Path | None = None) -> list[Path]
     return [outdir / "paper_tables.md", *written, outdir / "summary.csv"]
 
 
-# -- Hydra callback and command line ------------------------------------------------------------
-class PaperTablesCallback(Callback):
-    """Build the paper's tables in ``<sweep dir>/<out>`` when a multirun ends (never fails the sweep).
-
-    Register under ``hydra.callbacks`` (``conf/experiment/paper_tables.yaml`` does).
-    """
-
-    def __init__(self, out: str = DEFAULT_OUT) -> None:
-        self.out = out
-
-    def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
-        sweep = Path(str(config.hydra.sweep.dir))
-        try:
-            files = build_tables(sweep, sweep / self.out)
-            log.info("paper tables written to %s", files[0])
-        except Exception as exc:  # the results are on disk; python -m problems.imu.tables rebuilds the tables
-            log.warning(
-                "could not build the paper tables (%s: %s); rebuild them with python -m problems.imu.tables %s",
-                type(exc).__name__,
-                exc,
-                sweep,
-            )
-
-
+# -- command line -------------------------------------------------------------------------------
 def main(argv: Sequence[str] | None = None) -> None:
     """``python -m problems.imu.tables SWEEP_DIR [--out DIR]``; bad input: one line, exit code 2."""
     p = argparse.ArgumentParser(prog="python -m problems.imu.tables", description=__doc__.split("\n")[0])
