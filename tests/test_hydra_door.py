@@ -91,3 +91,15 @@ def test_the_argument_check_works_without_each_speed_feature(feature: str, monke
     assert check_command(["problem=imu_accel_tri9", "optimizer=lm"]).argv == ["problem=imu_accel_tri9", "optimizer=lm"]
     with pytest.raises(MetaoptError, match="Did you mean hod"):
         check_command(["optimizer=hdo"])
+
+
+def test_the_versions_checked_are_the_bounds_installed_and_documented() -> None:
+    """pyproject.toml allows exactly the hydra-core releases the door names, and the README says so."""
+    import re
+
+    text = (ROOT / "pyproject.toml").read_text()
+    low, high = re.search(r'"hydra-core>=([\d.]+),<=([\d.]+)"', text).groups()  # type: ignore[union-attr]
+    assert (low, high) == (hydra_door.CHECKED_WITH[0], hydra_door.CHECKED_WITH[-1])
+    assert f"tested with hydra-core {low} to {high}" in " ".join((ROOT / "README.md").read_text().split())
+    for plugin in ("hydra-joblib-launcher", "hydra-submitit-launcher", "hydra-optuna-sweeper"):
+        assert re.search(rf'"{plugin}>=[\d.]+,<=[\d.]+"', text), f"{plugin} has no upper bound"
