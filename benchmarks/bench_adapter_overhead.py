@@ -11,6 +11,7 @@ that way too, with the same budget and population, on the same timed objective:
 * nevergrad: its own ask/tell loop (``num_workers = popsize`` candidates asked, one
   vectorised evaluation, each told), the loop the adapter replaces;
 * pymoo: ``pymoo.optimize.minimize(problem, algorithm, ("n_eval", budget), seed)``;
+* pycma: its own ask/tell loop (``es.ask()``, one vectorised evaluation, ``es.tell``);
 * scipy: the same functions called directly on a scalar (Nelder-Mead, L-BFGS-B with
   scipy's own finite differences, dual annealing) or vectorised (differential evolution)
   objective, restarted until the budget is spent as the adapters do.
@@ -212,6 +213,31 @@ def native_nevergrad(opt: Optimizer, budget: int, seed: int) -> Timing:
     return wall, prob.seconds, prob.evals
 
 
+def native_pycma(opt: Optimizer, budget: int, seed: int) -> Timing:
+    """pycma's own ask/tell loop, with the strategy the adapter builds (the same seed and options)."""
+    import cma
+
+    p = opt.get_params()
+    prob = TimedRastrigin()
+    rng = make_rng(seed)
+    opts: dict[str, Any] = {"bounds": [LOWER.tolist(), UPPER.tolist()], "CMA_stds": (UPPER - LOWER).tolist()}
+    opts |= {"seed": library_seed(rng), "verbose": -9} | ({"popsize": p["popsize"]} if p["popsize"] else {})
+    saved = np.random.get_state()  # noqa: NPY002 (pycma reseeds the global stream)
+    t0 = time.perf_counter()
+    es = cma.CMAEvolutionStrategy(((LOWER + UPPER) / 2).tolist(), p["sigma0"], opts)
+    n = 0
+    while n < budget:
+        X = es.ask()
+        k = min(len(X), budget - n)
+        f = prob(np.asarray(X[:k]))
+        n += k
+        if k == len(X):
+            es.tell(X, f.tolist())
+    wall = time.perf_counter() - t0
+    np.random.set_state(saved)  # noqa: NPY002
+    return wall, prob.seconds, prob.evals
+
+
 def native_pymoo(opt: Optimizer, budget: int, seed: int) -> Timing:
     from pymoo.core.problem import Problem as PymooProblem
     from pymoo.optimize import minimize as pymoo_minimize
@@ -304,6 +330,8 @@ def native_runner(name: str) -> tuple[str, Callable[[Optimizer, int, int], Timin
         return "nevergrad ask/tell loop", native_nevergrad
     if module.endswith("_pymoo"):
         return "pymoo.optimize.minimize", native_pymoo
+    if module.endswith("_pycma"):
+        return "pycma ask/tell loop", native_pycma
     if module.endswith("_scipy"):
         return "scipy.optimize directly", native_scipy
     if module.startswith("metaopt.optimizers.") and "popsize" in metaopt.get_optimizer(name).get_params():

@@ -37,6 +37,7 @@ BASELINES = [
     "pymoo_de",
     "pymoo_pso",
     "pymoo_cmaes",
+    "cma",
     "nelder_mead",
     "lbfgsb",
     "scipy_de",
@@ -259,6 +260,31 @@ def test_nevergrad_adapter_reproduces_native_ask_tell():
         for c, v in zip(cands, CountingSphere()._f(X), strict=True):
             opt.tell(c, float(v))
     assert np.array_equal(prob.points, np.concatenate(native))
+
+
+@pytest.mark.parametrize("popsize", [None, 7])
+def test_pycma_adapter_reproduces_pycmas_own_loop(popsize):
+    """The points the adapter evaluates are those of pycma's ask/tell loop with the same seed, and
+    the caller's global np.random state is left alone (pycma reseeds it)."""
+    import cma
+
+    seed, budget = 5, 120
+    prob = CountingSphere()
+    before = global_state_with_cached_gauss()
+    res = minimize(prob, metaopt.get_optimizer("cma", popsize=popsize), budget=budget, seed=seed, space="native")
+    assert same_state(before, np.random.get_state())  # noqa: NPY002
+    opts = {"bounds": [LOWER.tolist(), UPPER.tolist()], "CMA_stds": (UPPER - LOWER).tolist(), "verbose": -9}
+    opts |= {"seed": library_seed(make_rng(seed))} | ({"popsize": popsize} if popsize else {})
+    es = cma.CMAEvolutionStrategy(((LOWER + UPPER) / 2).tolist(), 0.3, opts)
+    native, n = [], 0
+    while n < budget:
+        X = es.ask()
+        native.append(np.asarray(X)[: budget - n])
+        n += len(X)
+        if n <= budget:
+            es.tell(X, CountingSphere()._f(np.asarray(X)).tolist())
+    assert np.array_equal(prob.points, np.concatenate(native))
+    assert res.f == float(np.min(CountingSphere()._f(np.concatenate(native))))
 
 
 @pytest.mark.parametrize("name", ["nelder_mead", "scipy_de"])

@@ -6,9 +6,10 @@ imported on first use, inside ``setup``. Registry names:
 * pyswarms: ``pyswarms_gbest``, ``pyswarms_lbest``
 * nevergrad: ``ng`` (any registry name), ``ng_cma``, ``ng_de``, ``ng_pso``, ``ng_oneplusone``, ``ng_ngopt``
 * pymoo: ``pymoo_ga``, ``pymoo_de``, ``pymoo_pso``, ``pymoo_cmaes``
+* pycma: ``cma`` (Hansen's reference CMA-ES)
 * scipy: ``nelder_mead``, ``lbfgsb``, ``scipy_de``, ``dual_annealing``
 """
 
-from metaopt.baselines import _nevergrad, _pymoo, _pyswarms, _scipy
+from metaopt.baselines import _nevergrad, _pycma, _pymoo, _pyswarms, _scipy
 
-__all__ = ["_nevergrad", "_pymoo", "_pyswarms", "_scipy"]
+__all__ = ["_nevergrad", "_pycma", "_pymoo", "_pyswarms", "_scipy"]
