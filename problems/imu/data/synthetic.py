@@ -250,6 +250,7 @@ def make_synthetic(
     truth: ImuTruth | None = None,
     acc_noise: float | None = None,
     gyro_noise: float | None = None,
+    noise_scale: float = 1.0,
     dynamic_acc: float = 0.0,
     quantize: bool = True,
     time_jitter: float = 0.0,
@@ -275,6 +276,9 @@ def make_synthetic(
         The calibration to apply; ``default_truth("paper")`` if None.
     acc_noise, gyro_noise : float, optional
         White-noise std per axis in raw counts; ``truth``'s values if None.
+    noise_scale : float
+        Factor on both noise levels (after ``acc_noise`` / ``gyro_noise``): 3 gives a recording
+        three times as noisy as the truth's sensor (the returned truth holds the levels used).
     dynamic_acc : float
         Amplitude of the linear acceleration during motions, m/s^2 (0: pure rotations).
     quantize : bool
@@ -296,6 +300,8 @@ def make_synthetic(
         raise MetaoptError(
             "make_synthetic: need n_poses >= 1, rate > 0, t_init > 0 and 0 < low <= high for the durations"
         )
+    if not (np.isfinite(noise_scale) and noise_scale >= 0):
+        raise MetaoptError(f"noise_scale={noise_scale!r} must be a finite factor >= 0 on the noise levels")
     if not (0 <= time_jitter < 0.25 / rate):
         raise MetaoptError(f"time_jitter={time_jitter} must be in [0, {0.25 / rate:g}) s (a quarter sample)")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
@@ -304,8 +310,8 @@ def make_synthetic(
     truth = replace(
         base,
         gravity=gravity,
-        acc_noise=float(base.acc_noise if acc_noise is None else acc_noise),
-        gyro_noise=float(base.gyro_noise if gyro_noise is None else gyro_noise),
+        acc_noise=float(base.acc_noise if acc_noise is None else acc_noise) * float(noise_scale),
+        gyro_noise=float(base.gyro_noise if gyro_noise is None else gyro_noise) * float(noise_scale),
     )
 
     # schedule: [still t_init][motion 1][pose 1][motion 2][pose 2] ...

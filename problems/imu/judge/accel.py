@@ -11,14 +11,22 @@ samples (not the moments cost's 10 numbers), for the identifiable tri9 parameter
 uncertainty to speak of. ``errors="white"``: ``s^2 (J^T J)^-1`` with ``s^2 = sum r^2 / (N - 9)``,
 right for white noise. Real sensors' errors are correlated within a pose (low-frequency noise,
 pose-dependent errors): on the shared Xsens recording the fits of two halves of the poses
-differ by 3 to 5 of those standard deviations (RMS). The default ``errors="robust"`` is
-therefore the cluster-robust sandwich over the static intervals,
-``(J^T J)^-1 (sum_k J_k^T r_k r_k^T J_k) (J^T J)^-1 G/(G - 9)`` (``G`` intervals), which needs
-only independence between poses. Predicted floor: with ``Sigma = K diag(sd^2) K^T`` (``sd`` the
-per-axis standard deviation of the raw samples over ``t < t0 + t_init``) and ``u_i`` the
-calibrated gravity direction of sample ``i``, ``sqrt(mean_i u_i^T Sigma u_i) sqrt(1 - 9/N)``;
-when the poses are noisier than the still period (their own radial scatter about each pose's
-mean, ``floor_poses``, is larger) that is the floor.
+differ by 3 to 5 of those standard deviations (RMS). A cluster-robust sandwich over the static
+intervals needs only independence between poses, but with few poses it is itself a noisy
+estimate: with ``G`` intervals and 9 parameters it has about ``G - 9`` degrees of freedom, and
+the CR1 form ``(J^T J)^-1 (sum_k J_k^T r_k r_k^T J_k) (J^T J)^-1 G/(G - 9)`` used before gave
+RMS z of 2.3 on synthetic recordings with 12 poses (benchmarks/results/imu_sd_coverage.md). The
+default ``errors="robust"`` is therefore the larger, in every direction (:func:`loewner_max`),
+of the white-noise covariance and the CR2 sandwich (:func:`cluster_sandwiches`: Bell and
+McCaffrey's small-sample correction, unbiased under white noise): where the poses are too few
+to estimate the cluster structure the model-based sd holds, where the errors are correlated
+within a pose the sandwich does. ``"cr2"`` and ``"cr1"`` give the sandwiches alone.
+
+Predicted floor: with ``Sigma = K diag(sd^2) K^T`` (``sd`` the per-axis standard deviation of
+the raw samples over ``t < t0 + t_init``) and ``u_i`` the calibrated gravity direction of sample
+``i``, ``sqrt(mean_i u_i^T Sigma u_i) sqrt(1 - 9/N)``; when the poses are noisier than the still
+period (their own radial scatter about each pose's mean, ``floor_poses``, is larger) that is the
+floor.
 
 Units: raw samples in the recording's unit, residuals in m/s^2, parameters in their model's units.
 """
@@ -113,13 +121,18 @@ def _fit(ev: AccelEvidence, x: ArrayLike) -> _AccelFit:
     return _AccelFit(Y, lengths, x9, norm - ev.gravity, a / np.maximum(norm, 1e-300)[:, None], K[0], b[0])
 
 
+ERRORS = ("robust", "white", "cr2", "cr1")  # the estimators of uncertainty(errors=...), the default first
+
+
 def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Uncertainty:
     """Standard deviation per tri9 parameter (the tri9 equivalent for paper12) and their correlations at ``x``.
 
-    ``errors="robust"`` (default): the cluster-robust sandwich over the static intervals;
-    ``"white"``: ``s^2 (J^T J)^-1`` (module docstring).
+    ``errors="robust"`` (default): the larger, in every direction, of the white-noise covariance
+    and the CR2 cluster-robust sandwich over the static intervals; ``"white"``: ``s^2 (J^T J)^-1``;
+    ``"cr2"``: the CR2 sandwich alone; ``"cr1"``: the CR1 sandwich (the default before, kept to
+    compare). See the module docstring and docs/IMU.md section 11.
     """
-    check_choice("errors", errors, ("robust", "white"))
+    check_choice("errors", errors, ERRORS)
     fit = _fit(ev, x)
     if fit.x9 is None:
         raise MetaoptError("K^T K of this solution is not positive definite: no identifiable parameters to bound")
@@ -145,18 +158,76 @@ def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Unce
         G = fit.lengths.size
         if G <= p:
             raise MetaoptError(f"{G} static intervals for {p} parameters: too few for a clustered covariance")
-        offsets = np.concatenate([[0], np.cumsum(fit.lengths)[:-1]])
-        scores = np.add.reduceat(J * fit.r[:, None], offsets, axis=0)  # J_k^T r_k per interval (G, p)
-        B = white / s2  # (J^T J)^-1
-        cov = (G / (G - p)) * B @ (scores.T @ scores) @ B
+        cr1, cr2 = cluster_sandwiches(J, fit.r, fit.lengths)
+        over = f"over the G = {G} static intervals (errors correlated within a pose are allowed), {head}"
+        if errors == "cr1":
+            cov = cr1
+            method = f"cr1: cluster-robust sandwich B (sum_k J_k^T r_k r_k^T J_k) B G/(G - {p}), B = (J^T J)^-1, {over}"
+        elif errors == "cr2":
+            cov = cr2
+            method = f"cr2: cluster-robust sandwich with the CR2 correction (I - H_kk)^-1/2 of each interval, {over}"
+        else:
+            cov = loewner_max(white, cr2)
+            method = (
+                "robust: the larger, in every direction, of the white-noise s^2 (J^T J)^-1 and the CR2 "
+                f"cluster-robust sandwich B (sum_k J_k^T (I - H_kk)^-1/2 r_k r_k^T (I - H_kk)^-1/2 J_k) B, {over}"
+            )
         ratio = np.sqrt(np.diag(cov) / np.diag(white))
-        method = (
-            f"robust: cluster-robust sandwich (J^T J)^-1 (sum_k J_k^T r_k r_k^T J_k) (J^T J)^-1 G/(G - {p}) over "
-            f"the G = {G} static intervals (errors correlated within a pose are allowed), {head}; its sd over the "
-            f"white-noise s^2 (J^T J)^-1: {ratio.min():.2f} to {ratio.max():.2f}"
-        )
+        method += f"; its sd over the white-noise s^2 (J^T J)^-1: {ratio.min():.2f} to {ratio.max():.2f}"
     sd, corr = correlation(cov)
     return Uncertainty("accelerometer", TRI9_NAMES, np.asarray(x9, dtype=float), sd, corr, method)
+
+
+def loewner_max(A: FloatArray, B: FloatArray) -> FloatArray:
+    """A covariance at least ``A`` and at least ``B`` (positive definite ``A``, semi-definite ``B``, (p, p)).
+
+    ``A^1/2 Q max(L, 1) Q^T A^1/2``, with ``Q L Q^T`` the eigen-decomposition of
+    ``A^-1/2 B A^-1/2``: in the directions where ``B`` is the larger it is ``B``, elsewhere
+    ``A`` (the two coincide when one dominates the other). Computed on the unit-diagonal
+    rescaling of ``A``, so that parameters of very different units keep their digits.
+    """
+    d = np.sqrt(np.diag(A))
+    An, Bn = A / np.outer(d, d), B / np.outer(d, d)
+    la, V = np.linalg.eigh(An)
+    half = (V * np.sqrt(la)) @ V.T
+    ihalf = (V / np.sqrt(la)) @ V.T
+    lb, Q = np.linalg.eigh(ihalf @ Bn @ ihalf)
+    out = half @ ((Q * np.maximum(lb, 1.0)) @ Q.T) @ half
+    return np.asarray((out + out.T) / 2.0 * np.outer(d, d))
+
+
+def cluster_sandwiches(J: FloatArray, r: FloatArray, lengths: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
+    """The CR1 and CR2 cluster-robust covariances (p, p) of least squares with Jacobian ``J`` (n, p), residuals ``r``.
+
+    The clusters are consecutive runs of ``lengths`` rows (the static intervals). With
+    ``B = (J^T J)^-1`` and cluster scores ``s_k``: ``cov = B (sum_k s_k s_k^T) B``. CR1:
+    ``s_k = J_k^T r_k``, times ``G / (G - p)``. CR2 (Bell and McCaffrey 2002): ``s_k = J_k^T
+    (I - H_kk)^-1/2 r_k``, ``H_kk = J_k B J_k^T`` the interval's block of the hat matrix, which
+    undoes the shrinking of the residuals of leveraged intervals; exactly unbiased under white
+    noise. Computed in p x p: with the thin SVD ``J_k = U S V^T`` and ``S V^T B V S = Q L Q^T``,
+    ``J_k^T (I - H_kk)^-1/2 r_k = J_k^T r_k + V S Q ((1 - L)^-1/2 - 1) Q^T U^T r_k``. Columns are
+    scaled to unit norm first (the leverages do not change).
+    """
+    G, p = lengths.size, J.shape[1]
+    D = np.linalg.norm(J, axis=0)
+    Jn = J / D
+    B = np.linalg.inv(Jn.T @ Jn)
+    s1 = np.empty((G, p))
+    s2 = np.empty((G, p))
+    start = 0
+    for k, m in enumerate(np.asarray(lengths, dtype=np.intp)):
+        Jk, rk = Jn[start : start + m], r[start : start + m]
+        start += m
+        U, S, Vt = np.linalg.svd(Jk, full_matrices=False)
+        VS = Vt.T * S
+        L, Q = np.linalg.eigh(VS.T @ B @ VS)
+        L = np.clip(L, 0.0, 1.0 - 1e-12)  # leverages: eigenvalues of H_kk, in [0, 1)
+        s1[k] = Jk.T @ rk
+        s2[k] = s1[k] + VS @ (Q @ ((1.0 / np.sqrt(1.0 - L) - 1.0) * (Q.T @ (U.T @ rk))))
+    scale = np.outer(D, D)
+    cr1 = (G / (G - p)) * (B @ (s1.T @ s1) @ B) / scale
+    cr2 = (B @ (s2.T @ s2) @ B) / scale
+    return np.asarray(cr1), np.asarray(cr2)
 
 
 def _pose_variance(fit: _AccelFit) -> float:
@@ -223,4 +294,4 @@ def verdict(ev: AccelEvidence, x: ArrayLike) -> Verdict:
     )
 
 
-__all__ = ["AccelEvidence", "uncertainty", "verdict"]
+__all__ = ["ERRORS", "AccelEvidence", "cluster_sandwiches", "loewner_max", "uncertainty", "verdict"]

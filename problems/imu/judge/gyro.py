@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError, check_choice
 from metaopt.space import FloatArray
+from problems.imu.constants import EARTH_RATE
 from problems.imu.data.recording import ImuRecording
 from problems.imu.data.static import StaticIntervals
 from problems.imu.judge.crb import crb_covariance, gyro_residual_covariance, jacobian
@@ -194,7 +195,36 @@ def uncertainty(ev: GyroEvidence, x: ArrayLike, errors: str = "robust") -> Uncer
         + ("" if ev.fits_bias else ", plus the still-period bias error")
         + f"), {scale}"
     )
-    return Uncertainty("gyroscope", ev.names, np.asarray(x, dtype=float), sd, corr, method)
+    if ev.fits_bias:
+        return Uncertainty("gyroscope", ev.names, np.asarray(x, dtype=float), sd, corr, method)
+    bias, bias_sd = still_bias(ev.recording, ev.t_init, paper_K(fit.P12[None])[0][0])
+    method += (
+        "; the still-period bias b_x, b_y, b_z (not fitted): sd^2 = sigma^2 / N_init (the noise of the mean of "
+        "the N_init still samples) + the Earth rate seen from an unknown heading, K^-1 (|Omega_E|^2 / 3) K^-T"
+    )
+    return Uncertainty(
+        "gyroscope", ev.names, np.asarray(x, dtype=float), sd, corr, method,
+        fixed_names=("b_x", "b_y", "b_z"), fixed_values=bias, fixed_sd=bias_sd,
+    )  # fmt: skip
+
+
+def still_bias(recording: ImuRecording, t_init: float, K: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The still-period mean of the raw gyro (3,) and its standard deviation as the bias (3,), raw units.
+
+    Two parts: the white noise of a mean of ``N_init`` samples, ``sigma / sqrt(N_init)`` per axis,
+    and the Earth rate, which the still sensor measures and the bias absorbs: its body-frame
+    direction depends on the heading, which nothing in the recording fixes, so it is taken
+    isotropic, ``cov = K^-1 (|Omega_E|^2 / 3) K^-T`` in raw units (``K`` the gyro's ``K`` at the
+    solution, (3, 3)). On a real sensor, bias drift within the still period adds to this.
+    """
+    if recording.gyro is None:
+        raise MetaoptError(f"{recording.source} has no gyroscope samples: no still-period gyro bias")
+    _, sd_gyro, n_init = still_noise(recording, t_init)
+    assert sd_gyro is not None
+    mean = np.asarray(recording.gyro, dtype=float)[:n_init].mean(axis=0)
+    Kinv = np.linalg.inv(np.asarray(K, dtype=float))
+    earth = (EARTH_RATE**2 / 3.0) * np.sum(Kinv**2, axis=1)
+    return mean, np.sqrt(sd_gyro**2 / n_init + earth)
 
 
 def _g_sensitivity(ev: GyroEvidence, fit: _GyroFit) -> tuple[FloatArray | None, float, float]:
@@ -314,4 +344,4 @@ def verdict(ev: GyroEvidence, x: ArrayLike) -> Verdict:
     )
 
 
-__all__ = ["G_SENSITIVITY_P", "GyroEvidence", "uncertainty", "verdict"]
+__all__ = ["G_SENSITIVITY_P", "GyroEvidence", "still_bias", "uncertainty", "verdict"]

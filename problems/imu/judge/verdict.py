@@ -14,7 +14,7 @@ docs/IMU.md section 11).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
 import numpy as np
@@ -56,6 +56,11 @@ class Uncertainty:
         Correlation matrix (unit diagonal).
     method : str
         How the covariance was formed (formula, residuals, scale factor).
+    fixed_names : tuple of str
+        Quantities the fit takes as given but measures from the recording (the gyroscope's
+        still-period bias of ``method=gravity``); empty for the others.
+    fixed_values, fixed_sd : (f,) arrays
+        Their values and standard deviations (not in ``correlation``).
     """
 
     sensor: str
@@ -64,6 +69,9 @@ class Uncertainty:
     sd: FloatArray
     correlation: FloatArray
     method: str
+    fixed_names: tuple[str, ...] = ()
+    fixed_values: FloatArray = field(default_factory=lambda: np.zeros(0))
+    fixed_sd: FloatArray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def cov(self) -> FloatArray:
@@ -92,6 +100,16 @@ class Uncertainty:
             },
             "names": list(self.names),
             "correlation": self.rounded_correlation(),
+            **(
+                {
+                    "fixed": {
+                        n: {"value": float(v), "sd": float(s)}
+                        for n, v, s in zip(self.fixed_names, self.fixed_values, self.fixed_sd, strict=True)
+                    }
+                }
+                if self.fixed_names
+                else {}
+            ),
         }
 
     @classmethod
@@ -100,6 +118,7 @@ class Uncertainty:
         try:
             params = d["parameters"]
             names = tuple(d.get("names") or params)
+            fixed = d.get("fixed") or {}
             return cls(
                 sensor=str(d["sensor"]),
                 names=names,
@@ -107,6 +126,9 @@ class Uncertainty:
                 sd=np.array([float(params[n]["sd"]) for n in names]),
                 correlation=np.asarray(d["correlation"], dtype=float),
                 method=str(d["method"]),
+                fixed_names=tuple(fixed),
+                fixed_values=np.array([float(fixed[n]["value"]) for n in fixed]),
+                fixed_sd=np.array([float(fixed[n]["sd"]) for n in fixed]),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise MetaoptError(f"not an uncertainty: {type(exc).__name__} {exc}") from None

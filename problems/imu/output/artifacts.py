@@ -316,6 +316,8 @@ def gyroscope_calibration(problem: GyroFit, record: RunRecord) -> SensorCalibrat
         sds = rep.uncertainty.sd_by_name()
         for n, sd in sds.items():
             parameters[n]["sd"] = sd
+        for n, sd in zip(rep.uncertainty.fixed_names, rep.uncertainty.fixed_sd, strict=True):
+            parameters[n]["sd"] = float(sd)  # the still-period bias: not fitted, not in the correlations
         residuals["parameter_correlation"] = {"names": list(sds), "matrix": rep.uncertainty.rounded_correlation()}
     return SensorCalibration(
         sensor="gyroscope",
