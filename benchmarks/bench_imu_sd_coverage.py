@@ -33,7 +33,7 @@ from problems.imu.model.triad import gram, gram_to_tri9
 
 POSES = (12, 20, 30)
 NOISE = (1.0, 3.0)
-ACC_ESTIMATORS = ("cr1", "cr2", "white", "robust")
+ACC_ESTIMATORS = ("cr1", "cr2", "cr3", "white", "robust")
 GYRO_ESTIMATORS = ("robust", "white")
 ACC_GROUPS = {"biases": slice(0, 3), "scales": slice(3, 6), "misalignments": slice(6, 9)}
 GYRO_GROUPS = {"scales": slice(0, 3), "misalignments": slice(3, 9)}

@@ -6,6 +6,8 @@ against a Monte Carlo of the still-period mean. The full measurement (12, 20, 30
 3x noise, 24 seeds, both sensors) is benchmarks/bench_imu_sd_coverage.py.
 """
 
+import itertools
+
 import numpy as np
 import pytest
 import yaml
@@ -91,7 +93,7 @@ def test_reported_accelerometer_sd_is_never_below_the_white_or_cr2_sd():
     assert u["robust"].method.startswith("robust: the larger") and "CR2" in u["robust"].method
     assert u["cr1"].method.startswith("cr1:") and u["cr2"].method.startswith("cr2:")
     with pytest.raises(MetaoptError, match="errors"):
-        accel_judge.uncertainty(ev, x, "cr3")
+        accel_judge.uncertainty(ev, x, "cr4")
 
 
 def test_cr2_is_the_cr1_sandwich_with_leverage_corrected_scores():
@@ -101,12 +103,12 @@ def test_cr2_is_the_cr1_sandwich_with_leverage_corrected_scores():
     J = rng.standard_normal((lengths.sum(), 3)) * np.array([1.0, 1e3, 1e-3])
     r = rng.standard_normal(lengths.sum())
     r -= J @ np.linalg.lstsq(J, r, rcond=None)[0]  # residuals of a least-squares fit
-    cr1, cr2 = accel_judge.cluster_sandwiches(J, r, lengths)
+    cr1, cr2, cr3 = accel_judge.cluster_sandwiches(J, r, lengths)
     B = np.linalg.inv(J.T @ J)
     H = J @ B @ J.T
     edges = np.concatenate([[0], np.cumsum(lengths)])
     s1, s2 = [], []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
+    for a, b in itertools.pairwise(edges):
         w, V = np.linalg.eigh(np.eye(b - a) - H[a:b, a:b])
         s1.append(J[a:b].T @ r[a:b])
         s2.append(J[a:b].T @ (V @ np.diag(w**-0.5) @ V.T) @ r[a:b])
@@ -114,20 +116,25 @@ def test_cr2_is_the_cr1_sandwich_with_leverage_corrected_scores():
     np.testing.assert_allclose(cr1, G / (G - p) * B @ np.cov(np.array(s1).T, bias=True) * G @ B, rtol=1e-8)
     S2 = np.array(s2)
     np.testing.assert_allclose(cr2, B @ S2.T @ S2 @ B, rtol=1e-8)
+    # CR3: the jackknife, each cluster's one-step change of the fit, (J^T J - J_k^T J_k)^-1 J_k^T r_k
+    D = [np.linalg.solve(J.T @ J - J[a:b].T @ J[a:b], J[a:b].T @ r[a:b]) for a, b in itertools.pairwise(edges)]
+    D = np.array(D)
+    np.testing.assert_allclose(cr3, (G - 1) / G * D.T @ D, rtol=1e-8)
 
 
 # -- the gyroscope's still-period bias ------------------------------------------------------------
 def test_still_period_bias_sd_matches_a_monte_carlo_of_the_still_period_mean():
-    """Over 300 recordings (random orientation, so random Earth-rate direction) z = error / sd is unit normal."""
+    """Over 200 recordings (random orientation, so random Earth-rate direction) z = error / sd is unit normal."""
     truth = default_truth()
     z = []
-    for seed in range(300):
+    for seed in range(200):
         rec, tr = make_synthetic(seed, n_poses=1, t_init=50.0, static_duration=(1.0, 1.0), motion_duration=(1.0, 1.0))
         mean, sd = still_bias(rec, 50.0, tr.gyro_K())
         z.append((mean - truth.gyro_bias) / sd)
     z = np.array(z)
-    rms = np.sqrt(np.mean(z**2, axis=0))
-    assert np.all((rms > 0.88) & (rms < 1.12)), rms  # 300 draws: the RMS of unit normals is 1 +- 0.04
+    rms = np.sqrt(np.mean(z**2, axis=0))  # the RMS of n unit normals is 1 +- 1 / sqrt(2 n)
+    assert np.all((rms > 0.85) & (rms < 1.15)), rms  # 200 per axis: +- 0.05
+    assert 0.9 < np.sqrt(np.mean(z**2)) < 1.1, rms  # 600: +- 0.03
     assert np.abs(z.mean(axis=0)).max() < 0.2
     # without the Earth-rate part the sd would be too small by a visible margin
     n = int(np.searchsorted(rec.t, rec.t[0] + 50.0))

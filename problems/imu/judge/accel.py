@@ -16,11 +16,12 @@ intervals needs only independence between poses, but with few poses it is itself
 estimate: with ``G`` intervals and 9 parameters it has about ``G - 9`` degrees of freedom, and
 the CR1 form ``(J^T J)^-1 (sum_k J_k^T r_k r_k^T J_k) (J^T J)^-1 G/(G - 9)`` used before gave
 RMS z of 2.3 on synthetic recordings with 12 poses (benchmarks/results/imu_sd_coverage.md). The
-default ``errors="robust"`` is therefore the larger, in every direction (:func:`loewner_max`),
+jackknife over the poses (CR3) overshoots: a leveraged pose left out leaves a parameter nearly
+free. The default ``errors="robust"`` is therefore the larger, in every direction (:func:`loewner_max`),
 of the white-noise covariance and the CR2 sandwich (:func:`cluster_sandwiches`: Bell and
 McCaffrey's small-sample correction, unbiased under white noise): where the poses are too few
 to estimate the cluster structure the model-based sd holds, where the errors are correlated
-within a pose the sandwich does. ``"cr2"`` and ``"cr1"`` give the sandwiches alone.
+within a pose the sandwich does. ``"cr2"``, ``"cr3"`` and ``"cr1"`` give the sandwiches alone.
 
 Predicted floor: with ``Sigma = K diag(sd^2) K^T`` (``sd`` the per-axis standard deviation of
 the raw samples over ``t < t0 + t_init``) and ``u_i`` the calibrated gravity direction of sample
@@ -121,7 +122,7 @@ def _fit(ev: AccelEvidence, x: ArrayLike) -> _AccelFit:
     return _AccelFit(Y, lengths, x9, norm - ev.gravity, a / np.maximum(norm, 1e-300)[:, None], K[0], b[0])
 
 
-ERRORS = ("robust", "white", "cr2", "cr1")  # the estimators of uncertainty(errors=...), the default first
+ERRORS = ("robust", "white", "cr2", "cr3", "cr1")  # the estimators of uncertainty(errors=...), the default first
 
 
 def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Uncertainty:
@@ -129,8 +130,9 @@ def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Unce
 
     ``errors="robust"`` (default): the larger, in every direction, of the white-noise covariance
     and the CR2 cluster-robust sandwich over the static intervals; ``"white"``: ``s^2 (J^T J)^-1``;
-    ``"cr2"``: the CR2 sandwich alone; ``"cr1"``: the CR1 sandwich (the default before, kept to
-    compare). See the module docstring and docs/IMU.md section 11.
+    ``"cr2"``: the CR2 sandwich alone; ``"cr3"``: the jackknife over the intervals; ``"cr1"``: the
+    CR1 sandwich (the default before). The last three are kept to compare (module docstring,
+    docs/IMU.md section 11).
     """
     check_choice("errors", errors, ERRORS)
     fit = _fit(ev, x)
@@ -158,11 +160,17 @@ def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Unce
         G = fit.lengths.size
         if G <= p:
             raise MetaoptError(f"{G} static intervals for {p} parameters: too few for a clustered covariance")
-        cr1, cr2 = cluster_sandwiches(J, fit.r, fit.lengths)
+        cr1, cr2, cr3 = cluster_sandwiches(J, fit.r, fit.lengths)
         over = f"over the G = {G} static intervals (errors correlated within a pose are allowed), {head}"
         if errors == "cr1":
             cov = cr1
             method = f"cr1: cluster-robust sandwich B (sum_k J_k^T r_k r_k^T J_k) B G/(G - {p}), B = (J^T J)^-1, {over}"
+        elif errors == "cr3":
+            cov = cr3
+            method = (
+                "cr3: jackknife over the intervals, (G - 1)/G sum_k D_k D_k^T, D_k = (J^T J - J_k^T J_k)^-1 J_k^T r_k "
+                f"(the one-step change of the fit without interval k), {over}"
+            )
         elif errors == "cr2":
             cov = cr2
             method = f"cr2: cluster-robust sandwich with the CR2 correction (I - H_kk)^-1/2 of each interval, {over}"
@@ -196,8 +204,10 @@ def loewner_max(A: FloatArray, B: FloatArray) -> FloatArray:
     return np.asarray((out + out.T) / 2.0 * np.outer(d, d))
 
 
-def cluster_sandwiches(J: FloatArray, r: FloatArray, lengths: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
-    """The CR1 and CR2 cluster-robust covariances (p, p) of least squares with Jacobian ``J`` (n, p), residuals ``r``.
+def cluster_sandwiches(
+    J: FloatArray, r: FloatArray, lengths: NDArray[np.intp]
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """CR1, CR2 and CR3 cluster-robust covariances (p, p) of least squares: Jacobian ``J`` (n, p), residuals ``r``.
 
     The clusters are consecutive runs of ``lengths`` rows (the static intervals). With
     ``B = (J^T J)^-1`` and cluster scores ``s_k``: ``cov = B (sum_k s_k s_k^T) B``. CR1:
@@ -205,8 +215,10 @@ def cluster_sandwiches(J: FloatArray, r: FloatArray, lengths: NDArray[np.intp]) 
     (I - H_kk)^-1/2 r_k``, ``H_kk = J_k B J_k^T`` the interval's block of the hat matrix, which
     undoes the shrinking of the residuals of leveraged intervals; exactly unbiased under white
     noise. Computed in p x p: with the thin SVD ``J_k = U S V^T`` and ``S V^T B V S = Q L Q^T``,
-    ``J_k^T (I - H_kk)^-1/2 r_k = J_k^T r_k + V S Q ((1 - L)^-1/2 - 1) Q^T U^T r_k``. Columns are
-    scaled to unit norm first (the leverages do not change).
+    ``J_k^T (I - H_kk)^-1/2 r_k = J_k^T r_k + V S Q ((1 - L)^-1/2 - 1) Q^T U^T r_k``. CR3, the
+    jackknife over the clusters: the power -1 instead of -1/2 gives ``B s_k = (J^T J - J_k^T
+    J_k)^-1 J_k^T r_k``, the one-step change of the fit without cluster ``k``, times ``(G - 1)/G``.
+    Columns are scaled to unit norm first (the leverages do not change).
     """
     G, p = lengths.size, J.shape[1]
     D = np.linalg.norm(J, axis=0)
@@ -214,6 +226,7 @@ def cluster_sandwiches(J: FloatArray, r: FloatArray, lengths: NDArray[np.intp]) 
     B = np.linalg.inv(Jn.T @ Jn)
     s1 = np.empty((G, p))
     s2 = np.empty((G, p))
+    s3 = np.empty((G, p))
     start = 0
     for k, m in enumerate(np.asarray(lengths, dtype=np.intp)):
         Jk, rk = Jn[start : start + m], r[start : start + m]
@@ -223,11 +236,14 @@ def cluster_sandwiches(J: FloatArray, r: FloatArray, lengths: NDArray[np.intp]) 
         L, Q = np.linalg.eigh(VS.T @ B @ VS)
         L = np.clip(L, 0.0, 1.0 - 1e-12)  # leverages: eigenvalues of H_kk, in [0, 1)
         s1[k] = Jk.T @ rk
-        s2[k] = s1[k] + VS @ (Q @ ((1.0 / np.sqrt(1.0 - L) - 1.0) * (Q.T @ (U.T @ rk))))
+        ur = Q.T @ (U.T @ rk)
+        s2[k] = s1[k] + VS @ (Q @ ((1.0 / np.sqrt(1.0 - L) - 1.0) * ur))
+        s3[k] = s1[k] + VS @ (Q @ ((1.0 / (1.0 - L) - 1.0) * ur))
     scale = np.outer(D, D)
     cr1 = (G / (G - p)) * (B @ (s1.T @ s1) @ B) / scale
     cr2 = (B @ (s2.T @ s2) @ B) / scale
-    return np.asarray(cr1), np.asarray(cr2)
+    cr3 = ((G - 1) / G) * (B @ (s3.T @ s3) @ B) / scale
+    return np.asarray(cr1), np.asarray(cr2), np.asarray(cr3)
 
 
 def _pose_variance(fit: _AccelFit) -> float:
