@@ -55,7 +55,9 @@ def case(seed: int, poses: int, noise: float, folder: Path) -> dict[str, Any]:
     pa = metaopt.get_problem("imu_accel", data=str(path), gravity=truth.gravity, model="tri9", cost="moments")
     xa = metaopt.minimize(pa, _lm(), budget=5000, seed=0).x
     acc_truth = gram_to_tri9(gram(truth.acc_K()[None]), truth.acc_bias[None])[0]
-    acc = {e: pa.uncertainty(xa, errors=e).z_scores(acc_truth) for e in ACC_ESTIMATORS}
+    ua = {e: pa.uncertainty(xa, errors=e) for e in ACC_ESTIMATORS}
+    acc = {e: u.z_scores(acc_truth) for e, u in ua.items()}
+    cr2_over_white = float(np.mean((ua["cr2"].sd / ua["white"].sd) ** 2))
     pg = metaopt.get_problem("imu_gyro", data=str(path), gravity=truth.gravity, method="gravity")
     xg = metaopt.minimize(pg, _lm(), budget=5000, seed=0, x0=pg.initial_guess()).x
     K_acc = pg.acc_model.Kb(pg.acc_params[None, :])[0][0]
@@ -65,7 +67,7 @@ def case(seed: int, poses: int, noise: float, folder: Path) -> dict[str, Any]:
     ub = us["robust"]
     bias_z = (ub.fixed_values - truth.gyro_bias) / ub.fixed_sd
     path.unlink()
-    return {"acc": acc, "gyro": gyro, "gyro_bias": bias_z, "intervals": len(pa.dataset.static)}
+    return {"acc": acc, "gyro": gyro, "gyro_bias": bias_z, "cr2_over_white": cr2_over_white}
 
 
 LABEL = {"cr1": "cr1 (before)", "robust": "robust (reported)"}
@@ -101,7 +103,7 @@ def main(argv: list[str] | None = None) -> None:
         f"abs(z) > 3 over seeds x parameters of the group. Target: RMS z {RMS_RANGE[0]}-{RMS_RANGE[1]}, at most "
         f"{TAIL_MAX:.0%} above 3 (**bold**: missed).\n"
     )
-    ok_all = True
+    missed: list[str] = []
     for sensor, ests, groups, chosen in (
         ("acc", ACC_ESTIMATORS, ACC_GROUPS, "robust"),
         ("gyro", GYRO_ESTIMATORS, GYRO_GROUPS, "robust"),
@@ -110,21 +112,41 @@ def main(argv: list[str] | None = None) -> None:
         for (poses, noise), cases in results.items():
             for e in ests:
                 cells = []
-                for sl in groups.values():
+                for group, sl in groups.items():
                     text, ok = _cell(np.concatenate([c[sensor][e][sl] for c in cases]))
                     cells.append(text if ok else f"**{text}**")
-                    ok_all &= ok or e != chosen
+                    if not ok and e == chosen:
+                        missed.append(f"{sensor} {group} at {poses} poses, {noise:g}x ({text})")
                 if sensor == "gyro" and e == "robust":
                     text, ok = _cell(np.concatenate([c["gyro_bias"] for c in cases]))
                     cells.append(text if ok else f"**{text}**")
-                    ok_all &= ok
+                    if not ok:
+                        missed.append(f"gyro bias at {poses} poses, {noise:g}x ({text})")
                 elif sensor == "gyro":
                     cells.append("")
                 rows.append([str(poses), f"{noise:g}x", LABEL.get(e, e), *cells])
         cols = ["poses", "noise", "estimator", *groups] + (["bias (still-period mean)"] if sensor == "gyro" else [])
         name = "Accelerometer (tri9)" if sensor == "acc" else "Gyroscope (gravity)"
         parts.append(f"## {name}\n\n" + table(cols, rows, "lll" + "r" * (len(cols) - 3)))
-    parts.append(f"Target met by the reported estimators in every cell: {verdict(ok_all)}.\n")
+    parts.append(
+        f"Target met by the reported estimators in every cell: {verdict(not missed)}"
+        + (f"; missed: {'; '.join(missed)}.\n" if missed else ".\n")
+    )
+    rows = [
+        [
+            str(poses),
+            f"{noise:g}x",
+            f"{np.mean([c['cr2_over_white'] for c in cases]):.2f}",
+            f"{np.mean(np.concatenate([c['acc']['white'] ** 2 for c in cases])):.2f}",
+        ]
+        for (poses, noise), cases in results.items()
+    ]
+    parts.append(
+        "Accelerometer, what the sandwich sees: the mean over recordings and parameters of the CR2 variance over "
+        "the white one (1 if CR2 is unbiased, as it is for a linear model under white noise), beside the mean "
+        "z^2 under the white sd (the true variance over the white one).\n\n"
+        + table(["poses", "noise", "CR2 / white variance", "mean z^2 (white)"], rows, "llrr")
+    )
     print("\n".join(parts[1:]), flush=True)
     write_output(parts, args.out)
 
