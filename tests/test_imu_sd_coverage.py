@@ -153,6 +153,8 @@ def test_gravity_method_reports_the_still_period_bias_with_its_sd(tmp_path):
     assert set(plain["fixed"]) == {"b_x", "b_y", "b_z"} and "b_x" not in plain["parameters"]
     back = type(unc).from_dict(plain)
     np.testing.assert_allclose(back.fixed_sd, unc.fixed_sd)
+    shown = p.solution_report(res.x).printable()["uncertainty (1 sd)"]
+    assert shown["b_x (not fitted)"].endswith(f"+- {unc.fixed_sd[0]:.2g}")
     path = p.save_artifacts(RunRecord.from_run(p, res), tmp_path)[0]
     gyro = yaml.safe_load(path.read_text())["gyroscope"]["parameters"]
     assert gyro["b_x"]["fitted"] is False and gyro["b_x"]["sd"] == pytest.approx(unc.fixed_sd[0])

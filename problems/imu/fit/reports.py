@@ -40,6 +40,9 @@ class _Judged(SolutionReport):
         if unc is not None:
             d["uncertainty (1 sd)"] = {
                 n: f"{v:.8g} +- {s:.2g}" for n, v, s in zip(unc.names, unc.values, unc.sd, strict=True)
+            } | {
+                f"{n} (not fitted)": f"{v:.8g} +- {s:.2g}"
+                for n, v, s in zip(unc.fixed_names, unc.fixed_values, unc.fixed_sd, strict=True)
             }
         return d
 
