@@ -79,17 +79,20 @@ def test_reported_accelerometer_sd_holds_at_12_poses_where_cr1_did_not(twelve_po
     assert rms1 > 1.4 and top1 > 5.0, (rms1, top1)
 
 
-def test_reported_accelerometer_sd_is_never_below_the_white_or_cr2_sd():
+def test_reported_accelerometer_sd_is_never_below_the_white_sd_nor_the_shrunk_cr2():
     rec, truth = make_synthetic(6, n_poses=12, t_init=50.0)
     st = detect_static(rec.t, rec.acc, k=6.0)
     x = calibrate_accelerometer(rec.acc[st.mask(rec.acc.shape[0])], truth.gravity)[0]
     ev = accel_judge.AccelEvidence(rec, st, None, 50.0, truth.gravity, TRI9, "model=tri9", True)
     u = {e: accel_judge.uncertainty(ev, x, e) for e in accel_judge.ERRORS}
-    # in the Loewner order: cov - white and cov - cr2 have no negative eigenvalue (relative to the sd)
-    for other in ("white", "cr2"):
-        d = u["robust"].sd
-        diff = (u["robust"].cov - u[other].cov) / np.outer(d, d)
-        assert np.linalg.eigvalsh(diff).min() > -1e-9, other
+    w = (st.starts.size - 9) / st.starts.size  # the sandwich's weight: its degrees of freedom over the intervals
+    shrunk = (1 - w) * u["white"].cov + w * u["cr2"].cov
+    d = u["robust"].sd
+    # in the Loewner order: cov - white and cov - shrunk have no negative eigenvalue (relative to the sd)
+    for other in (u["white"].cov, shrunk):
+        assert np.linalg.eigvalsh((u["robust"].cov - other) / np.outer(d, d)).min() > -1e-9
+    # and no larger: the Loewner maximum of the two, computed here from the sandwiches themselves
+    np.testing.assert_allclose(u["robust"].cov, accel_judge.loewner_max(u["white"].cov, shrunk), rtol=1e-9)
     assert u["robust"].method.startswith("robust: the larger") and "CR2" in u["robust"].method
     assert u["cr1"].method.startswith("cr1:") and u["cr2"].method.startswith("cr2:")
     with pytest.raises(MetaoptError, match="errors"):

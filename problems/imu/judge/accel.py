@@ -18,9 +18,11 @@ the CR1 form ``(J^T J)^-1 (sum_k J_k^T r_k r_k^T J_k) (J^T J)^-1 G/(G - 9)`` use
 RMS z of 2.3 on synthetic recordings with 12 poses (benchmarks/results/imu_sd_coverage.md). The
 jackknife over the poses (CR3) overshoots: a leveraged pose left out leaves a parameter nearly
 free. The default ``errors="robust"`` is therefore the larger, in every direction (:func:`loewner_max`),
-of the white-noise covariance and the CR2 sandwich (:func:`cluster_sandwiches`: Bell and
-McCaffrey's small-sample correction, unbiased under white noise): where the poses are too few
-to estimate the cluster structure the model-based sd holds, where the errors are correlated
+of the white-noise covariance ``W`` and the CR2 sandwich (:func:`cluster_sandwiches`: Bell and
+McCaffrey's small-sample correction, unbiased under white noise) shrunk towards ``W`` by its
+degrees of freedom, ``(1 - w) W + w CR2`` with ``w = (G - 9)/G``: where the poses are too few
+to estimate the cluster structure the model-based sd holds (the larger of two noisy estimates
+alone overstates it: RMS z 0.68 at 12 poses and 3x noise), where the errors are correlated
 within a pose the sandwich does. ``"cr2"``, ``"cr3"`` and ``"cr1"`` give the sandwiches alone.
 
 Predicted floor: with ``Sigma = K diag(sd^2) K^T`` (``sd`` the per-axis standard deviation of
@@ -129,7 +131,8 @@ def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Unce
     """Standard deviation per tri9 parameter (the tri9 equivalent for paper12) and their correlations at ``x``.
 
     ``errors="robust"`` (default): the larger, in every direction, of the white-noise covariance
-    and the CR2 cluster-robust sandwich over the static intervals; ``"white"``: ``s^2 (J^T J)^-1``;
+    and the CR2 cluster-robust sandwich over the static intervals shrunk towards it by the
+    sandwich's degrees of freedom (weight ``(G - p)/G``: with few poses it is a noisy estimate); ``"white"``: ``s^2 (J^T J)^-1``;
     ``"cr2"``: the CR2 sandwich alone; ``"cr3"``: the jackknife over the intervals; ``"cr1"``: the
     CR1 sandwich (the default before). The last three are kept to compare (module docstring,
     docs/IMU.md section 11).
@@ -175,10 +178,12 @@ def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Unce
             cov = cr2
             method = f"cr2: cluster-robust sandwich with the CR2 correction (I - H_kk)^-1/2 of each interval, {over}"
         else:
-            cov = loewner_max(white, cr2)
+            weight = (G - p) / G  # how far the sandwich's own estimate is trusted: its degrees of freedom
+            cov = loewner_max(white, (1 - weight) * white + weight * cr2)
             method = (
-                "robust: the larger, in every direction, of the white-noise s^2 (J^T J)^-1 and the CR2 "
-                f"cluster-robust sandwich B (sum_k J_k^T (I - H_kk)^-1/2 r_k r_k^T (I - H_kk)^-1/2 J_k) B, {over}"
+                "robust: the larger, in every direction, of the white-noise W = s^2 (J^T J)^-1 and the CR2 "
+                f"cluster-robust sandwich shrunk towards it, (1 - w) W + w CR2 with w = (G - {p})/G = {weight:.2f}, "
+                f"CR2 = B (sum_k J_k^T (I - H_kk)^-1/2 r_k r_k^T (I - H_kk)^-1/2 J_k) B, {over}"
             )
         ratio = np.sqrt(np.diag(cov) / np.diag(white))
         method += f"; its sd over the white-noise s^2 (J^T J)^-1: {ratio.min():.2f} to {ratio.max():.2f}"
