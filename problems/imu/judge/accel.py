@@ -132,7 +132,8 @@ def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Unce
 
     ``errors="robust"`` (default): the larger, in every direction, of the white-noise covariance
     and the CR2 cluster-robust sandwich over the static intervals shrunk towards it by the
-    sandwich's degrees of freedom (weight ``(G - p)/G``: with few poses it is a noisy estimate); ``"white"``: ``s^2 (J^T J)^-1``;
+    sandwich's degrees of freedom (weight ``(G - p)/G``: with few poses it is a noisy estimate);
+    ``"white"``: ``s^2 (J^T J)^-1``;
     ``"cr2"``: the CR2 sandwich alone; ``"cr3"``: the jackknife over the intervals; ``"cr1"``: the
     CR1 sandwich (the default before). The last three are kept to compare (module docstring,
     docs/IMU.md section 11).
