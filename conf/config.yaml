@@ -19,7 +19,9 @@ target: null          # stop once f <= target
 max_iterations: null  # stop after this many ask/tell rounds
 stagnation: null      # stop after this many rounds without improvement
 time_limit: null      # seconds
-polish: null          # a local solver run after the optimizer from its best point, e.g. lm
+polish: auto          # a local solver run after the optimizer from its best point: lm, null (none), or auto:
+                      # lm for a problem that asks for it (the IMU calibrations) after an optimizer that is
+                      # not itself a local solver (metaopt/polish.py)
 polish_budget: 2000   # evaluations for the polish, on top of budget
 progress: true        # a progress bar on stderr (only on a terminal, after about a second)
 strict: false         # exit 3 when the problem's own quality check fails (an IMU calibration not at the noise floor)

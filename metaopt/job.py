@@ -25,6 +25,7 @@ import traceback
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from threadpoolctl import threadpool_limits
 
 from metaopt.config_types import RUN_KEYS
@@ -154,18 +155,23 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
     desc = f"{problem.name}/{optimizer.name}"
     with progress_bar(int(budget) if isinstance(budget, int) else 0, desc, bool(config.get("progress", True))) as cb:
         result = minimize(problem, optimizer, budget=budget, seed=seed, callbacks=[cb] if cb else (), **run_opts)
-    if config.get("polish"):
-        from metaopt.polish import polish
+    from metaopt.polish import polish, resolve_polish
 
+    method = resolve_polish(config.get("polish"), problem, optimizer)
+    before: dict[str, Any] | None = None
+    if method:
+        alone = result
         result = polish(
             problem,
-            result,
-            method=config["polish"],
+            alone,
+            method=method,
             budget=config.get("polish_budget", 2000),
             seed=seed,
             blas_threads=run_opts["blas_threads"],
         )
-    record = save_artifacts(problem, RunRecord.from_run(problem, result, optimizer=optimizer, config=config), outdir)
+        before = optimizer_stage(problem, alone, method)
+    record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config).replace(before_polish=before)
+    record = save_artifacts(problem, record, outdir)
     if inputs:  # the files it read, so that a re-run notices when they change (already_done)
         write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
     else:
@@ -178,6 +184,38 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
         names = (RESULT_FILE, HISTORY_FILE, *record.artifacts, *([INPUTS_FILE] if inputs else []))
         print(f"written    {', '.join(str(outdir / n) for n in names)}")
     return record
+
+
+def stage_label(optimizer: str | None, method: str | None = None) -> str:
+    """How the console and the files name a stage: ``"hod alone"``, ``"after the LM polish"``."""
+    return f"after the {method.upper()} polish" if method else f"{optimizer} alone"
+
+
+def optimizer_stage(problem: Problem, alone: Result, method: str) -> dict[str, Any]:
+    """The optimiser's own result before the polish (``RunRecord.before_polish``), with the problem's
+    verdict on it when the problem judges its solutions (``verdict(x)``, the IMU problems)."""
+    stage: dict[str, Any] = {
+        "optimizer": alone.optimizer,
+        "polish": method,
+        "f": float(alone.f),
+        "x": np.asarray(alone.x, dtype=float).tolist(),
+        "params": dict(alone.params),
+        "n_evals": int(alone.n_evals),
+        "n_iterations": int(alone.n_iterations),
+        "wall_time": float(alone.wall_time),
+        "stop_reason": alone.stop_reason,
+    }
+    judge = getattr(problem, "verdict", None)
+    if callable(judge):
+        label = stage_label(alone.optimizer)
+        try:
+            v = judge(np.asarray(alone.x, dtype=float))
+        except MetaoptError as exc:
+            stage["headline"] = f"{label}: NO VERDICT: {exc}"
+        else:
+            stage["verdict"] = v.to_dict()
+            stage["headline"] = v.headline(stage=label)
+    return stage
 
 
 def save_artifacts(problem: Problem, record: RunRecord, outdir: Path) -> RunRecord:
@@ -286,7 +324,10 @@ def summary(record: RunRecord) -> str:
     assert result is not None
     info = record.problem_info or {}
     head = record.solution.headline() if isinstance(record.solution, SolutionReport) else None
-    lines = [] if head is None else [f"verdict    {head}"]
+    before = record.before_polish or {}
+    lines = [f"verdict    {before['headline']}"] if before.get("headline") else []
+    if head is not None:
+        lines.append(f"verdict    {stage_label(None, before.get('polish')) + ': ' if lines else ''}{head}")
     lines += [
         f"problem    {result.problem} (dim {info.get('dim', result.x.size)})",
         f"optimizer  {result.optimizer}",
@@ -299,6 +340,11 @@ def summary(record: RunRecord) -> str:
         f"evals      {result.n_evals} in {result.n_iterations} iterations, {result.wall_time:.3g} s "
         f"(stop: {result.stop_reason})"
     )
+    if before:
+        lines.append(
+            f"before     {before['optimizer']} alone: best f {before['f']:.10g} in {before['n_evals']} evals, "
+            f"then polish={before['polish']}"
+        )
     lines += [f"note       {n}" for n in result.notes]
     names = list(result.params)
     width = max((len(n) for n in names[:_MAX_PARAMS_SHOWN]), default=0)

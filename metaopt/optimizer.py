@@ -38,6 +38,7 @@ class Optimizer:
 
     name: ClassVar[str] = ""  # set by ``register_optimizer``
     wants_residuals: ClassVar[bool] = False
+    local_solver: ClassVar[bool] = False  # a local solver (lm, lbfgsb, nelder_mead): polish=auto adds no polish
 
     lower: FloatArray
     upper: FloatArray

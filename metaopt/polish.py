@@ -5,6 +5,13 @@ a few dozen evaluations (docs/IMU.md section 5). :func:`polish` runs the solver 
 ``result.x`` and joins the two runs into one :class:`~metaopt.result.Result` whose books
 read as one run: the history is the metaheuristic's followed by the polish's (best-so-far
 continued across the join), evaluations, iterations and times are summed.
+
+The job's ``polish`` setting is resolved by :func:`resolve_polish`: ``auto`` (the default) is
+``lm`` for a problem that wants a polish and has a least-squares form (the IMU calibrations,
+:attr:`Problem.wants_polish <metaopt.problem.Problem.wants_polish>`) when the optimiser is not
+itself a local solver (:attr:`Optimizer.local_solver <metaopt.optimizer.Optimizer.local_solver>`),
+as scipy's ``differential_evolution`` polishes by default; ``null`` is no polish (an optimiser
+alone: the paper's HOD, the experiments that compare optimisers); any other name is that polish.
 """
 
 from __future__ import annotations
@@ -17,6 +24,22 @@ from metaopt.optimizer import Optimizer
 from metaopt.problem import Problem
 from metaopt.registry import get_optimizer
 from metaopt.result import Result
+
+
+AUTO = "auto"
+
+
+def resolve_polish(setting: str | None, problem: Problem, optimizer: Optimizer) -> str | None:
+    """The polish a job runs for its ``polish`` setting: ``None``, a method name, or for ``"auto"``
+    ``"lm"`` when ``problem.wants_polish``, the problem has a least-squares form and the optimiser
+    is not a local solver (else None)."""
+    if setting is None or setting == "" or setting is False:
+        return None
+    if setting != AUTO:
+        return str(setting)
+    if not problem.wants_polish or optimizer.local_solver or problem.least_squares_form() is None:
+        return None
+    return "lm"
 
 
 def polish(
@@ -90,4 +113,4 @@ def polish(
     )
 
 
-__all__ = ["polish"]
+__all__ = ["AUTO", "polish", "resolve_polish"]

@@ -43,11 +43,16 @@ class Problem:
         True when a local solver from the box (or the problem's own start) reaches the
         global minimum, so restarting it cannot change the answer (the IMU calibrations);
         local solvers then stop at convergence instead of spending the budget on restarts.
+    wants_polish : bool (class attribute)
+        True when a metaheuristic's result should be polished by a local least-squares
+        solver unless the user says otherwise (``polish=auto``, :func:`metaopt.polish.resolve_polish`):
+        a calibration is worth only the floor it reaches (the IMU problems).
     """
 
     name: ClassVar[str] = ""  # set by ``register_problem``
     description: ClassVar[str] = ""
     single_basin: ClassVar[bool] = False
+    wants_polish: bool = False  # polish=auto polishes a metaheuristic's result (the IMU calibrations)
 
     def __init__(
         self,

@@ -96,6 +96,12 @@ class RunRecord:
         Why the problem's artifact hook failed (``"<problem>.save_artifacts: <error>"``); the
         result stands, but the job is not complete (:attr:`complete`): a sweep counts it failed
         and a re-run runs it again. Written to ``result.json`` only when there is one.
+    before_polish : dict or None
+        When the job polished the optimiser's result (``polish``): the optimiser's own result
+        (``optimizer``, ``f``, ``x``, ``params``, ``n_evals``, ``n_iterations``, ``wall_time``,
+        ``stop_reason``), the ``polish`` method, and, for a problem that judges its solutions
+        (``verdict(x)``: the IMU problems), its ``verdict`` and ``headline`` at that point;
+        ``result`` and ``solution`` are then the polished ones.
     message, traceback : str or None
         Why a job failed.
     """
@@ -108,6 +114,7 @@ class RunRecord:
     solution: SolutionReport | dict[str, Any] | None = None
     artifacts: tuple[str, ...] = ()
     artifact_errors: tuple[str, ...] = ()
+    before_polish: dict[str, Any] | None = None
     message: str | None = None
     traceback: str | None = field(default=None, repr=False)
 
@@ -225,6 +232,8 @@ class RunRecord:
             }
             if self.artifact_errors:
                 d["artifact_errors"] = list(self.artifact_errors)
+            if self.before_polish is not None:
+                d["before_polish"] = self.before_polish
         return to_plain(d)
 
     def to_json(self) -> str:
@@ -279,6 +288,7 @@ class RunRecord:
             solution=d.get("solution"),
             artifacts=tuple(artifacts),
             artifact_errors=tuple(artifact_errors),
+            before_polish=d.get("before_polish"),
             message=_opt_str(d.get("message")),
         )
 
@@ -324,6 +334,7 @@ _RECORD_FIELDS: dict[str, Any] = {
     "config": dict | None,
     "artifacts": list[str] | None,
     "artifact_errors": list[str] | None,
+    "before_polish": dict | None,
 }
 
 

@@ -13,8 +13,8 @@ from problems.imu.calibrate import calibrate, find_calibration, save_to_folder
 
 
 @pytest.mark.slow
-def test_the_main_command_opens_with_a_verdict_that_says_it_did_not_converge(tmp_path):
-    p = run_cli("problem=imu_accel", "optimizer=hod", "hydra.run.dir=run", cwd=tmp_path)
+def test_hod_alone_opens_with_a_verdict_that_says_it_did_not_converge(tmp_path):
+    p = run_cli("problem=imu_accel", "optimizer=hod", "polish=null", "hydra.run.dir=run", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     first = p.stdout.splitlines()[0]
     assert first.startswith("verdict") and ("NOT CONVERGED" in first or "WORSE THAN NO CALIBRATION" in first), first
@@ -29,7 +29,10 @@ def test_the_main_command_opens_with_a_verdict_that_says_it_did_not_converge(tmp
 
 @pytest.mark.slow
 def test_strict_exits_3_after_writing_when_the_verdict_is_not_at_the_floor(tmp_path):
-    p = run_cli("problem=imu_accel", "optimizer=pso", "budget=500", "strict=true", "hydra.run.dir=run", cwd=tmp_path)
+    p = run_cli(
+        "problem=imu_accel", "optimizer=pso", "budget=500", "polish=null", "strict=true", "hydra.run.dir=run",
+        cwd=tmp_path,
+    )  # fmt: skip
     assert p.returncode == 3, p.stderr
     assert p.stderr.strip().splitlines()[-1].startswith("error: the solution failed imu_accel's quality check")
     assert (tmp_path / "run" / "result.json").is_file() and (tmp_path / "run" / "calibration.yaml").is_file()
@@ -92,4 +95,7 @@ def test_the_verdict_judges_a_poor_fit_from_python_too():
 def test_the_readme_commands_that_reach_the_floor_do(tmp_path, args):
     p = run_cli("problem=imu_accel", *args, "hydra.run.dir=run", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
-    assert p.stdout.splitlines()[0].startswith("verdict    AT THE NOISE FLOOR"), p.stdout.splitlines()[0]
+    verdicts = [line for line in p.stdout.splitlines() if line.startswith("verdict")]
+    assert "AT THE NOISE FLOOR" in verdicts[-1], verdicts  # the final stage (after the polish, when there is one)
+    if args == ["optimizer=hod_adaptive"]:  # HOD made to converge: at the floor before any polish
+        assert "hod_adaptive alone: AT THE NOISE FLOOR" in verdicts[0], verdicts

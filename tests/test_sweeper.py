@@ -41,7 +41,7 @@ JOBS = [
     ["+experiment/paper_cell=tri9_accel_lm", "seed=1"],
     ["problem=sphere", "problem={dim: 4}"],  # a mapping is a value, not a group choice
     ["seed=1", "hydra.job.config.override_dirname.item_sep=_"],  # a hydra override: part of the composition
-    ["seed=2", "~polish"],  # refused: 'polish' is null
+    ["seed=2", "~target"],  # refused: 'target' is null
     ["seed=2", "problem=sphere", "problem.dim.x=1"],  # refused: dim is an integer
     ["optimizer=nosuch"],  # refused: no such option
 ]
@@ -160,7 +160,7 @@ def test_a_bad_sweep_value_is_one_line_before_any_job_runs(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("sweeper", ["metaopt", "basic"])
-@pytest.mark.parametrize("bad", [["~polish"], ["hydra.job.chdir=false,maybe"]])
+@pytest.mark.parametrize("bad", [["~target"], ["hydra.job.chdir=false,maybe"]])
 def test_what_only_hydras_composition_refuses_still_stops_the_sweep_before_any_job(tmp_path, sweeper, bad):
     """metaopt's check passes these; the sweeper's validation of every job refuses them, as Hydra's does."""
     sweep = tmp_path / "sweep"
@@ -169,7 +169,7 @@ def test_what_only_hydras_composition_refuses_still_stops_the_sweep_before_any_j
         f"hydra.sweep.dir={sweep}", cwd=tmp_path,
     )  # fmt: skip
     assert p.returncode == 1
-    assert ("Could not delete" if bad == ["~polish"] else "maybe") in p.stderr
+    assert ("Could not delete" if bad == ["~target"] else "maybe") in p.stderr
     assert not list(sweep.glob("*/result.json")) and "done:" not in p.stdout
 
 

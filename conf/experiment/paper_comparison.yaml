@@ -9,6 +9,7 @@
 # so ranking optimisers on it would rank how fast they shrink the scale.
 budget: 10000
 job_timeout: 1800
+polish: null          # the optimisers alone: an experiment that compares optimisers compares them, not optimiser + LM
 progress: false
 hydra:
   mode: MULTIRUN  # a sweep: runs as one without -m too

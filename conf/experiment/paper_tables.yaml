@@ -22,6 +22,7 @@ problem:
   gravity: ${gravity}
 budget: 20000
 job_timeout: 1800
+polish: null          # the optimisers alone: an experiment that compares optimisers compares them, not optimiser + LM
 progress: false
 hydra:
   mode: MULTIRUN  # a sweep: runs as one without -m too

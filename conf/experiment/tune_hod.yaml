@@ -15,6 +15,7 @@ defaults:
 
 budget: 10000
 job_timeout: 1800
+polish: null          # the optimisers alone: an experiment that compares optimisers compares them, not optimiser + LM
 progress: false
 tune:  # the training set: shifted standard functions, 10-D, shifts (instances) 1 and 2, one optimiser seed
   problems: [sphere, ellipsoid, rastrigin, rosenbrock, ackley, griewank]

@@ -76,6 +76,8 @@ def _scalar(evaluate: Evaluate) -> Callable[[FloatArray], float]:
 class NelderMead(_ScipyBase):
     """scipy Nelder-Mead in the box; ``xatol``/``fatol`` its convergence tolerances (scipy's defaults)."""
 
+    local_solver = True
+
     def __init__(self, xatol: float = 1e-4, fatol: float = 1e-4, adaptive: bool = False, restarts: bool = True) -> None:
         self.xatol = xatol
         self.fatol = fatol
@@ -99,6 +101,8 @@ class LBFGSB(_ScipyBase):
     ``maxcor``, ``ftol``, ``gtol``, ``maxls`` are scipy's options with scipy's defaults;
     ``fd_step`` the relative finite-difference step.
     """
+
+    local_solver = True
 
     def __init__(
         self,

@@ -70,6 +70,7 @@ class LevenbergMarquardt(LibraryLoopOptimizer):
     """
 
     wants_residuals = True
+    local_solver = True
 
     def __init__(
         self,

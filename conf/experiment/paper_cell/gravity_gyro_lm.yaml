@@ -3,3 +3,4 @@
 defaults:
   - override /problem: imu_gyro_gravity
   - override /optimizer: lm
+polish: null  # a cell of the paper's tables: the optimiser alone

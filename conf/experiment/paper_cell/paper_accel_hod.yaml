@@ -3,3 +3,4 @@
 defaults:
   - override /problem: imu_accel
   - override /optimizer: hod
+polish: null  # a cell of the paper's tables: the optimiser alone

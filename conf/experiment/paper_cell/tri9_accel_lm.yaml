@@ -3,3 +3,4 @@
 defaults:
   - override /problem: imu_accel_tri9
   - override /optimizer: lm
+polish: null  # a cell of the paper's tables: the optimiser alone

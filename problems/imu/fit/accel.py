@@ -79,6 +79,7 @@ class ImuAccel(Problem):
     """
 
     single_basin = True  # a least-squares calibration from a data-driven box: restarts find the same answer
+    wants_polish = True  # polish=auto: a metaheuristic's result is polished by LM (docs/IMU.md section 5)
     description = "IMU accelerometer calibration against the gravity norm (paper Eq. 6-10; tri9/squared/moments fixes)"
 
     @with_data_options

@@ -122,6 +122,7 @@ class ImuGyro(Problem):
         **data: Any,
     ) -> None:
         self._method: GyroMethod = gyro_method(method)
+        self.wants_polish = not self._method.earth_rate  # polish=auto: not the paper's degenerate fitness
         self.samples = check_choice("samples", samples, ("static", "all"))
         self.bounds = check_choice("bounds", bounds, ("data", "paper"))
         self._earth_cost = PAPER_COST  # SQUARED_COST: the least-squares form a polish uses

@@ -179,14 +179,16 @@ class Verdict:
         """At the noise floor: nothing left to fit."""
         return self.verdict == AT_FLOOR
 
-    def headline(self) -> str:
-        """The verdict in one line: the console's first line and the strict check's message."""
+    def headline(self, stage: str | None = None) -> str:
+        """The verdict in one line: the console's first line and the strict check's message.
+
+        ``stage`` names an intermediate stage (``"hod alone"``, before the polish): the line then
+        starts with it and has no next step (the job went on)."""
         floor = self.predicted_floor
         against = "" if floor is None else f" against a noise floor of {floor:.4g} (ratio {self.ratio or 0:.2f})"
-        return (
-            f"{self.verdict.upper()}: residual {self.residual:.4g} {self.unit}{against}; "
-            f"no calibration gives {self.baseline:.4g}. Next: {self.next_step}"
-        )
+        line = f"{self.verdict.upper()}: residual {self.residual:.4g} {self.unit}{against}; "
+        line += f"no calibration gives {self.baseline:.4g}"
+        return f"{stage}: {line}" if stage else f"{line}. Next: {self.next_step}"
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values; fields that do not apply (None) are left out."""

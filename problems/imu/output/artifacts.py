@@ -134,6 +134,29 @@ def _fit_section(record: RunRecord) -> dict[str, Any]:
     return {k: v for k, v in fit.items() if v is not None or k in ("optimizer", "seed", "evaluations")}
 
 
+def optimizer_alone(record: RunRecord, sensor: str) -> dict[str, Any] | None:
+    """What the optimiser alone reached before the job's polish (``record.before_polish``), for the verdict
+    section of ``sensor``; None when the job did not polish."""
+    before = record.before_polish
+    if not before:
+        return None
+    v = before.get("verdict") or {}
+    if v.get("sensor") not in (None, sensor):
+        return None
+    out = {
+        "optimizer": before.get("optimizer"),
+        "polish": before.get("polish"),
+        "headline": before.get("headline"),
+        "verdict": v.get("verdict"),
+        "residual": v.get("residual"),
+        "ratio": v.get("ratio"),
+        "best_f": before.get("f"),
+        "evaluations": before.get("n_evals"),
+        "parameters": before.get("params"),
+    }
+    return {k: val for k, val in out.items() if val is not None}
+
+
 def _data_section(ds: Dataset, sensor: str) -> dict[str, Any]:
     rec = ds.recording
     st = ds.static
@@ -229,6 +252,7 @@ def accelerometer_calibration(problem: AccelFit, record: RunRecord) -> SensorCal
         fit=_fit_section(record),
         invariants=invariants,
         notes=tuple(notes),
+        optimizer_alone=optimizer_alone(record, "accelerometer"),
     )
 
 
@@ -329,6 +353,7 @@ def gyroscope_calibration(problem: GyroFit, record: RunRecord) -> SensorCalibrat
         residuals=residuals,
         fit=_fit_section(record),
         notes=tuple(notes),
+        optimizer_alone=optimizer_alone(record, "gyroscope"),
     )
 
 

@@ -115,6 +115,10 @@ class SensorCalibration:
         deviation figures, :mod:`problems.imu.model.noise`), or why it could not be made.
     notes : tuple of str
         Warnings a user must read (identifiability, degeneracy, frames).
+    optimizer_alone : dict or None
+        When the solution was polished: what the optimiser alone reached (``optimizer``,
+        ``polish``, ``headline``, ``verdict``, ``residual``, ``ratio``, ``best_f``, ``evaluations``),
+        written inside the ``verdict`` section.
     """
 
     sensor: str
@@ -130,6 +134,7 @@ class SensorCalibration:
     notes: tuple[str, ...] = ()
     noise: dict[str, Any] | None = None
     verdict: Verdict | NoVerdict | None = None
+    optimizer_alone: dict[str, Any] | None = None
 
     def __post_init__(self) -> None:
         where = f"{self.sensor} calibration"
@@ -166,6 +171,8 @@ class SensorCalibration:
         d: dict[str, Any] = {"sensor": self.sensor, "model": self.model}
         if self.verdict is not None:  # what a reader must see first
             d["verdict"] = self.verdict.to_dict()
+        if self.optimizer_alone is not None:
+            d.setdefault("verdict", {})["optimizer_alone"] = to_plain(self.optimizer_alone)
         d |= {
             "equation": EQUATION,
             "input_units": self.input_units,
@@ -223,6 +230,7 @@ class SensorCalibration:
                 notes=tuple(notes),
                 noise=None if d.get("noise") is None else dict(d["noise"]),
                 verdict=None if d.get("verdict") is None else Verdict.from_dict(d["verdict"]),
+                optimizer_alone=None if d.get("verdict") is None else d["verdict"].get("optimizer_alone"),
             )
         except MetaoptError as exc:
             raise MetaoptError(f"{where}: {exc}") from None
