@@ -328,6 +328,8 @@ def summary(record: RunRecord) -> str:
     lines = [f"verdict    {before['headline']}"] if before.get("headline") else []
     if head is not None:
         lines.append(f"verdict    {stage_label(None, before.get('polish')) + ': ' if lines else ''}{head}")
+    if isinstance(record.solution, SolutionReport):
+        lines += [f"warning    {w}" for w in record.solution.warnings()]
     lines += [
         f"problem    {result.problem} (dim {info.get('dim', result.x.size)})",
         f"optimizer  {result.optimizer}",

@@ -54,6 +54,10 @@ class SolutionReport:
         """Whether the solution is good enough by the problem's own standard; None when it has none."""
         return None
 
+    def warnings(self) -> tuple[str, ...]:
+        """Lines a user must read beside the headline (printed under it); none by default."""
+        return ()
+
     def printable(self) -> dict[str, Any]:
         """What a printed summary shows (default: everything in :meth:`to_dict`)."""
         return self.to_dict()

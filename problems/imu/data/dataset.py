@@ -69,6 +69,9 @@ class DataOptions:
         ``gravity`` None, local gravity is the normal gravity there.
     check_gravity : bool
         Refuse a gravity outside 9.76-9.84 m/s^2 (not a value found on Earth).
+    gravity_sd : float or None
+        Standard deviation of a given ``gravity`` (m/s^2); None: the given value is taken as exact.
+        Scales are proportional to 1/g, so it enters their sd (:func:`gravity_uncertainty`).
     """
 
     data: str = "synthetic"
@@ -89,6 +92,7 @@ class DataOptions:
     latitude: float | None = None
     height: float = 0.0
     check_gravity: bool = True
+    gravity_sd: float | None = None
 
     def __post_init__(self) -> None:
         t_init = self.t_init
@@ -121,6 +125,8 @@ class Dataset:
     static: StaticIntervals | None
     static_error: str | None  # why detection failed, when it did
     options: DataOptions
+    gravity_sd: float = 0.0  # standard deviation of ``gravity``, m/s^2 (gravity_uncertainty)
+    gravity_source: str = ""  # how ``gravity`` was found, and why its sd is what it is
 
 
 _Init = TypeVar("_Init", bound=Callable[..., None])
@@ -156,6 +162,35 @@ def resolve_gravity(options: DataOptions, truth: ImuTruth | None) -> float:
     if not (np.isfinite(g) and g > 0):
         raise MetaoptError(f"gravity must be a positive number of m/s^2, got {shown(gravity)}")
     return check_gravity(g) if options.check_gravity else g
+
+
+# sd of the gravity found by each route, m/s^2 (docs/IMU.md section 9)
+STANDARD_GRAVITY_SD = 0.018  # RMS of sea-level normal gravity over the Earth's surface about 9.80665 (9.78-9.83)
+WGS84_SD = 5e-4  # the normal-gravity formula ignores local anomalies: tens of mGal, 5e-4 m/s^2 taken as one sd
+
+
+def gravity_uncertainty(options: DataOptions, truth: ImuTruth | None) -> tuple[float, str]:
+    """The standard deviation (m/s^2) of the gravity :func:`resolve_gravity` finds, and how it was found."""
+    if options.gravity is not None:
+        sd = options.gravity_sd
+        if sd is None:
+            return 0.0, "given (gravity=); no gravity_sd given: taken as exact"
+        value = _number(sd, "gravity_sd")
+        if not (np.isfinite(value) and value >= 0):
+            raise MetaoptError(f"gravity_sd must be a non-negative number of m/s^2, got {shown(sd)}")
+        return value, f"given (gravity=, gravity_sd={value:g})"
+    if options.gravity_sd is not None:
+        raise MetaoptError("gravity_sd is the standard deviation of a given gravity: give gravity= with it")
+    if options.latitude is not None:
+        return WGS84_SD, f"WGS84 normal gravity at latitude {options.latitude} deg, height {options.height} m " + (
+            f"(local anomalies ignored: sd {WGS84_SD:g} m/s^2)"
+        )
+    if truth is not None:
+        return 0.0, "the synthetic truth's (exact)"
+    return STANDARD_GRAVITY_SD, (
+        f"standard gravity {STANDARD_GRAVITY} m/s^2, no local value given (sd {STANDARD_GRAVITY_SD:g} m/s^2: the "
+        "spread of gravity over the Earth's surface); give gravity= or latitude= for better scales"
+    )
 
 
 def _number(value: object, name: str) -> float:
@@ -227,7 +262,8 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
         check_static_poses(rec.acc, static, "accelerometer", str(o.data))
         if rec.gyro is not None:
             check_static_poses(rec.gyro, static, "gyroscope", str(o.gyro_data or o.data))
-    return Dataset(rec, truth, g, static, err, o)
+    g_sd, g_source = gravity_uncertainty(o, truth)
+    return Dataset(rec, truth, g, static, err, o, gravity_sd=g_sd, gravity_source=g_source)
 
 
-__all__ = ["SWEEP_KS", "DataOptions", "Dataset", "load_dataset", "resolve_gravity", "with_data_options"]
+__all__ = ["STANDARD_GRAVITY_SD", "WGS84_SD", "SWEEP_KS", "gravity_uncertainty", "DataOptions", "Dataset", "load_dataset", "resolve_gravity", "with_data_options"]

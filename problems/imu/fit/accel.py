@@ -45,8 +45,19 @@ from problems.imu.fit.costs import SQUARED_COST, NormCost, norm_cost
 from problems.imu.fit.moments import NormMoments, coefficients, features
 from problems.imu.fit.reports import AccelSolution
 from problems.imu.judge import accel as judge
+from problems.imu.judge.coverage import check_pose_count, distinct_poses, interval_means
+from problems.imu.judge.gravity import with_gravity_sd
 from problems.imu.judge.verdict import Uncertainty, Verdict, judgement
-from problems.imu.model.triad import PAPER12, TRI9, TRIAD_MODELS, TriadModel, gram, gram_to_tri9, squared_norms
+from problems.imu.model.triad import (
+    PAPER12,
+    TRI9,
+    TRIAD_MODELS,
+    TriadModel,
+    gram,
+    gram_to_tri9,
+    nominal_accelerometer,
+    squared_norms,
+)
 from problems.imu.output.artifacts import accelerometer_calibration, save_calibration_artifacts
 from problems.imu.output.calibration import Calibration
 
@@ -128,6 +139,11 @@ class ImuAccel(Problem):
         self._static_mask = None if st is None else np.asarray(st.mask(acc.shape[0]), dtype=bool)
         self._Y = acc[self._static_mask] if self.samples == "static" else acc
         self._Y_static = acc[self._static_mask] if self._static_mask is not None else None
+        if st is not None and self._Y_static is not None:  # fewer poses than parameters: refused before any fit
+            K0, b0 = nominal_accelerometer(self._Y_static, self.gravity)
+            a0 = (interval_means(self._Y_static, st.lengths) - b0) @ K0.T
+            self.n_poses = distinct_poses(a0 / np.linalg.norm(a0, axis=1, keepdims=True))
+            check_pose_count(self.n_poses, 9, "accelerometer", str(dataset.recording.source))
         self._center = self._Y.mean(axis=0)
         self._moments = NormMoments.from_samples(self._Y) if self._cost.from_moments else None
         self._F = features(self._Y - self._center) if self._moments is None else np.empty((0, 10))
@@ -218,6 +234,7 @@ class ImuAccel(Problem):
             model=self._model,
             formulation=f"model={self.model}, cost={self.cost}",
             polish_works=self.has_residuals or self.least_squares_form() is not None,
+            gravity_caveat=gravity_caveat(ds),
         )
 
     def verdict(self, x: ArrayLike) -> Verdict:
@@ -226,7 +243,8 @@ class ImuAccel(Problem):
 
     def uncertainty(self, x: ArrayLike, *, errors: str = "robust") -> Uncertainty:
         """Standard deviation and correlations of the identifiable (tri9 or tri9-equivalent) parameters at ``x``."""
-        return judge.uncertainty(self.evidence(), x, errors)
+        ds = self.dataset
+        return with_gravity_sd(judge.uncertainty(self.evidence(), x, errors), ds.gravity, ds.gravity_sd, ds.gravity_source)
 
     def calibration(self, record: RunRecord) -> Calibration:
         """The calibration file's accelerometer section for the record's solution."""
@@ -266,6 +284,7 @@ class ImuAccel(Problem):
             }
         static = self.dataset.static
         verdict, uncertainty = judgement(self, x)
+        cov = judge.pose_coverage(self.evidence(), x)
         return AccelSolution(
             model=self.model,
             cost=self.cost,
@@ -282,9 +301,20 @@ class ImuAccel(Problem):
             note=FLAT_NOTE if flat else None,
             tri9_equivalent=_named(TRI9, tri) if flat and tri is not None else None,
             **truth_fields,
+            coverage=None if cov is None else cov.to_dict(),
             verdict=verdict,
             uncertainty=uncertainty,
         )
+
+
+def gravity_caveat(ds: Dataset) -> str | None:
+    """The headline's caveat for a gravity taken on trust (``check_gravity=false``), else None."""
+    if ds.options.check_gravity or ds.options.gravity is None:
+        return None
+    return (
+        f"check_gravity=false: the scales are only as good as the gravity given, {ds.gravity:g} m/s^2; a gravity "
+        "wrong by 0.5 % makes them wrong by 0.5 % at the same residual"
+    )
 
 
 def _named(model: TriadModel, values: FloatArray) -> dict[str, float]:

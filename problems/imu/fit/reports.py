@@ -31,6 +31,11 @@ class _Judged(SolutionReport):
     def acceptable(self) -> bool | None:
         return None if self.verdict is None else self.verdict.acceptable
 
+    def warnings(self) -> tuple[str, ...]:
+        """What the console prints under the verdict: the verdict's note (too few poses, a poorly covered direction ...)."""
+        note = getattr(self.verdict, "note", None)
+        return () if not note else (str(note),)
+
     def printable(self) -> dict[str, Any]:
         """The report without the verdict (the headline says it) and with each parameter as value +- sd."""
         d = self.to_dict()
@@ -83,6 +88,7 @@ class AccelSolution(_Judged):
     tri9_error: dict[str, float] | None = None
     truth_paper12: dict[str, float] | None = None
     truth_static_norm_rms_m_s2: float | None = None
+    coverage: dict[str, Any] | None = None  # the poses' directions and what one more would give (judge/coverage.py)
     verdict: Verdict | NoVerdict | None = None  # the residual against the predicted noise floor, and what to do
     uncertainty: Uncertainty | None = None  # sd and correlations of the identifiable parameters
 

@@ -34,11 +34,13 @@ from metaopt.errors import MetaoptError, check_choice
 from metaopt.space import FloatArray
 from problems.imu.data.recording import ImuRecording
 from problems.imu.data.static import StaticIntervals
+from problems.imu.judge.coverage import Coverage, coverage, direction_name, interval_means
 from problems.imu.judge.crb import crb_covariance, jacobian
 from problems.imu.judge.verdict import (
     AT_FLOOR,
     CLOSE,
     NOT_CONVERGED,
+    UNDETERMINED,
     Uncertainty,
     Verdict,
     correlation,
@@ -71,6 +73,8 @@ class AccelEvidence:
         How the verdict names the fit (``"model=tri9, cost=moments"``).
     polish_works : bool
         Whether ``polish=lm`` can run on the problem's cost (the next step recommended).
+    gravity_caveat : str or None
+        Said in the verdict's headline when the gravity was not checked (``check_gravity=false``).
     """
 
     recording: ImuRecording
@@ -81,6 +85,7 @@ class AccelEvidence:
     model: TriadModel
     formulation: str
     polish_works: bool
+    gravity_caveat: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,9 +205,17 @@ def verdict(ev: AccelEvidence, x: ArrayLike) -> Verdict:
             "the solution is worse than no fit: check problem.gravity (local g) and the data units, then run "
             "optimizer=lm with problem.model=tri9 problem.cost=moments"
         )
+    cov = pose_coverage(ev, x, fit)
+    if said == AT_FLOOR and cov is not None and cov.poorly_covered:  # explains its poses, which do not determine it
+        said = UNDETERMINED
+        step = (
+            f"add a pose reading +g along {direction_name(cov.next_pose)} (sensor axes) and refit: the poses leave "
+            "a direction poorly covered (coverage in the solution report)"
+        )
     if not ev.model.identifiable and said != AT_FLOOR:
         step += "; problem.model=tri9 is the identifiable form of the same fit"
     ratio = residual / floor
+    notes = [n for n in (low_note(ratio, threshold) if said == AT_FLOOR else None, cov and cov.warning()) if n]
     return Verdict(
         sensor="accelerometer",
         formulation=ev.formulation,
@@ -219,8 +232,21 @@ def verdict(ev: AccelEvidence, x: ArrayLike) -> Verdict:
         n_params=p,
         floor_still_period=still,
         floor_poses=poses,
-        note=low_note(ratio, threshold) if said == AT_FLOOR else None,
+        note="; ".join(notes) or None,
+        caveat=ev.gravity_caveat,
     )
 
 
-__all__ = ["AccelEvidence", "uncertainty", "verdict"]
+def pose_coverage(ev: AccelEvidence, x: ArrayLike, fit: _AccelFit | None = None) -> Coverage | None:
+    """How the static poses cover the directions at the solution ``x`` (:mod:`problems.imu.judge.coverage`);
+    None without static intervals or an identifiable equivalent."""
+    try:
+        fit = _fit(ev, x) if fit is None else fit
+    except MetaoptError:
+        return None
+    if fit.x9 is None:
+        return None
+    return coverage(interval_means(fit.Y, fit.lengths), fit.x9, ev.gravity)
+
+
+__all__ = ["AccelEvidence", "pose_coverage", "uncertainty", "verdict"]

@@ -30,8 +30,9 @@ CLOSE = "close"
 NOT_CONVERGED = "not converged"
 WORSE = "worse than no calibration"
 DEGENERATE = "degenerate fitness"
+UNDETERMINED = "poorly determined by the poses"  # at the floor of its own poses, which leave a direction uncovered
 NO_VERDICT = "no verdict"
-VERDICTS = (AT_FLOOR, CLOSE, NOT_CONVERGED, WORSE, DEGENERATE)
+VERDICTS = (AT_FLOOR, CLOSE, NOT_CONVERGED, WORSE, DEGENERATE, UNDETERMINED)
 
 FLOOR_RATIO = 1.05  # smallest "at the noise floor" threshold: room for a floor predicted a few per cent low
 CLOSE_RATIO = 2.0
@@ -154,6 +155,8 @@ class Verdict:
         when the static means show none).
     note : str or None
         Anything else the user should know about this verdict.
+    caveat : str or None
+        What the verdict cannot vouch for, said in the headline (a gravity taken on trust).
     """
 
     sensor: str
@@ -173,6 +176,7 @@ class Verdict:
     floor_poses: float | None = None
     floor_g_sensitivity: float | None = None
     note: str | None = None
+    caveat: str | None = None
 
     @property
     def acceptable(self) -> bool:
@@ -186,7 +190,8 @@ class Verdict:
         starts with it and has no next step (the job went on)."""
         floor = self.predicted_floor
         against = "" if floor is None else f" against a noise floor of {floor:.4g} (ratio {self.ratio or 0:.2f})"
-        line = f"{self.verdict.upper()}: residual {self.residual:.4g} {self.unit}{against}; "
+        caveat = f" ({self.caveat})" if self.caveat else ""
+        line = f"{self.verdict.upper()}{caveat}: residual {self.residual:.4g} {self.unit}{against}; "
         line += f"no calibration gives {self.baseline:.4g}"
         return f"{stage}: {line}" if stage else f"{line}. Next: {self.next_step}"
 
@@ -318,6 +323,7 @@ __all__ = [
     "DEGENERATE",
     "NOT_CONVERGED",
     "NO_VERDICT",
+    "UNDETERMINED",
     "VERDICTS",
     "WORSE",
     "Judge",
