@@ -34,8 +34,7 @@ from _imu_common import GRAVITY, REPO, header, table, write_output
 
 from metaopt.errors import MetaoptError
 from problems.imu.data.dataset import DataOptions, Dataset, load_dataset
-from problems.imu.data.static import detect_static
-from problems.imu.data.subset import keep_poses
+from problems.imu.data.subset import kept_poses
 from problems.imu.fit.accel import ImuAccel
 from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.judge.coverage import MIN_POSES, coverage, direction_name, interval_means
@@ -50,9 +49,7 @@ def _xsens() -> DataOptions | None:
 def _subset_dataset(full: Dataset, keep: list[int]) -> Dataset:
     assert full.static is not None
     o = full.options
-    rec = keep_poses(full.recording, full.static, keep, o.t_init)
-    st = detect_static(rec.t, rec.acc, k=float(o.static_k), t_init=o.t_init, window=o.window, min_length=o.min_length,
-                       min_intervals=2)  # fmt: skip
+    rec, st = kept_poses(full.recording, full.static, keep, o.t_init)  # the intervals as the full recording found them
     return Dataset(rec, None, full.gravity, st, None, o)
 
 

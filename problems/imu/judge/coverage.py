@@ -20,8 +20,13 @@ standard deviations hint at it. This judge says it outright (docs/IMU.md section
   per parameter, is computed from ``(I + j_v j_v^T)^-1`` (Sherman-Morrison), not guessed.
 
 The coverage is poor (:attr:`Coverage.poorly_covered`) when that one pose would bring some
-parameter's sd below :data:`POOR_SD_RATIO` of its value: the recording then does not determine
-that parameter as well as its poses' count suggests, and the verdict is not "at the noise floor".
+parameter's sd below :data:`POOR_SD_RATIO` of its value (the recording knows less about it than
+one well-placed pose would tell), or when the smallest scatter eigenvalue is below
+:data:`MIN_SCATTER` (a direction hardly any pose points along): the recording then does not
+determine the parameters as well as its poses' count suggests, and the verdict is not "at the
+noise floor". Measured on the shared recording (``benchmarks/results/imu_coverage.md``): all
+its poses, best extra pose cuts an sd by 54 %, smallest eigenvalue 0.27 (not poor); its odd
+intervals, 93 % (poor; that calibration is 1.56x the floor on the full recording).
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from problems.imu.model.triad import TRI9, TRI9_NAMES
 
 POSE_MERGE_DEG = 3.0  # two intervals whose gravity directions are closer than this are one pose (held twice)
 MIN_POSES = 15  # below this many poses, a warning (measured: docs/IMU.md section 11)
+MIN_SCATTER = 0.1  # smallest scatter eigenvalue of poses that cover every direction (1/3 when even)
 POOR_SD_RATIO = 0.4  # one more pose would cut some sd by more than 60 %: the poses know less than it would tell
 N_CANDIDATES = 400  # directions tried for the next pose (a Fibonacci sphere)
 _AXES = ("x", "y", "z")
@@ -60,7 +66,8 @@ class Coverage:
     next_pose_sd_ratio : dict
         Per tri9 parameter: its sd after that pose over its sd now (1: no gain).
     poorly_covered : bool
-        One more pose would bring some sd below :data:`POOR_SD_RATIO` of its value.
+        One more pose would bring some sd below :data:`POOR_SD_RATIO` of its value, or the smallest
+        scatter eigenvalue is below :data:`MIN_SCATTER` (a direction hardly any pose points along).
     """
 
     n_intervals: int
@@ -206,12 +213,13 @@ def coverage(means: FloatArray, x9: FloatArray, gravity: float, *, n_params: int
         weakest_direction=[float(v) for v in V[:, 0]],
         next_pose=[float(v) for v in cand[best]],
         next_pose_sd_ratio=sd_ratio,
-        poorly_covered=bool(ratio.min() < POOR_SD_RATIO),
+        poorly_covered=bool(ratio.min() < POOR_SD_RATIO or w[0] < MIN_SCATTER),
     )
 
 
 __all__ = [
     "MIN_POSES",
+    "MIN_SCATTER",
     "POOR_SD_RATIO",
     "POSE_MERGE_DEG",
     "Coverage",

@@ -447,7 +447,7 @@ def axis_noise(series: ArrayLike, rate: float, axis: str = "x") -> AxisNoise:
     elif i_min == 0:
         bias_note = "the minimum is at the shortest tau: no white-noise region precedes it, so this is not a floor"
     periodic = periodic_components(series, rate)
-    near_min = [c for c in periodic if 0.25 * tau[i_min] <= c.allan_tau_s <= 4.0 * tau[i_min]]
+    near_min = [c for c in periodic if 0.25 * tau[i_min] <= c.allan_tau_s <= max(4.0 * tau[i_min], 2.0 * t_max)]
     if near_min:
         c = near_min[0]
         said = (
@@ -480,6 +480,8 @@ def axis_noise(series: ArrayLike, rate: float, axis: str = "x") -> AxisNoise:
             rrw_note = None if free >= 0.5 - SLOPE_TOLERANCE / 2 else f"the rising part's slope is only {free:+.2f}"
         else:
             kind = "a flatter rise (flicker floor)" if free < 0.5 else "a steeper rise (rate ramp or drift)"
+            if near_min:
+                kind = f"the {near_min[0].describe('(SI)')}, not a noise process"
             rrw_note = (
                 f"not seen: past the minimum ({tau[i_min]:.3g} s) up to {t_max:.3g} s the slope is {free:+.2f}, "
                 f"not +1/2 +- {SLOPE_TOLERANCE}: {kind}"

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from metaopt.analysis.style import PALETTE
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
 from problems.imu.model.noise import (
@@ -25,29 +26,45 @@ from problems.imu.model.noise import (
 )
 
 
-def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 120) -> Path:
-    """Write the log-log Allan plot of ``model`` as a PNG at ``path`` (atomically); return the path.
+AXIS_COLOURS = (PALETTE[0], PALETTE[1], PALETTE[4])  # Okabe-Ito blue, orange, reddish purple: no red against green
 
-    One panel per sensor, the three axes in each, with the fitted -1/2 and +1/2 lines (dashed
-    and dotted), the white-noise density marked at tau = 1 s, the bias-instability minimum
-    (an open marker, ``0.664 B``) and the rate random walk at tau = 3 s; the figures are in
-    the legend. matplotlib (Agg) is imported here, not with the module.
+
+def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 120) -> Path:
+    """Write the log-log Allan plot of ``model`` (:func:`allan_figure`) as a PNG at ``path`` (atomically)."""
+    out = Path(path)
+    fig = allan_figure(model)
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="png")
+    write_atomic(out, buf.getvalue())  # synced and renamed into place, as every file metaopt writes
+    return out
+
+
+def allan_figure(model: NoiseModel) -> Any:
+    """The log-log Allan plot of ``model``: a matplotlib ``Figure`` (Agg canvas).
+
+    One panel per sensor, the three axes in each in the colour-blind-safe palette of the report
+    figures (:data:`metaopt.analysis.style.PALETTE`), with the fitted -1/2 and +1/2 lines (dashed
+    and dotted), the white-noise density marked at tau = 1 s, the bias-instability minimum (an
+    open triangle, ``0.664 B``), the rate random walk at tau = 3 s and each periodic component's
+    Allan bump (a cross at ``tau = 0.371 / f``). The legend lists what is drawn and only that: a
+    mark appears in it only when some axis of the panel has one. The y ticks are labelled at 1, 2
+    and 5 of each decade, so that a panel spanning less than a decade still has numbers.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    from matplotlib.ticker import LogLocator, NullFormatter
+    from matplotlib.lines import Line2D
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-    out = Path(path)
     sensors = model.sensors
     fig = Figure(figsize=(6.4 * len(sensors), 5.2))  # fixed margins: constrained layout was 30 % of the plot's time
-    fig.subplots_adjust(left=0.1 / len(sensors) + 0.02, right=0.98, bottom=0.1, top=0.88, wspace=0.25)
+    fig.subplots_adjust(left=0.1 / len(sensors) + 0.04, right=0.98, bottom=0.1, top=0.88, wspace=0.28)
     FigureCanvasAgg(fig)
-    colours = ("tab:red", "tab:green", "tab:blue")
     for k, s in enumerate(sensors):
         ax = fig.add_subplot(1, len(sensors), k + 1)
         u = UNITS[s.sensor]
         t_line = np.geomspace(float(s.tau[0]), max(float(s.tau[-1]), RRW_READ_TAU), 50)
-        for a, c in zip(s.axes, colours, strict=True):
+        drawn: set[str] = set()
+        for a, c in zip(s.axes, AXIS_COLOURS, strict=True):
             parts = []
             if a.white_density is not None:
                 parts.append(f"N={a.white_density:.3g}")
@@ -55,41 +72,54 @@ def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 
             parts.append(f"B{bound}{a.bias_instability:.3g}")
             if a.rate_random_walk is not None:
                 parts.append(f"K={a.rate_random_walk:.3g}")
+            shown = [p for p in a.periodic if s.tau[0] <= p.allan_tau_s <= s.tau[-1]]  # bumps inside the plot
+            if shown:
+                parts.append(f"periodic {', '.join(f'{p.frequency_hz:.3g}' for p in shown)} Hz")
             ax.loglog(a.tau, a.adev, "o-", color=c, ms=3.5, lw=1.4, label=f"{a.axis}: " + ", ".join(parts))
             if a.white_density is not None:
                 ax.loglog(t_line, a.white_density / np.sqrt(t_line), "--", color=c, lw=0.9, alpha=0.8)
                 ax.plot([WHITE_READ_TAU], [a.white_density], "s", color=c, ms=6, mfc="none", mew=1.5)
+                drawn.add("white")
             ax.plot(
                 [a.bias_instability_tau], [a.bias_instability * BIAS_INSTABILITY_FACTOR], "v", color=c, ms=8, mfc="none"
             )
+            drawn.add("bias")
             if a.rate_random_walk is not None:
                 ax.loglog(t_line, a.rate_random_walk * np.sqrt(t_line / 3.0), ":", color=c, lw=1.2)
                 ax.plot([RRW_READ_TAU], [a.rate_random_walk], "D", color=c, ms=6, mfc="none", mew=1.5)
+                drawn.add("rrw")
+            for p in shown:
+                ax.plot([p.allan_tau_s], [np.interp(np.log(p.allan_tau_s), np.log(a.tau), a.adev)], "x",
+                        color=c, ms=9, mew=2)  # fmt: skip
+                drawn.add("periodic")
         _label_slopes(ax, s, t_line)
-        ax.axvline(WHITE_READ_TAU, color="0.6", lw=0.6, zorder=0)
         ax.set_xlabel(r"averaging time $\tau$ [s]")
         ax.set_ylabel(rf"Allan deviation $\sigma(\tau)$ [{_tex_unit(s.units)}]")
         ax.set_title(f"{s.sensor}: {s.n_samples} still samples, {s.duration:.4g} s at {s.rate:.4g} Hz", fontsize=10)
-        for axis in (ax.xaxis, ax.yaxis):  # minor ticks at 2 and 5 only: the default 8 a decade were 20 % of the plot
-            axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
-            axis.set_minor_formatter(NullFormatter())
-        ax.grid(True, which="both", lw=0.3, alpha=0.6)
-        ax.legend(
-            fontsize=7.5,
-            loc="best",
-            title=(
-                f"N {u['white_name']} [{_tex_unit(u['white'])}] (square at 1 s, dashed -1/2)\n"
-                f"B bias instability [{_tex_unit(u['bias'])}] (triangle: min = 0.664 B)\n"
-                f"K {u['rrw_name']} [{_tex_unit(u['rrw'])}] (diamond at 3 s, dotted +1/2)"
-            ),
-            title_fontsize=7,
-        )
+        ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:.2g}"))
+        ax.yaxis.set_minor_locator(LogLocator(subs=tuple(float(m) for m in range(1, 10))))
+        ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.tick_params(axis="y", labelsize=8)
+        ax.grid(True, which="major", lw=0.3, alpha=0.6)
+        marks = {
+            "white": Line2D([], [], ls="--", marker="s", mfc="none", color="0.3",
+                            label=f"N {u['white_name']} [{_tex_unit(u['white'])}]: dashed -1/2, square at 1 s"),
+            "bias": Line2D([], [], ls="none", marker="v", mfc="none", color="0.3",
+                           label=f"B bias instability [{_tex_unit(u['bias'])}]: triangle at min = 0.664 B"),
+            "rrw": Line2D([], [], ls=":", marker="D", mfc="none", color="0.3",
+                          label=f"K {u['rrw_name']} [{_tex_unit(u['rrw'])}]: dotted +1/2, diamond at 3 s"),
+            "periodic": Line2D([], [], ls="none", marker="x", mew=2, color="0.3",
+                               label="periodic component: its Allan bump at tau = 0.371 / f"),
+        }  # fmt: skip
+        handles, _ = ax.get_legend_handles_labels()
+        handles += [marks[m] for m in ("white", "bias", "rrw", "periodic") if m in drawn]
+        ax.legend(handles=handles, fontsize=7.5, loc="best")
     names = " + ".join(Path(p).name for p in model.source.split(" + "))
     fig.suptitle(f"Allan deviation of the initial still period of {names}", fontsize=10)
-    buf = io.BytesIO()
-    fig.savefig(buf, dpi=dpi, format="png")
-    write_atomic(out, buf.getvalue())  # synced and renamed into place, as every file metaopt writes
-    return out
+    return fig
 
 
 def _label_slopes(ax: Any, s: SensorNoise, t_line: FloatArray) -> None:
@@ -123,4 +153,4 @@ def _tex_unit(unit: str) -> str:
     return unit.replace("^2", "$^2$").replace("sqrt(s)", r"$\sqrt{\mathrm{s}}$")
 
 
-__all__ = ["save_allan_plot"]
+__all__ = ["AXIS_COLOURS", "allan_figure", "save_allan_plot"]

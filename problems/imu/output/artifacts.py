@@ -171,6 +171,8 @@ def _data_section(ds: Dataset, sensor: str) -> dict[str, Any]:
         rate_hz=rec.rate,
         units=units,
         gravity_m_s2=float(ds.gravity),
+        gravity_sd_m_s2=float(ds.gravity_sd),
+        gravity_source=ds.gravity_source,
     )
     if st is not None:
         o = ds.options
@@ -181,6 +183,15 @@ def _data_section(ds: Dataset, sensor: str) -> dict[str, Any]:
         truth12 = ds.truth.acc_params12() if sensor == "accelerometer" else ds.truth.gyro_params12()
         d["truth_params12_sensor_frame"] = dict(zip(PAPER12_NAMES, np.asarray(truth12).tolist(), strict=True))
     return d
+
+
+def gravity_note(ds: Dataset) -> str:
+    """What the scales owe to the gravity: they are proportional to 1/g (docs/IMU.md section 11)."""
+    g, sd = float(ds.gravity), float(ds.gravity_sd)
+    head = f"The scales are proportional to 1/g: gravity {g:.6g} m/s^2, {ds.gravity_source}; "
+    if sd > 0:
+        return head + f"its sd {sd:g} m/s^2 ({sd / g:.2e} relative) is included in the scales' sd."
+    return head + "no gravity sd enters the scales' sd."
 
 
 def _parameters(names: tuple[str, ...], values: FloatArray, sensor: str, units: str) -> dict[str, dict[str, Any]]:
@@ -224,7 +235,9 @@ def accelerometer_calibration(problem: AccelFit, record: RunRecord) -> SensorCal
         residuals["static_detection_failed"] = ds.static_error
     if rep.truth_static_norm_rms_m_s2 is not None:
         residuals["truth"] = rep.truth_static_norm_rms_m_s2
-    invariants, notes = None, []
+    invariants, notes = None, [gravity_note(ds)]
+    if rep.coverage is not None and rep.verdict is not None and getattr(rep.verdict, "note", None):
+        notes.append(str(getattr(rep.verdict, "note")))  # too few poses, or a direction poorly covered
     if not triad.identifiable:  # paper12: only its invariants are identifiable
         invariants = {"biases": rep.biases, "KtK": rep.KtK, "tri9_equivalent": rep.tri9_equivalent}
         if rep.note:
