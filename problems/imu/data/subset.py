@@ -48,6 +48,7 @@ def kept_poses(
         offset += hi - lo
     rows = np.concatenate(pieces)
     t = rec.t[0] + np.arange(rows.size) / rec.rate
+    t[first:] += 0.5 / rec.rate  # past t0 + t_init for sure: the still period is the original's, not one sample more
     gyro = None if rec.gyro is None else np.asarray(rec.gyro)[rows]
     sub = ImuRecording(
         t=t,

@@ -26,7 +26,7 @@ one well-placed pose would tell), or when the smallest scatter eigenvalue is bel
 determine the parameters as well as its poses' count suggests, and the verdict is not "at the
 noise floor". Measured on the shared recording (``benchmarks/results/imu_coverage.md``): all
 its poses, best extra pose cuts an sd by 54 %, smallest eigenvalue 0.27 (not poor); its odd
-intervals, 93 % (poor; that calibration is 1.56x the floor on the full recording).
+intervals, 93 % (poor; that calibration is 1.52x the floor on the full recording).
 """
 
 from __future__ import annotations
