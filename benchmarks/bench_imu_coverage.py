@@ -105,10 +105,10 @@ def pose_counts(name: str, fulls: list[Dataset]) -> list[list[object]]:
         for full in fulls:
             assert full.static is not None
             g = len(full.static)
-            keep = sorted({int(round(v)) for v in np.linspace(1, g - 1, n)})
+            keep = sorted({round(v) for v in np.linspace(1, g - 1, n)})
             sub = _subset_dataset(full, keep)
             try:
-                x9, p_sub = _fit(sub)
+                x9, _ = _fit(sub)
             except MetaoptError:  # fewer distinct poses than parameters: refused, as the command line does
                 refused += 1
                 continue
@@ -136,9 +136,10 @@ def main_command(seeds: list[int]) -> list[list[object]]:
                 raise SystemExit(p.stderr)
             rec = json.loads((run / "result.json").read_text())
             alone, final = rec["before_polish"]["verdict"], rec["solution"]["verdict"]
+            evals = rec["before_polish"]["n_evals"]
             rows.append([seed, f"{alone['residual']:.4g}", f"{alone['ratio']:.1f}", alone["verdict"],
                          f"{final['residual']:.5g}", f"{final['ratio']:.3f}", final["verdict"],
-                         rec["before_polish"]["n_evals"], rec["n_evals"] - rec["before_polish"]["n_evals"]])  # fmt: skip
+                         evals, rec["n_evals"] - evals])  # fmt: skip
             print(f"main command seed {seed}: {alone['ratio']:.1f} -> {final['ratio']:.3f}", file=sys.stderr)
     return rows
 
@@ -176,8 +177,22 @@ def main() -> None:
         "*next pose*: the pose it says to add and the largest predicted sd cut; *scale sd*: the mean relative sd "
         "of the scales of the half recording over the full recording's.\n",
         "\n".join(notes) + "\n",
-        table(["recording", "kept", "intervals", "poses", "own ratio", "on full", "poor", "least covered",
-               "next pose", "scale sd x"], half_rows, "llrrrrllll"),  # fmt: skip
+        table(
+            [
+                "recording",
+                "kept",
+                "intervals",
+                "poses",
+                "own ratio",
+                "on full",
+                "poor",
+                "least covered",
+                "next pose",
+                "scale sd x",
+            ],
+            half_rows,
+            "llrrrrllll",
+        ),
         "## 2. How many poses: n intervals spread over the recording, judged on the full recording\n",
         f"Ratio to the full recording's floor of the calibration from n intervals (median and worst over the "
         f"recordings), and how often the coverage report called it poorly covered. Recommended minimum in the "
@@ -186,8 +201,21 @@ def main() -> None:
         "## 3. The main command, as a user runs it\n",
         "`python -m metaopt problem=imu_accel optimizer=hod seed=S` (built-in synthetic recording, budget 10000, "
         "default polish=auto): the verdict of HOD alone (`before_polish` in result.json) and after the LM polish.\n",
-        table(["seed", "HOD residual m/s^2", "HOD ratio", "HOD verdict", "final residual", "final ratio",
-               "final verdict", "HOD evals", "polish evals"], main_rows, "rrrlrrlrr"),  # fmt: skip
+        table(
+            [
+                "seed",
+                "HOD residual m/s^2",
+                "HOD ratio",
+                "HOD verdict",
+                "final residual",
+                "final ratio",
+                "final verdict",
+                "HOD evals",
+                "polish evals",
+            ],
+            main_rows,
+            "rrrlrrlrr",
+        ),
         f"\nMedian over seeds {', '.join(map(str, args.seeds))}: HOD alone ratio {statistics.median(alone):.1f} "
         f"({min(alone):.1f}-{max(alone):.1f}); after the polish {statistics.median(final):.3f} "
         f"({min(final):.3f}-{max(final):.3f}).\n",

@@ -25,7 +25,6 @@ from metaopt.problem import Problem
 from metaopt.registry import get_optimizer
 from metaopt.result import Result
 
-
 AUTO = "auto"
 
 

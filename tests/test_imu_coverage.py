@@ -8,7 +8,14 @@ import yaml
 
 from conftest import run_cli
 from metaopt import get_problem
-from problems.imu.data.dataset import STANDARD_GRAVITY_SD, WGS84_SD, DataOptions, Dataset, load_dataset
+from problems.imu.data.dataset import (
+    STANDARD_GRAVITY_SD,
+    WGS84_SD,
+    DataOptions,
+    Dataset,
+    gravity_uncertainty,
+    load_dataset,
+)
 from problems.imu.data.recording import ImuRecording
 from problems.imu.data.static import detect_static
 from problems.imu.data.subset import keep_poses, kept_poses
@@ -140,8 +147,8 @@ def test_the_gravity_sd_enters_the_scale_sd_as_s_sd_g_over_g():
     assert "gravity's sd 0.01" in b.method
     wgs = get_problem("imu_accel_tri9", latitude=45.0, height=100.0)
     assert wgs.dataset.gravity_sd == WGS84_SD and "WGS84" in wgs.dataset.gravity_source
-    rec, _ = make_synthetic(seed=0, t_init=50.0)
-    assert STANDARD_GRAVITY_SD > WGS84_SD > 0
+    sd, how = gravity_uncertainty(DataOptions(data="rec.csv"), None)  # a recording, no gravity given
+    assert sd == STANDARD_GRAVITY_SD > WGS84_SD > 0 and "standard gravity" in how
     with pytest.raises(Exception, match="gravity_sd is the standard deviation of a given gravity"):
         get_problem("imu_accel_tri9", gravity_sd=0.01)
 

@@ -27,7 +27,9 @@ def test_the_python_calibration_block_runs_as_written(tmp_path, monkeypatch, cap
 def _opening_block() -> str:
     text = (REPO / "README.md").read_text()
     block = re.search(r"```text\n(.*?)```", text, re.S)
-    assert block and text.index(block.group(0)) < text.index("---"), "the README must open with the main command's output"
+    assert block and text.index(block.group(0)) < text.index("---"), (
+        "the README must open with the main command's output"
+    )
     return block.group(1)
 
 

@@ -266,4 +266,14 @@ def load_dataset(options: DataOptions, *, require_static: bool) -> Dataset:
     return Dataset(rec, truth, g, static, err, o, gravity_sd=g_sd, gravity_source=g_source)
 
 
-__all__ = ["STANDARD_GRAVITY_SD", "WGS84_SD", "SWEEP_KS", "gravity_uncertainty", "DataOptions", "Dataset", "load_dataset", "resolve_gravity", "with_data_options"]
+__all__ = [
+    "STANDARD_GRAVITY_SD",
+    "SWEEP_KS",
+    "WGS84_SD",
+    "DataOptions",
+    "Dataset",
+    "gravity_uncertainty",
+    "load_dataset",
+    "resolve_gravity",
+    "with_data_options",
+]

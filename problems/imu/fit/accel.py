@@ -244,7 +244,9 @@ class ImuAccel(Problem):
     def uncertainty(self, x: ArrayLike, *, errors: str = "robust") -> Uncertainty:
         """Standard deviation and correlations of the identifiable (tri9 or tri9-equivalent) parameters at ``x``."""
         ds = self.dataset
-        return with_gravity_sd(judge.uncertainty(self.evidence(), x, errors), ds.gravity, ds.gravity_sd, ds.gravity_source)
+        return with_gravity_sd(
+            judge.uncertainty(self.evidence(), x, errors), ds.gravity, ds.gravity_sd, ds.gravity_source
+        )
 
     def calibration(self, record: RunRecord) -> Calibration:
         """The calibration file's accelerometer section for the record's solution."""

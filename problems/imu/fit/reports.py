@@ -32,7 +32,8 @@ class _Judged(SolutionReport):
         return None if self.verdict is None else self.verdict.acceptable
 
     def warnings(self) -> tuple[str, ...]:
-        """What the console prints under the verdict: the verdict's note (too few poses, a poorly covered direction ...)."""
+        """What the console prints under the verdict: the verdict's note (too few poses, a poorly covered
+        direction ...)."""
         note = getattr(self.verdict, "note", None)
         return () if not note else (str(note),)
 

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
@@ -135,7 +136,8 @@ def direction_name(v: FloatArray | list[float], *, signed: bool = True) -> str:
 
 
 def distinct_poses(u: FloatArray, tol_deg: float = POSE_MERGE_DEG) -> int:
-    """Number of distinct directions among the unit rows of ``u`` (greedy: within ``tol_deg`` of one kept is the same)."""
+    """Number of distinct directions among the unit rows of ``u`` (greedy: within ``tol_deg`` of one kept is
+    the same)."""
     kept: list[FloatArray] = []
     c = np.cos(np.radians(tol_deg))
     for row in np.asarray(u, dtype=float):
@@ -144,10 +146,11 @@ def distinct_poses(u: FloatArray, tol_deg: float = POSE_MERGE_DEG) -> int:
     return len(kept)
 
 
-def interval_means(Y: FloatArray, lengths: FloatArray) -> FloatArray:
+def interval_means(Y: FloatArray, lengths: ArrayLike) -> FloatArray:
     """Mean raw sample (G, 3) of each static interval, ``Y`` holding the intervals one after another."""
-    offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(int)
-    return np.asarray(np.add.reduceat(Y, offsets, axis=0) / np.asarray(lengths)[:, None])
+    n = np.asarray(lengths)
+    offsets = np.concatenate([[0], np.cumsum(n)[:-1]]).astype(int)
+    return np.asarray(np.add.reduceat(Y, offsets, axis=0) / n[:, None])
 
 
 def check_pose_count(n_poses: int, n_params: int, sensor: str, source: str) -> None:

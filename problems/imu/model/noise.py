@@ -45,9 +45,11 @@ Method, per axis of each sensor:
    flicker floor. They are found in the Hann-windowed periodogram of each axis: a local
    maximum whose power exceeds :data:`PERIODIC_THRESHOLD` times the median of its
    neighbourhood (bins within a factor 2 of its frequency, at least 12 either side), with at
-   least :data:`PERIODIC_MIN_CYCLES` cycles in the still period. Measured on 5000 samples:
-   no false alarm in 300 white-noise series; a 0.08 Hz sinusoid of amplitude 1/4 of the
-   noise sd found in 47 of 50 (``tests/test_imu_noise.py``). Each is named with its frequency, period and amplitude, and when one lies
+   least :data:`PERIODIC_MIN_CYCLES` cycles in the still period. Measured when the threshold
+   was chosen (5000 samples at 100 Hz): no false alarm in 300 white-noise series, a 0.08 Hz
+   sinusoid of amplitude 1/4 of the noise sd found in 47 of 50 (25 times: 3 false alarms);
+   ``tests/test_imu_coverage.py`` checks one case each way.
+   Each is named with its frequency, period and amplitude, and when one lies
    near the minimum's tau the bias-instability note says that the minimum is that periodic
    component, not a flicker floor.
 
@@ -654,8 +656,8 @@ __all__ = [
     "METHOD",
     "PERIODIC_THRESHOLD",
     "AxisNoise",
-    "Periodic",
     "NoiseModel",
+    "Periodic",
     "SensorNoise",
     "axis_noise",
     "noise_model",

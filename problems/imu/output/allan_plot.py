@@ -25,7 +25,6 @@ from problems.imu.model.noise import (
     SensorNoise,
 )
 
-
 AXIS_COLOURS = (PALETTE[0], PALETTE[1], PALETTE[4])  # Okabe-Ito blue, orange, reddish purple: no red against green
 
 

@@ -236,8 +236,7 @@ def accelerometer_calibration(problem: AccelFit, record: RunRecord) -> SensorCal
     if rep.truth_static_norm_rms_m_s2 is not None:
         residuals["truth"] = rep.truth_static_norm_rms_m_s2
     invariants, notes = None, [gravity_note(ds)]
-    if rep.coverage is not None and rep.verdict is not None and getattr(rep.verdict, "note", None):
-        notes.append(str(getattr(rep.verdict, "note")))  # too few poses, or a direction poorly covered
+    notes += list(rep.warnings())  # the verdict's note: too few poses, a direction poorly covered ...
     if not triad.identifiable:  # paper12: only its invariants are identifiable
         invariants = {"biases": rep.biases, "KtK": rep.KtK, "tri9_equivalent": rep.tri9_equivalent}
         if rep.note:
