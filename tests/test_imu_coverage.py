@@ -8,6 +8,7 @@ import yaml
 
 from conftest import run_cli
 from metaopt import get_problem
+from metaopt.errors import MetaoptError
 from problems.imu.data.dataset import (
     STANDARD_GRAVITY_SD,
     WGS84_SD,
@@ -22,7 +23,7 @@ from problems.imu.data.subset import keep_poses, kept_poses
 from problems.imu.data.synthetic import make_synthetic
 from problems.imu.fit.accel import ImuAccel
 from problems.imu.fit.moments import calibrate_accelerometer
-from problems.imu.judge.coverage import MIN_POSES, coverage, interval_means
+from problems.imu.judge.coverage import MIN_POSES, check_gyro_poses, coverage, interval_means
 from problems.imu.judge.verdict import AT_FLOOR, UNDETERMINED
 from problems.imu.model.noise import axis_noise, noise_model, periodic_components
 from problems.imu.model.triad import TRI9
@@ -208,3 +209,14 @@ def test_allan_plot_palette_ticks_and_a_legend_of_what_is_drawn():
     rec2 = ImuRecording(t=t, acc=acc, gyro=None, acc_units="m/s^2", gyro_units=None, source="p")
     labels2 = _legend(allan_figure(noise_model(rec2, None)).axes[0])
     assert any(s.startswith("periodic component") for s in labels2) and any("periodic 0.08" in s for s in labels2)
+
+
+def test_the_gyroscope_refuses_a_recording_with_fewer_poses_than_its_reference_needs(tmp_path, wide):
+    full, _ = wide
+    assert full.static is not None
+    _write_csv(keep_poses(full.recording, full.static, [3, 9, 15, 21, 27, 33, 39], 50.0), tmp_path / "few.csv")
+    with pytest.raises(MetaoptError, match="distinct static poses for the 9 parameters of the accelerometer"):
+        get_problem("imu_gyro_gravity", data=str(tmp_path / "few.csv"), gravity=G, min_intervals=3)
+    with pytest.raises(MetaoptError, match="transitions between static intervals for the 12 parameters"):
+        check_gyro_poses(10, 6, 12, "rec")
+    check_gyro_poses(10, 7, 12, "rec")  # 6 transitions, 12 numbers: enough

@@ -61,6 +61,7 @@ from problems.imu.fit.bounds import (
 )
 from problems.imu.fit.costs import PAPER_COST, SQUARED_COST
 from problems.imu.fit.methods import GyroMethod, gyro_method
+from problems.imu.judge.coverage import check_gyro_poses, distinct_poses
 from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.fit.reports import AccelSolution, GyroSolution
 from problems.imu.judge import gyro as judge
@@ -151,6 +152,8 @@ class ImuGyro(Problem):
         self._K_acc, self._b_acc = Ka[0], ba[0]
         u = np.einsum("ij,kj->ki", Ka[0], st.means(acc) - ba[0])
         self._u = u / np.linalg.norm(u, axis=1, keepdims=True)
+        if not self._method.earth_rate:  # fewer poses than parameters: refused before any fit (judge/coverage.py)
+            check_gyro_poses(distinct_poses(self._u), len(st), len(self._method.names), str(rec.source))
         # 2. gyro bias from the initial still period
         n_init = int(np.searchsorted(t, t[0] + t_init, side="left"))
         still = self._gyro[:n_init]

@@ -163,6 +163,19 @@ def check_pose_count(n_poses: int, n_params: int, sensor: str, source: str) -> N
         )
 
 
+def check_gyro_poses(n_poses: int, n_intervals: int, n_params: int, source: str) -> None:
+    """Refuse a gravity-method gyro recording that cannot determine its fit (one line, before any fit): the
+    accelerometer step needs 9 poses, and each transition between intervals gives 2 numbers (a direction),
+    so the gyroscope's ``n_params`` need ``ceil(n_params / 2)`` transitions."""
+    check_pose_count(n_poses, 9, "accelerometer (the gyroscope's reference)", source)
+    need = -(-n_params // 2)
+    if n_intervals - 1 < need:
+        raise MetaoptError(
+            f"{source}: {n_intervals - 1} transitions between static intervals for the {n_params} parameters of the "
+            f"gyroscope (2 numbers each): the calibration is not determined; record at least {need + 1} poses"
+        )
+
+
 def _sphere(n: int) -> FloatArray:
     k = np.arange(n) + 0.5
     z = 1.0 - 2.0 * k / n
@@ -226,6 +239,7 @@ __all__ = [
     "POOR_SD_RATIO",
     "POSE_MERGE_DEG",
     "Coverage",
+    "check_gyro_poses",
     "check_pose_count",
     "coverage",
     "direction_name",
