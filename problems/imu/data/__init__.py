@@ -5,5 +5,6 @@
 * :mod:`~problems.imu.data.static`: static-interval detection (Tedaldi et al. 2014).
 * :mod:`~problems.imu.data.synthetic`: generated recordings with a known truth.
 * :mod:`~problems.imu.data.plausibility`: gravity and pose checks before any fit.
+* :mod:`~problems.imu.data.subset`: a recording made of some of another recording's poses.
 * :mod:`~problems.imu.data.dataset`: the problems' data options and the pipeline that applies them.
 """
