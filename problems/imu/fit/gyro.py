@@ -61,10 +61,10 @@ from problems.imu.fit.bounds import (
 )
 from problems.imu.fit.costs import PAPER_COST, SQUARED_COST
 from problems.imu.fit.methods import GyroMethod, gyro_method
-from problems.imu.judge.coverage import check_gyro_poses, distinct_poses
 from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.fit.reports import AccelSolution, GyroSolution
 from problems.imu.judge import gyro as judge
+from problems.imu.judge.coverage import check_gyro_poses, distinct_poses
 from problems.imu.judge.verdict import Uncertainty, Verdict, judgement
 from problems.imu.model.kinematics import Motions, direction_residual_degrees, gravity_residuals
 from problems.imu.model.triad import PAPER12_NAMES, TriadModel, model_of_size, paper_K, squared_norms
