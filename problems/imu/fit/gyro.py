@@ -64,6 +64,7 @@ from problems.imu.fit.methods import GyroMethod, gyro_method
 from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.fit.reports import AccelSolution, GyroSolution
 from problems.imu.judge import gyro as judge
+from problems.imu.judge.coverage import check_gyro_poses, distinct_poses
 from problems.imu.judge.verdict import Uncertainty, Verdict, judgement
 from problems.imu.model.kinematics import Motions, direction_residual_degrees, gravity_residuals
 from problems.imu.model.triad import PAPER12_NAMES, TriadModel, model_of_size, paper_K, squared_norms
@@ -122,6 +123,7 @@ class ImuGyro(Problem):
         **data: Any,
     ) -> None:
         self._method: GyroMethod = gyro_method(method)
+        self.wants_polish = not self._method.earth_rate  # polish=auto: not the paper's degenerate fitness
         self.samples = check_choice("samples", samples, ("static", "all"))
         self.bounds = check_choice("bounds", bounds, ("data", "paper"))
         self._earth_cost = PAPER_COST  # SQUARED_COST: the least-squares form a polish uses
@@ -150,6 +152,8 @@ class ImuGyro(Problem):
         self._K_acc, self._b_acc = Ka[0], ba[0]
         u = np.einsum("ij,kj->ki", Ka[0], st.means(acc) - ba[0])
         self._u = u / np.linalg.norm(u, axis=1, keepdims=True)
+        if not self._method.earth_rate:  # fewer poses than parameters: refused before any fit (judge/coverage.py)
+            check_gyro_poses(distinct_poses(self._u), len(st), len(self._method.names), str(rec.source))
         # 2. gyro bias from the initial still period
         n_init = int(np.searchsorted(t, t[0] + t_init, side="left"))
         still = self._gyro[:n_init]

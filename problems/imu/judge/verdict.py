@@ -30,8 +30,9 @@ CLOSE = "close"
 NOT_CONVERGED = "not converged"
 WORSE = "worse than no calibration"
 DEGENERATE = "degenerate fitness"
+UNDETERMINED = "poorly determined by the poses"  # at the floor of its own poses, which leave a direction uncovered
 NO_VERDICT = "no verdict"
-VERDICTS = (AT_FLOOR, CLOSE, NOT_CONVERGED, WORSE, DEGENERATE)
+VERDICTS = (AT_FLOOR, CLOSE, NOT_CONVERGED, WORSE, DEGENERATE, UNDETERMINED)
 
 FLOOR_RATIO = 1.05  # smallest "at the noise floor" threshold: room for a floor predicted a few per cent low
 CLOSE_RATIO = 2.0
@@ -176,6 +177,8 @@ class Verdict:
         when the static means show none).
     note : str or None
         Anything else the user should know about this verdict.
+    caveat : str or None
+        What the verdict cannot vouch for, said in the headline (a gravity taken on trust).
     """
 
     sensor: str
@@ -195,20 +198,24 @@ class Verdict:
     floor_poses: float | None = None
     floor_g_sensitivity: float | None = None
     note: str | None = None
+    caveat: str | None = None
 
     @property
     def acceptable(self) -> bool:
         """At the noise floor: nothing left to fit."""
         return self.verdict == AT_FLOOR
 
-    def headline(self) -> str:
-        """The verdict in one line: the console's first line and the strict check's message."""
+    def headline(self, stage: str | None = None) -> str:
+        """The verdict in one line: the console's first line and the strict check's message.
+
+        ``stage`` names an intermediate stage (``"hod alone"``, before the polish): the line then
+        starts with it and has no next step (the job went on)."""
         floor = self.predicted_floor
         against = "" if floor is None else f" against a noise floor of {floor:.4g} (ratio {self.ratio or 0:.2f})"
-        return (
-            f"{self.verdict.upper()}: residual {self.residual:.4g} {self.unit}{against}; "
-            f"no calibration gives {self.baseline:.4g}. Next: {self.next_step}"
-        )
+        caveat = f" ({self.caveat})" if self.caveat else ""
+        line = f"{self.verdict.upper()}{caveat}: residual {self.residual:.4g} {self.unit}{against}; "
+        line += f"no calibration gives {self.baseline:.4g}"
+        return f"{stage}: {line}" if stage else f"{line}. Next: {self.next_step}"
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values; fields that do not apply (None) are left out."""
@@ -338,6 +345,7 @@ __all__ = [
     "DEGENERATE",
     "NOT_CONVERGED",
     "NO_VERDICT",
+    "UNDETERMINED",
     "VERDICTS",
     "WORSE",
     "Judge",

@@ -134,6 +134,29 @@ def _fit_section(record: RunRecord) -> dict[str, Any]:
     return {k: v for k, v in fit.items() if v is not None or k in ("optimizer", "seed", "evaluations")}
 
 
+def optimizer_alone(record: RunRecord, sensor: str) -> dict[str, Any] | None:
+    """What the optimiser alone reached before the job's polish (``record.before_polish``), for the verdict
+    section of ``sensor``; None when the job did not polish."""
+    before = record.before_polish
+    if not before:
+        return None
+    v = before.get("verdict") or {}
+    if v.get("sensor") not in (None, sensor):
+        return None
+    out = {
+        "optimizer": before.get("optimizer"),
+        "polish": before.get("polish"),
+        "headline": before.get("headline"),
+        "verdict": v.get("verdict"),
+        "residual": v.get("residual"),
+        "ratio": v.get("ratio"),
+        "best_f": before.get("f"),
+        "evaluations": before.get("n_evals"),
+        "parameters": before.get("params"),
+    }
+    return {k: val for k, val in out.items() if val is not None}
+
+
 def _data_section(ds: Dataset, sensor: str) -> dict[str, Any]:
     rec = ds.recording
     st = ds.static
@@ -148,6 +171,8 @@ def _data_section(ds: Dataset, sensor: str) -> dict[str, Any]:
         rate_hz=rec.rate,
         units=units,
         gravity_m_s2=float(ds.gravity),
+        gravity_sd_m_s2=float(ds.gravity_sd),
+        gravity_source=ds.gravity_source,
     )
     if st is not None:
         o = ds.options
@@ -158,6 +183,15 @@ def _data_section(ds: Dataset, sensor: str) -> dict[str, Any]:
         truth12 = ds.truth.acc_params12() if sensor == "accelerometer" else ds.truth.gyro_params12()
         d["truth_params12_sensor_frame"] = dict(zip(PAPER12_NAMES, np.asarray(truth12).tolist(), strict=True))
     return d
+
+
+def gravity_note(ds: Dataset) -> str:
+    """What the scales owe to the gravity: they are proportional to 1/g (docs/IMU.md section 11)."""
+    g, sd = float(ds.gravity), float(ds.gravity_sd)
+    head = f"The scales are proportional to 1/g: gravity {g:.6g} m/s^2, {ds.gravity_source}; "
+    if sd > 0:
+        return head + f"its sd {sd:g} m/s^2 ({sd / g:.2e} relative) is included in the scales' sd."
+    return head + "no gravity sd enters the scales' sd."
 
 
 def _parameters(names: tuple[str, ...], values: FloatArray, sensor: str, units: str) -> dict[str, dict[str, Any]]:
@@ -201,7 +235,8 @@ def accelerometer_calibration(problem: AccelFit, record: RunRecord) -> SensorCal
         residuals["static_detection_failed"] = ds.static_error
     if rep.truth_static_norm_rms_m_s2 is not None:
         residuals["truth"] = rep.truth_static_norm_rms_m_s2
-    invariants, notes = None, []
+    invariants, notes = None, [gravity_note(ds)]
+    notes += list(rep.warnings())  # the verdict's note: too few poses, a direction poorly covered ...
     if not triad.identifiable:  # paper12: only its invariants are identifiable
         invariants = {"biases": rep.biases, "KtK": rep.KtK, "tri9_equivalent": rep.tri9_equivalent}
         if rep.note:
@@ -229,6 +264,7 @@ def accelerometer_calibration(problem: AccelFit, record: RunRecord) -> SensorCal
         fit=_fit_section(record),
         invariants=invariants,
         notes=tuple(notes),
+        optimizer_alone=optimizer_alone(record, "accelerometer"),
     )
 
 
@@ -331,6 +367,7 @@ def gyroscope_calibration(problem: GyroFit, record: RunRecord) -> SensorCalibrat
         residuals=residuals,
         fit=_fit_section(record),
         notes=tuple(notes),
+        optimizer_alone=optimizer_alone(record, "gyroscope"),
     )
 
 
