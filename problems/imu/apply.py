@@ -7,7 +7,8 @@ Usage::
 
 Loads the calibration (:func:`problems.imu.output.calibration.load_calibration`) and the recording
 (:func:`problems.imu.data.recording.load_recording`), applies ``K (y - b)`` to each sensor the
-calibration holds (seed paper, Sinha and Maurya, Eq. 1-5), and writes a CSV
+calibration holds (seed paper, Sinha and Maurya, Eq. 1-5; a gyro with a g-sensitivity matrix
+``G`` gets ``K (y - b - G a)``, ``a`` the calibrated accelerometer), and writes a CSV
 ``t [s], ax [m/s^2], ay, az[, gx [rad/s], gy, gz]`` atomically; the header names the units,
 so the file loads back with ``load_recording``. It reports the RMS of ``||a|| - g`` over the
 static samples (:func:`problems.imu.data.static.detect_static`) before (no fit: mid-range bias,
@@ -105,7 +106,12 @@ def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t
     acc_raw = np.asarray(rec.acc, dtype=float)
     gyro_raw = None if rec.gyro is None else np.asarray(rec.gyro, dtype=float)
     acc = None if cal.accelerometer is None else cal.accelerometer.apply(acc_raw)
-    gyro = None if cal.gyroscope is None or gyro_raw is None else cal.gyroscope.apply(gyro_raw)
+    if cal.gyroscope is not None and cal.gyroscope.G is not None and acc is None:
+        raise MetaoptError(
+            f"the gyroscope model {cal.gyroscope.model} subtracts G a (g-sensitivity) but the calibration has no "
+            "accelerometer section to calibrate a with"
+        )
+    gyro = None if cal.gyroscope is None or gyro_raw is None else cal.gyroscope.apply(gyro_raw, acc)
     notes: list[str] = []
     det = cal.accelerometer.data.get("static_detection", {}) if cal.accelerometer is not None else {}
     try:

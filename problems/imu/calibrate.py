@@ -151,7 +151,7 @@ def apply_to(calibration: Calibration, recording: ImuRecording) -> dict[str, Flo
                 f"{recording.source}: {section.sensor} samples are in {units} but the calibration expects "
                 f"{section.input_units}"
             )
-        out[key] = section.apply(raw)
+        out[key] = section.apply(raw, out.get("acc"))  # a gyro with G subtracts G a: the acc comes first
     return out
 
 

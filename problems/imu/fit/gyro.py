@@ -31,6 +31,12 @@ a_xy, a_yx]`` for ``"gravity"``, 12 with the bias ``[b_x, b_y, b_z, ...]`` (pape
 for ``"gravity_bias"``. (IMU-TK writes ``T_g S_g``; with all six misalignments free both
 forms cover the same matrices near the identity; the paper's ``S M`` keeps its layout.)
 
+``method="gravity_gsens"``: ``gravity`` with a g-sensitivity matrix ``G`` (raw units per
+m/s^2, 9 more parameters ``G_xx, G_xy, ..., G_zz``): the rate is ``K (y - b0 - G (a(t) - a0))``
+with ``a(t)`` the calibrated specific force and ``a0`` its still-period mean (so the
+still-period bias stays ``b0``); the calibration file holds ``b = b0 - G a0`` and ``G``
+(docs/IMU.md section 14). Each candidate's corrected gyro is integrated on its own.
+
 The integration lives in :mod:`problems.imu.model.kinematics`.
 Units: gyro raw units (counts or rad/s), scales in rad/s per raw unit, times in s.
 """
@@ -74,6 +80,8 @@ from problems.imu.output.artifacts import (
 )
 from problems.imu.output.calibration import Calibration
 
+G_SENSITIVITY_HALF_WIDTH = 2e-3  # rad/s per m/s^2 (about 1.1 deg/s per g; MEMS gyros: 0.01-0.1 deg/s per g)
+
 DEGENERACY_NOTE = (
     "method='paper' (Eq. 11-15) is degenerate for MEMS gyros: the per-sample noise is far above the Earth rate "
     "7.292115e-5 rad/s, and during motion ||omega|| is not the Earth rate, so the fitness is minimised by shrinking "
@@ -94,7 +102,8 @@ class ImuGyro(Problem):
         whose accelerometer fit is best.
     method : str
         ``"paper"`` (default, Eq. 11-15, degenerate: see the module docstring), ``"gravity"``
-        (9 parameters) or ``"gravity_bias"`` (12 parameters, bias included).
+        (9 parameters), ``"gravity_bias"`` (12 parameters, bias included) or ``"gravity_gsens"``
+        (18: ``gravity``'s 9 and a g-sensitivity matrix, docs/IMU.md section 14).
     samples : str
         ``"paper"`` method only: ``"static"`` (default) or ``"all"`` samples.
     acc_params : list of float or None
@@ -152,6 +161,9 @@ class ImuGyro(Problem):
         self._u = u / np.linalg.norm(u, axis=1, keepdims=True)
         # 2. gyro bias from the initial still period
         n_init = int(np.searchsorted(t, t[0] + t_init, side="left"))
+        a_cal = np.einsum("ij,nj->ni", Ka[0], acc - ba[0])  # calibrated specific force, m/s^2
+        self.specific_force0 = a_cal[:n_init].mean(axis=0)  # a0, the still period's
+        self._specific_force = a_cal - self.specific_force0  # a(t) - a0: what G multiplies
         still = self._gyro[:n_init]
         self.gyro_bias0 = still.mean(axis=0)
         noise = still.std(axis=0)
@@ -182,6 +194,10 @@ class ImuGyro(Problem):
                 half = 3.0 * np.maximum(noise, 1e-12 * np.maximum(1.0, np.abs(self.gyro_bias0)))
                 lower = np.concatenate([self.gyro_bias0 - half, lower])
                 upper = np.concatenate([self.gyro_bias0 + half, upper])
+            if self._method.g_sensitivity:  # G in raw units per m/s^2: G_SENSITIVITY_HALF_WIDTH rad/s per m/s^2
+                half_g = G_SENSITIVITY_HALF_WIDTH / s0
+                lower = np.concatenate([lower, np.full(9, -half_g)])
+                upper = np.concatenate([upper, np.full(9, half_g)])
         super().__init__(lower, upper, param_names=names)
 
     # -- setup helpers ---------------------------------------------------------------------
@@ -274,6 +290,19 @@ class ImuGyro(Problem):
             R = motions.rotations(K, b, self._gyro)
         return gravity_residuals(R, self._u[: motions.n + 1])
 
+    def _e(self, X: FloatArray) -> FloatArray:
+        """Residuals (n, P, 3) of candidates ``X`` (n, d) of a gravity method, ``G`` applied when it has one."""
+        G = self._method.g_matrix(X)
+        P12 = self._params12(X)
+        if G is None:
+            return self._gravity_e(P12)
+        K, b = paper_K(P12)
+        out = np.empty((X.shape[0], self._motions.n, 3))
+        for i in range(X.shape[0]):  # the corrected gyro differs per candidate: one integration each
+            gyro = self._gyro - self._specific_force @ G[i].T
+            out[i] = gravity_residuals(self._motions.rotations(K[i : i + 1], b[i : i + 1], gyro), self._u)[0]
+        return out
+
     def _gravity_cost(self, P12: FloatArray, first: int | None = None) -> FloatArray:
         e = self._gravity_e(P12, first)
         return np.einsum("npi,npi->n", e, e) / e.shape[1]
@@ -295,14 +324,15 @@ class ImuGyro(Problem):
         if self._method.earth_rate:
             K, b = paper_K(X)
             return self._earth_cost.mean(squared_norms(K, b, self._Y, self._center), EARTH_RATE)
-        return self._gravity_cost(self._params12(X))
+        e = self._e(X)
+        return np.einsum("npi,npi->n", e, e) / e.shape[1]
 
     def _residuals(self, X: FloatArray) -> FloatArray:
         if self._method.earth_rate:
             K, b = paper_K(X)
             n2 = squared_norms(K, b, self._Y, self._center)
             return (n2 - EARTH_RATE**2) / np.sqrt(n2.shape[1])
-        e = self._gravity_e(self._params12(X))
+        e = self._e(X)
         return e.reshape(e.shape[0], -1) / np.sqrt(e.shape[1])
 
     # -- reports -----------------------------------------------------------------------------
@@ -310,13 +340,29 @@ class ImuGyro(Problem):
         """Nominal isotropic scale, no misalignment, the still-period bias (d,)."""
         x = np.concatenate([self.gyro_bias0, np.full(3, self.nominal_scale), np.zeros(6)])
         x = self._method.free(x)
+        if self._method.g_sensitivity:
+            x = np.concatenate([x, np.zeros(9)])
         return np.clip(x, self.lower, self.upper)
 
     def direction_residuals_deg(self, x: FloatArray) -> FloatArray:
         """Angle (degrees) between predicted and measured gravity direction per transition (P,)."""
         x = np.asarray(x, dtype=float)[None, :]
-        P12 = self._params12(x)
-        return direction_residual_degrees(self._gravity_e(P12))[0]
+        if self._method.earth_rate:
+            return direction_residual_degrees(self._gravity_e(self._params12(x)))[0]
+        return direction_residual_degrees(self._e(x))[0]
+
+    def g_matrix(self, x: ArrayLike) -> FloatArray | None:
+        """The g-sensitivity matrix (3, 3) of a solution (raw units per m/s^2), or None for a method without."""
+        G = self._method.g_matrix(np.asarray(x, dtype=float)[None, :])
+        return None if G is None else G[0]
+
+    def constant_bias(self, x: ArrayLike) -> FloatArray:
+        """The constant part ``b`` (3,) of the bias ``b + G a(t)`` (raw units): ``b0 - G a0``, or ``b0`` without G."""
+        P12 = self._params12(np.asarray(x, dtype=float)[None, :])[0]
+        G = self.g_matrix(x)
+        if G is None:
+            return P12[:3]
+        return np.asarray(P12[:3] - G @ self.specific_force0, dtype=float)
 
     # -- its own judge and file ------------------------------------------------------------------
     def evidence(self) -> judge.GyroEvidence:
@@ -337,6 +383,7 @@ class ImuGyro(Problem):
             params12=self._params12,
             residuals_deg=self.direction_residuals_deg,
             baseline_x=self.initial_guess(),
+            specific_force=self._specific_force if self._method.g_sensitivity else None,
         )
 
     def verdict(self, x: ArrayLike) -> Verdict:

@@ -16,12 +16,15 @@ sensors, plus the still-period bias error for ``gravity``) in the least-squares 
 of ``s^2`` (for ``C = sigma^2 I`` it is exactly ``s^2 (J^T J)^-1``). Predicted floor:
 ``sqrt(tr(M C M^T) / P)`` as an angle. On real sensors the gyro bias also moves with the
 orientation (g-sensitivity): when the static gyro means depend on the calibrated specific force
-(weighted regression on ``[1, a_k]``, chi-square test against white noise, ``p < 1e-3``), that
+(weighted regression on ``[1, a_k]``, interval edges trimmed, F test against the means' own
+residual scatter, ``p < 1e-3``: :func:`g_sensitivity_test`), that
 dependence is applied along the actual motions and its contribution to the residuals added to
 the floor: a perfect calibration of this model, which has one constant bias, cannot remove it.
 On the shared recording it is most of the floor (``floor_g_sensitivity`` against
 ``floor_still_period``; tests/test_imu_quality.py). The paper's Earth-rate fitness has no
-uncertainty and the verdict ``"degenerate fitness"`` (docs/IMU.md section 3).
+uncertainty and the verdict ``"degenerate fitness"`` (docs/IMU.md section 3). A method with a
+g-sensitivity matrix (``gravity_gsens``, evidence with ``specific_force``) fits it: its Jacobian
+has 9 more columns and its floor no g-sensitivity part.
 
 Units: gyro residuals in degrees (direction angle per transition), parameters in their units.
 """
@@ -56,6 +59,7 @@ from problems.imu.model.kinematics import Motions, gravity_residuals
 from problems.imu.model.triad import apply_calibration, paper_K
 
 G_SENSITIVITY_P = 1e-3  # significance of the static gyro means' dependence on the specific force
+EDGE_TRIM_S = 0.5  # s left out at each inner edge of a static interval by the g-sensitivity test
 
 Kernel = Callable[[FloatArray, FloatArray], FloatArray]  # P12 (n, 12), gyro (N, 3) -> e (n, 3P)
 
@@ -88,6 +92,9 @@ class GyroEvidence:
         Direction residual per transition (P,) of a solution (d,), degrees.
     baseline_x : (d,) array
         The no-fit solution (the problem's initial guess).
+    specific_force : (N, 3) array or None
+        ``a(t) - a0`` (m/s^2) of a method with a g-sensitivity matrix (its last 9 parameters,
+        row-major ``G``: the gyro is corrected by ``G (a(t) - a0)``); None for the others.
     """
 
     recording: ImuRecording
@@ -103,6 +110,14 @@ class GyroEvidence:
     params12: Callable[[FloatArray], FloatArray]
     residuals_deg: Callable[[FloatArray], FloatArray]
     baseline_x: FloatArray
+    specific_force: FloatArray | None = None
+
+    def corrected_gyro(self, x: FloatArray) -> FloatArray:
+        """The raw gyro (N, 3) less ``G (a(t) - a0)`` of the solution ``x`` (d,) (the raw gyro without ``G``)."""
+        gyro = np.asarray(self.recording.gyro, dtype=float)
+        if self.specific_force is None:
+            return gyro
+        return np.asarray(gyro - self.specific_force @ np.asarray(x[9:18], dtype=float).reshape(3, 3).T)
 
 
 @dataclass(frozen=True, eq=False)
@@ -146,10 +161,17 @@ def _fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:
     kernel, u = _kernel(ev)
     xx = np.asarray(x, dtype=float)
     P12 = ev.params12(xx[None, :])[0]
+    gyro = ev.corrected_gyro(xx)  # the raw gyro for the methods without G
     e = kernel(P12[None], gyro)[0]
     step = np.concatenate([1e-3 * np.maximum(sd_gyro, 1e-12), 1e-6 * np.abs(P12[3:6]), np.full(6, 1e-6)])
     step = step if ev.fits_bias else step[3:]
-    J = jacobian(lambda X: kernel(ev.params12(X), gyro), xx, step)
+    if ev.specific_force is None:
+        J = jacobian(lambda X: kernel(ev.params12(X), gyro), xx, step)
+    else:  # G's columns: one corrected gyro per stencil point
+        step = np.concatenate([step, np.full(9, 1e-3 * float(np.mean(sd_gyro)) / ev.gravity)])
+        J = jacobian(
+            lambda X: np.concatenate([kernel(ev.params12(Xi[None]), ev.corrected_gyro(Xi)) for Xi in X]), xx, step
+        )
     K, b = paper_K(P12[None])
     # per-axis noise: scaling the raw axes by their sd makes the noise isotropic of unit sd
     C = gyro_residual_covariance(
@@ -197,38 +219,101 @@ def uncertainty(ev: GyroEvidence, x: ArrayLike, errors: str = "robust") -> Uncer
     return Uncertainty("gyroscope", ev.names, np.asarray(x, dtype=float), sd, corr, method)
 
 
-def _g_sensitivity(ev: GyroEvidence, fit: _GyroFit) -> tuple[FloatArray | None, float, float]:
-    """Residual part (3P,) due to the bias's dependence on specific force, when significant; p-value, max coef.
+@dataclass(frozen=True)
+class GSensitivityTest:
+    """The test of the static gyro means' dependence on the specific force (docs/IMU.md section 14).
 
-    Weighted regression of the static gyro means on ``[1, a_k]`` (``a_k`` the calibrated mean
-    specific force of interval ``k``, weights ``n_k / sd^2``): the chi-square drop against a
-    constant mean tests the dependence (9 degrees of freedom). When ``p < 1e-3`` the bias
-    ``c + G a(t)`` is applied along the recording and the change of the residuals returned.
+    Attributes
+    ----------
+    coef : (4, 3) array
+        Weighted least-squares fit of the means on ``[1, a_k]``: the constant, then ``G^T``
+        (raw units, raw units per m/s^2).
+    statistic, pvalue : float
+        The test's statistic and its p-value.
+    test : str
+        ``"F"`` (the one used: interval edges trimmed, against the means' own residual scatter)
+        or ``"chi2"`` (the former one: whole intervals, against the still-period white noise).
     """
+
+    coef: FloatArray
+    statistic: float
+    pvalue: float
+    test: str
+
+    @property
+    def significant(self) -> bool:
+        return self.pvalue < G_SENSITIVITY_P
+
+    @property
+    def gmax(self) -> float:
+        return float(np.max(np.abs(self.coef[1:])))
+
+
+def g_sensitivity_test(ev: GyroEvidence, test: str = "F") -> GSensitivityTest:
+    """Weighted regression of the static gyro means on ``[1, a_k]``; is ``G`` non-zero?
+
+    ``a_k`` is the calibrated mean specific force of interval ``k``, the weights ``n_k``.
+    ``test="F"`` (used): each interval loses ``EDGE_TRIM_S`` at its inner edges (at most a
+    quarter of it), where the static detector's centred window lets the slow start and end of
+    a motion in, and the drop of the residual sum of squares against a constant mean (9
+    degrees of freedom, each axis over its own residual variance) is compared with the
+    residual scatter of the means (``3 (K - 4)``): an F test, which excess scatter of the means
+    (motion left in, bias wander) cannot make significant by itself. ``test="chi2"``: the
+    former test, whole intervals, the drop over the still-period white noise against a
+    chi-square with 9 degrees of freedom: on noisy recordings it alarmed without g-sensitivity.
+    """
+    from scipy.special import chdtrc, fdtrc  # on use: scipy.special costs import time
+
+    check_choice("test", test, ("F", "chi2"))
     st, rec = ev.static, ev.recording
     assert rec.gyro is not None
     gyro = np.asarray(rec.gyro, dtype=float)
     acc = np.asarray(rec.acc, dtype=float)
-    Ka, ba = ev.acc_K, ev.acc_b
-    means = np.asarray(st.means(gyro))
-    a_k = apply_calibration(Ka, ba, np.asarray(st.means(acc)))
-    n_k = np.asarray(st.lengths, dtype=float)
+    starts, stops = np.asarray(st.starts), np.asarray(st.stops)
+    if test == "F":
+        t = np.asarray(rec.t, dtype=float)
+        trim = np.minimum(round(float(EDGE_TRIM_S / float(np.median(np.diff(t))))), (stops - starts) // 4)
+        starts = starts + np.where(np.arange(starts.size) > 0, trim, 0)  # the still period's start is no edge
+        stops = stops - trim
+    cg = np.concatenate((np.zeros((1, 3)), np.cumsum(gyro, axis=0)))
+    ca = np.concatenate((np.zeros((1, 3)), np.cumsum(acc, axis=0)))
+    n_k = (stops - starts).astype(float)
+    means = (cg[stops] - cg[starts]) / n_k[:, None]
+    a_k = apply_calibration(ev.acc_K, ev.acc_b, (ca[stops] - ca[starts]) / n_k[:, None])
     X1 = np.column_stack([np.ones(n_k.size), a_k])
     w = np.sqrt(n_k)[:, None]
     coef = np.linalg.lstsq(X1 * w, means * w, rcond=None)[0]  # (4, 3)
     rss1 = np.sum((means - X1 @ coef) ** 2 * n_k[:, None], axis=0)
     c0 = np.sum(means * n_k[:, None], axis=0) / n_k.sum()
     rss0 = np.sum((means - c0) ** 2 * n_k[:, None], axis=0)
-    drop = float(np.sum((rss0 - rss1) / fit.sd_gyro**2))
-    from scipy.special import chdtrc  # on use: scipy.special costs import time
+    if test == "chi2":
+        _, sd_gyro, _ = still_noise(rec, ev.t_init)
+        assert sd_gyro is not None
+        drop = float(np.sum((rss0 - rss1) / sd_gyro**2))
+        return GSensitivityTest(coef, drop, float(chdtrc(9, drop)), test)
+    dof = n_k.size - 4
+    if dof < 1:  # as many coefficients as intervals: nothing to test against
+        return GSensitivityTest(coef, 0.0, 1.0, test)
+    F = float(np.sum((rss0 - rss1) / np.maximum(rss1 / dof, 1e-300)) / 9.0)
+    return GSensitivityTest(coef, F, float(fdtrc(9, 3 * dof, F)), test)
 
-    pval = float(chdtrc(9, drop))
-    gmax = float(np.max(np.abs(coef[1:])))
-    if pval >= G_SENSITIVITY_P:
-        return None, pval, gmax
-    bias_t = coef[0] + apply_calibration(Ka, ba, acc) @ coef[1:]  # (N, 3) raw units
+
+def _g_sensitivity(ev: GyroEvidence, fit: _GyroFit) -> tuple[FloatArray | None, GSensitivityTest]:
+    """Residual part (3P,) due to the bias's dependence on specific force, when significant; and the test.
+
+    When :func:`g_sensitivity_test` finds ``G`` (``p < G_SENSITIVITY_P``) the bias
+    ``c + G a(t)`` is applied along the recording and the change of the residuals returned.
+    """
+    rec = ev.recording
+    assert rec.gyro is not None
+    gyro = np.asarray(rec.gyro, dtype=float)
+    res = g_sensitivity_test(ev)
+    if not res.significant:
+        return None, res
+    coef = res.coef
+    bias_t = coef[0] + apply_calibration(ev.acc_K, ev.acc_b, np.asarray(rec.acc, dtype=float)) @ coef[1:]
     corrected = fit.kernel(fit.P12[None], gyro - (bias_t - fit.P12[:3]))[0]
-    return fit.e - corrected, pval, gmax
+    return fit.e - corrected, res
 
 
 def _angle(chord2_mean: float) -> float:
@@ -272,7 +357,7 @@ def verdict(ev: GyroEvidence, x: ArrayLike) -> Verdict:
     fit = _fit(ev, xx)
     MCM = fit.M @ fit.C @ fit.M.T
     white = float(np.trace(MCM)) / P
-    d, pval, gmax = _g_sensitivity(ev, fit)
+    d, gtest = (None, None) if ev.specific_force is not None else _g_sensitivity(ev, fit)
     gs = 0.0 if d is None else float(np.sum((fit.M @ d) ** 2)) / P
     floor = _angle(white + gs)
     lam = np.linalg.eigvalsh(MCM)
@@ -286,12 +371,13 @@ def verdict(ev: GyroEvidence, x: ArrayLike) -> Verdict:
     else:
         step = "the solution is worse than no fit: run optimizer=lm from problem.initial_guess(), or raise budget"
     note = low_note(residual / floor, threshold) if said == AT_FLOOR else None
-    if d is not None:
-        sig = "p < 1e-12" if pval < 1e-12 else f"p = {pval:.2g}"
+    if d is not None and gtest is not None:
+        sig = "p < 1e-12" if gtest.pvalue < 1e-12 else f"p = {gtest.pvalue:.2g}"
         gnote = (
-            f"the gyro bias depends on the specific force (g-sensitivity, up to {gmax:.3g} raw units per m/s^2, "
-            f"{sig} against white noise in the static means); it sets {_angle(gs):.3g} deg of the "
-            f"{floor:.3g} deg floor, which a model with one constant bias cannot go below"
+            f"the gyro bias depends on the specific force (g-sensitivity, up to {gtest.gmax:.3g} raw units per "
+            f"m/s^2, {sig}, F test against the scatter of the static means); it sets {_angle(gs):.3g} deg of the "
+            f"{floor:.3g} deg floor, which a model with one constant bias cannot go below: "
+            "problem.method=gravity_gsens fits it"
         )
         note = gnote if note is None else f"{note}; {gnote}"
     return Verdict(
@@ -314,4 +400,12 @@ def verdict(ev: GyroEvidence, x: ArrayLike) -> Verdict:
     )
 
 
-__all__ = ["G_SENSITIVITY_P", "GyroEvidence", "uncertainty", "verdict"]
+__all__ = [
+    "EDGE_TRIM_S",
+    "G_SENSITIVITY_P",
+    "GSensitivityTest",
+    "GyroEvidence",
+    "g_sensitivity_test",
+    "uncertainty",
+    "verdict",
+]

@@ -40,7 +40,7 @@ from metaopt.errors import MetaoptError
 from metaopt.record import RunRecord
 from metaopt.space import FloatArray
 from problems.imu.data.dataset import Dataset
-from problems.imu.fit.methods import GyroMethod
+from problems.imu.fit.methods import G_NAMES, GyroMethod
 from problems.imu.fit.reports import AccelSolution, GyroSolution
 from problems.imu.model.noise import NoiseModel, noise_model
 from problems.imu.model.triad import (
@@ -101,6 +101,10 @@ class GyroFit(Protocol):
     def initial_guess(self) -> FloatArray: ...
 
     def direction_residuals_deg(self, x: FloatArray) -> FloatArray: ...
+
+    def g_matrix(self, x: FloatArray) -> FloatArray | None: ...
+
+    def constant_bias(self, x: FloatArray) -> FloatArray: ...
 
     def solution_report(self, x: FloatArray) -> GyroSolution: ...
 
@@ -312,6 +316,10 @@ def gyroscope_calibration(problem: GyroFit, record: RunRecord) -> SensorCalibrat
     if not method.fits_bias:  # the bias is the still-period mean, not a parameter of the fit
         for n in PAPER12_NAMES[:3]:
             parameters[n]["fitted"] = False
+    G = problem.g_matrix(x) if method.g_sensitivity else None
+    if G is not None:  # the file's b is b0 - G a0 (the parameters keep b0, the still-period mean)
+        b = problem.constant_bias(x)[None, :]
+        parameters |= _parameters(G_NAMES, G.ravel(), "gyroscope", rec.gyro_units)
     if rep.uncertainty is not None:
         sds = rep.uncertainty.sd_by_name()
         for n, sd in sds.items():
@@ -329,6 +337,7 @@ def gyroscope_calibration(problem: GyroFit, record: RunRecord) -> SensorCalibrat
         residuals=residuals,
         fit=_fit_section(record),
         notes=tuple(notes),
+        G=G,
     )
 
 

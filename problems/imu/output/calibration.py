@@ -56,10 +56,13 @@ from problems.imu.model.triad import NOMINAL_DESCRIPTION, apply_calibration, nom
 FORMAT_NAME = "metaopt-imu-calibration"
 FORMAT_VERSION = 1
 SENSORS = ("accelerometer", "gyroscope")
-MODELS = {"accelerometer": ("paper12", "tri9"), "gyroscope": ("paper12", "gravity", "gravity_bias")}
+MODELS = {"accelerometer": ("paper12", "tri9"), "gyroscope": ("paper12", "gravity", "gravity_bias", "gravity_gsens")}
 OUTPUT_UNITS = {"accelerometer": "m/s^2", "gyroscope": "rad/s"}
 INPUT_UNITS = {"accelerometer": ("counts", "m/s^2"), "gyroscope": ("counts", "rad/s")}
 EQUATION = "calibrated = K (raw - b)"
+G_EQUATION = (
+    "calibrated = K (raw - b - G a), a the specific force (m/s^2) calibrated by the accelerometer section of this file"
+)
 MAX_CONDITION = 1e6  # a real K is near a scaled rotation (condition number about 1)
 PARAMETERISATION = {
     "paper12": "K = S M, S = diag(s_x, s_y, s_z), M = [[1, a_yz, a_zy], [a_xz, 1, a_zx], [a_xy, a_yx, 1]] "
@@ -69,6 +72,9 @@ PARAMETERISATION = {
     "gravity": "K = S M as paper12, in the calibrated accelerometer frame; b = mean raw gyro over the initial "
     "still period (Tedaldi et al. ICRA 2014)",
     "gravity_bias": "K = S M as paper12, in the calibrated accelerometer frame; b fitted (Tedaldi et al. ICRA 2014)",
+    "gravity_gsens": "K = S M as paper12, in the calibrated accelerometer frame; bias b + G a, G (3x3, G_ij: gyro "
+    "axis i per m/s^2 of specific force along j) fitted; b = b0 - G a0, b0 the mean raw gyro and a0 the mean "
+    "calibrated specific force over the initial still period (docs/IMU.md section 14)",
 }
 _HEADER = (
     "# metaopt IMU calibration. Apply: calibrated = K (raw - b), per sensor;\n"
@@ -81,7 +87,11 @@ def parameter_units(names: tuple[str, ...] | list[str], sensor: str, input_units
     """Unit of each named parameter: biases in ``input_units``, scales output per input, misalignments 1."""
     out_u = OUTPUT_UNITS[sensor]
     scale_u = "1" if input_units == out_u else f"({out_u})/{input_units.rstrip('s')}"
-    return {n: input_units if n.startswith("b_") else scale_u if n.startswith("s_") else "1" for n in names}
+    g_u = f"{input_units}/(m/s^2)"
+    return {
+        n: input_units if n.startswith("b_") else scale_u if n.startswith("s_") else g_u if n.startswith("G_") else "1"
+        for n in names
+    }
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,6 +125,9 @@ class SensorCalibration:
         deviation figures, :mod:`problems.imu.model.noise`), or why it could not be made.
     notes : tuple of str
         Warnings a user must read (identifiability, degeneracy, frames).
+    G : (3, 3) array or None
+        The g-sensitivity matrix of the gyro model ``gravity_gsens`` (input units per m/s^2),
+        required by it and by no other model.
     """
 
     sensor: str
@@ -130,6 +143,7 @@ class SensorCalibration:
     notes: tuple[str, ...] = ()
     noise: dict[str, Any] | None = None
     verdict: Verdict | NoVerdict | None = None
+    G: FloatArray | None = None
 
     def __post_init__(self) -> None:
         where = f"{self.sensor} calibration"
@@ -151,15 +165,29 @@ class SensorCalibration:
             )
         object.__setattr__(self, "K", K)
         object.__setattr__(self, "b", b)
+        if (self.G is None) != (self.model != "gravity_gsens"):
+            raise MetaoptError(f"{where}: a G matrix belongs to model gravity_gsens and is required by it")
+        if self.G is not None:
+            object.__setattr__(self, "G", _finite_array(self.G, (3, 3), f"{where}: G"))
         object.__setattr__(self, "notes", tuple(str(n) for n in self.notes))
 
     @property
     def output_units(self) -> str:
         return OUTPUT_UNITS[self.sensor]
 
-    def apply(self, raw: FloatArray) -> FloatArray:
-        """Calibrated samples ``K (y - b)`` (N, 3) in ``output_units`` from raw ``y`` (N, 3) in ``input_units``."""
-        return apply_calibration(self.K, self.b, raw)
+    def apply(self, raw: FloatArray, specific_force: FloatArray | None = None) -> FloatArray:
+        """Calibrated samples ``K (y - b)`` (N, 3) in ``output_units`` from raw ``y`` (N, 3) in ``input_units``.
+
+        With a g-sensitivity matrix: ``K (y - b - G a)``, ``specific_force`` the calibrated ``a`` (N, 3), m/s^2.
+        """
+        if self.G is None:
+            return apply_calibration(self.K, self.b, raw)
+        if specific_force is None:
+            raise MetaoptError(
+                f"the {self.sensor} model {self.model} subtracts G a: it needs the calibrated accelerometer samples"
+            )
+        y = np.asarray(raw, dtype=float) - np.asarray(specific_force, dtype=float) @ self.G.T
+        return apply_calibration(self.K, self.b, y)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python mapping in the file's key order."""
@@ -167,11 +195,12 @@ class SensorCalibration:
         if self.verdict is not None:  # what a reader must see first
             d["verdict"] = self.verdict.to_dict()
         d |= {
-            "equation": EQUATION,
+            "equation": EQUATION if self.G is None else G_EQUATION,
             "input_units": self.input_units,
             "output_units": self.output_units,
             "K": self.K.tolist(),
             "b": self.b.tolist(),
+            **({} if self.G is None else {"G": self.G.tolist()}),
             "parameters": {k: _FlowDict(to_plain(v)) for k, v in self.parameters.items()},
             "parameterisation": PARAMETERISATION[self.model],
             "data": to_plain(self.data),
@@ -214,6 +243,7 @@ class SensorCalibration:
                 model=str(d["model"]),
                 K=d["K"],
                 b=d["b"],
+                G=d.get("G"),
                 input_units=str(d["input_units"]),
                 parameters=dict(d.get("parameters", {})),
                 data=dict(d.get("data", {})),
