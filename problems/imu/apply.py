@@ -143,8 +143,9 @@ def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t
         before = norm_rms(apply_calibration(K0, b0, Y), gravity)
         if acc is not None:
             after = norm_rms(st.samples(acc), gravity)
-        if acc is not None and gyro is not None and len(st) >= 2:
-            direction = _direction_rms(t, acc, gyro, st)
+        if acc is not None and gyro is not None and gyro_raw is not None and len(st) >= 2:
+            sd = gyro_raw[: max(int(np.searchsorted(t, t[0] + t_init)), 2)].std(axis=0)
+            direction = _direction_rms(t, acc, gyro, st.trimmed_for_gyro(gyro_raw, sd))
     return Applied(
         t=t,
         acc=acc,

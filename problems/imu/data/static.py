@@ -33,6 +33,9 @@ from metaopt.space import FloatArray
 IntArray = NDArray[np.intp]
 
 
+EDGE_Z = 4.0  # StaticIntervals.trimmed_for_gyro: significance of the rotation left at an interval's edge, in sds
+
+
 @dataclass(frozen=True, eq=False)
 class StaticIntervals:
     """Static intervals of a recording, as half-open sample ranges ``[starts[i], stops[i])``.
@@ -102,6 +105,41 @@ class StaticIntervals:
         """The rows of ``x`` ((N, ...)) inside the intervals, concatenated in time order."""
         arr = np.asarray(x)
         return arr[self.mask(arr.shape[0])]
+
+    def trimmed_for_gyro(self, gyro: ArrayLike, sd: ArrayLike) -> StaticIntervals:
+        """The intervals less the samples at their inner edges over which the gyro still turns.
+
+        The detector's centred variance window lets the slow start and end of a motion into an
+        interval; a gyro fit that takes them as static misses their rotation (docs/IMU.md
+        section 14). The rotation, not the rate, is what matters, so each inner edge is moved
+        by the largest ``j`` (at most a quarter of the interval) for which the sum of the first
+        ``j`` standardised deviations ``(y - m) / sd`` from the edge (``m`` the median of the
+        interval's middle half, ``sd`` (3,) the still period's per-axis noise) exceeds
+        :data:`EDGE_Z` ``sqrt(j)`` on some axis: the rotation left in the interval is then
+        within a few noise sds of what integrating those samples would add. Noise alone moves an
+        edge rarely, and then by little. The first interval keeps its start (the recording's
+        start, not the end of a motion).
+        """
+        y = np.asarray(gyro, dtype=float)
+        sd_ = np.maximum(np.asarray(sd, dtype=float), 1e-300)
+        starts, stops = self.starts.copy(), self.stops.copy()
+        for k in range(len(self)):
+            a, b = int(self.starts[k]), int(self.stops[k])
+            cap = (b - a) // 4
+            if cap < 1:
+                continue
+            m = np.median(y[a + cap : b - cap], axis=0)
+            for at_start, seg in ((True, y[a : a + cap]), (False, y[b - cap : b][::-1])):
+                if at_start and k == 0:
+                    continue
+                D = np.abs(np.cumsum((seg - m) / sd_, axis=0)).max(axis=1)  # |sum of the first j|, worst axis
+                hit = np.flatnonzero(D > EDGE_Z * np.sqrt(np.arange(1, cap + 1)))
+                j = int(hit[-1]) + 1 if hit.size else 0
+                if at_start:
+                    starts[k] = a + j
+                else:
+                    stops[k] = b - j
+        return StaticIntervals(starts=starts, stops=stops, k=self.k, s_init=self.s_init)
 
     def motions(self) -> IntArray:
         """(K-1, 2) sample ranges ``[stops[i], starts[i+1])`` of the motion between intervals ``i``, ``i+1``."""

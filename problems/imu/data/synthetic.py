@@ -253,6 +253,7 @@ def make_synthetic(
     dynamic_acc: float = 0.0,
     quantize: bool = True,
     time_jitter: float = 0.0,
+    gyro_g_sensitivity: ArrayLike | None = None,
 ) -> tuple[ImuRecording, ImuTruth]:
     """A synthetic multi-position recording in raw counts, and its true calibration.
 
@@ -281,6 +282,9 @@ def make_synthetic(
         Round to integer counts and clip to the 16-bit range 0..65535.
     time_jitter : float
         Std of Gaussian jitter of the sample times, s (kept strictly increasing).
+    gyro_g_sensitivity : (3, 3) array, optional
+        A g-sensitivity matrix ``G`` (rad/s per m/s^2, sensor frame): the gyro measures
+        ``omega + G f`` with ``f`` the true specific force (default: none).
 
     Returns
     -------
@@ -340,6 +344,8 @@ def make_synthetic(
         a_world += np.where(moving, dynamic_acc * np.sin(2 * np.pi * tau), 0.0)[:, None] * directions[motion.clip(0)]
     f_body = R.inv().apply(a_world)
     w_body = omega + R.inv().apply(omega_earth)
+    if gyro_g_sensitivity is not None:
+        w_body = w_body + f_body @ np.asarray(gyro_g_sensitivity, dtype=float).reshape(3, 3).T
 
     acc = _raw(f_body, truth.acc_K(), truth.acc_bias, truth.acc_noise, rng, quantize)
     gyro = _raw(w_body, truth.gyro_K(), truth.gyro_bias, truth.gyro_noise, rng, quantize)

@@ -146,9 +146,8 @@ class ImuGyro(Problem):
         t = np.asarray(rec.t, dtype=float)
         acc = np.asarray(rec.acc, dtype=float)
         self._gyro = np.asarray(rec.gyro, dtype=float)
-        st = ds.static
-        assert st is not None  # require_static=True
-        mask = np.asarray(st.mask(acc.shape[0]), dtype=bool)
+        assert ds.static is not None  # require_static=True
+        mask = np.asarray(ds.static.mask(acc.shape[0]), dtype=bool)  # the accelerometer's static samples
         self._static_mask = mask
 
         # 1. accelerometer calibration and gravity directions
@@ -157,8 +156,6 @@ class ImuGyro(Problem):
         self.acc_model: TriadModel = model_of_size(self.acc_params.size)
         Ka, ba = self.acc_model.Kb(self.acc_params[None, :])
         self._K_acc, self._b_acc = Ka[0], ba[0]
-        u = np.einsum("ij,kj->ki", Ka[0], st.means(acc) - ba[0])
-        self._u = u / np.linalg.norm(u, axis=1, keepdims=True)
         # 2. gyro bias from the initial still period
         n_init = int(np.searchsorted(t, t[0] + t_init, side="left"))
         a_cal = np.einsum("ij,nj->ni", Ka[0], acc - ba[0])  # calibrated specific force, m/s^2
@@ -167,6 +164,10 @@ class ImuGyro(Problem):
         still = self._gyro[:n_init]
         self.gyro_bias0 = still.mean(axis=0)
         noise = still.std(axis=0)
+        # the gyro's poses: inner edges where the gyro still turns trimmed (the detector's window lets motion in)
+        st = self.static = ds.static.trimmed_for_gyro(self._gyro, noise)
+        u = np.einsum("ij,kj->ki", Ka[0], st.means(acc) - ba[0])  # the gravity directions of the poses
+        self._u = u / np.linalg.norm(u, axis=1, keepdims=True)
         # 3. motions between consecutive static intervals
         self._motions = Motions(t, st.starts, st.stops)
         self._features: dict[int | None, tuple[Motions, FloatArray]] = {}  # per transition count, for the bias b0
@@ -368,10 +369,9 @@ class ImuGyro(Problem):
     def evidence(self) -> judge.GyroEvidence:
         """What the gyroscope judge reads of this problem (:mod:`problems.imu.judge.gyro`)."""
         ds = self.dataset
-        assert ds.static is not None  # imu_gyro requires static intervals
         return judge.GyroEvidence(
             recording=ds.recording,
-            static=ds.static,
+            static=self.static,
             t_init=float(ds.options.t_init),
             gravity=self.gravity,
             acc_K=self._K_acc,

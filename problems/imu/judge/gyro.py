@@ -14,9 +14,11 @@ sensors, plus the still-period bias error for ``gravity``) in the least-squares 
 ``A C A^T``, ``A = (J^T J)^-1 J^T`` (``errors="white"``), by default (``"robust"``) scaled by
 ``phi = ||e||^2 / tr(M C M^T)`` (``M = I - J A``): observed over expected residual, the analogue
 of ``s^2`` (for ``C = sigma^2 I`` it is exactly ``s^2 (J^T J)^-1``). Predicted floor:
-``sqrt(tr(M C M^T) / P)`` as an angle. On real sensors the gyro bias also moves with the
+``sqrt(tr(M C M^T) / P)`` as an angle (what the fit reaches); "at the noise floor" up to the 99.9 %
+point of a perfect calibration's residual, which has all of ``C`` (``floor_threshold`` of ``C``'s
+degrees of freedom times ``sqrt(tr C / tr(M C M^T))``, about 1.4). On real sensors the gyro bias also moves with the
 orientation (g-sensitivity): when the static gyro means depend on the calibrated specific force
-(weighted regression on ``[1, a_k]``, interval edges trimmed, F test against the means' own
+(weighted regression on ``[1, a_k]``, F test against the means' own
 residual scatter, ``p < 1e-3``: :func:`g_sensitivity_test`), that
 dependence is applied along the actual motions and its contribution to the residuals added to
 the floor: a perfect calibration of this model, which has one constant bias, cannot remove it.
@@ -59,7 +61,6 @@ from problems.imu.model.kinematics import Motions, gravity_residuals
 from problems.imu.model.triad import apply_calibration, paper_K
 
 G_SENSITIVITY_P = 1e-3  # significance of the static gyro means' dependence on the specific force
-EDGE_TRIM_S = 0.5  # s left out at each inner edge of a static interval by the g-sensitivity test
 
 Kernel = Callable[[FloatArray, FloatArray], FloatArray]  # P12 (n, 12), gyro (N, 3) -> e (n, 3P)
 
@@ -231,8 +232,8 @@ class GSensitivityTest:
     statistic, pvalue : float
         The test's statistic and its p-value.
     test : str
-        ``"F"`` (the one used: interval edges trimmed, against the means' own residual scatter)
-        or ``"chi2"`` (the former one: whole intervals, against the still-period white noise).
+        ``"F"`` (the one used: against the means' own residual scatter) or ``"chi2"`` (the
+        former one: against the still-period white noise).
     """
 
     coef: FloatArray
@@ -252,15 +253,14 @@ class GSensitivityTest:
 def g_sensitivity_test(ev: GyroEvidence, test: str = "F") -> GSensitivityTest:
     """Weighted regression of the static gyro means on ``[1, a_k]``; is ``G`` non-zero?
 
-    ``a_k`` is the calibrated mean specific force of interval ``k``, the weights ``n_k``.
-    ``test="F"`` (used): each interval loses ``EDGE_TRIM_S`` at its inner edges (at most a
-    quarter of it), where the static detector's centred window lets the slow start and end of
-    a motion in, and the drop of the residual sum of squares against a constant mean (9
+    ``a_k`` is the calibrated mean specific force of interval ``k`` of the evidence (whose
+    inner edges ``imu_gyro`` has trimmed: ``StaticIntervals.trimmed``), the weights ``n_k``.
+    ``test="F"`` (used): the drop of the residual sum of squares against a constant mean (9
     degrees of freedom, each axis over its own residual variance) is compared with the
-    residual scatter of the means (``3 (K - 4)``): an F test, which excess scatter of the means
-    (motion left in, bias wander) cannot make significant by itself. ``test="chi2"``: the
-    former test, whole intervals, the drop over the still-period white noise against a
-    chi-square with 9 degrees of freedom: on noisy recordings it alarmed without g-sensitivity.
+    residual scatter of the means (``3 (K - 4)`` degrees of freedom): an F test, which excess
+    scatter of the means (motion left in, bias wander) cannot make significant by itself.
+    ``test="chi2"``: the former test, the drop over the still-period white noise against a
+    chi-square with 9 degrees of freedom: it alarmed on noisy recordings without g-sensitivity.
     """
     from scipy.special import chdtrc, fdtrc  # on use: scipy.special costs import time
 
@@ -270,11 +270,6 @@ def g_sensitivity_test(ev: GyroEvidence, test: str = "F") -> GSensitivityTest:
     gyro = np.asarray(rec.gyro, dtype=float)
     acc = np.asarray(rec.acc, dtype=float)
     starts, stops = np.asarray(st.starts), np.asarray(st.stops)
-    if test == "F":
-        t = np.asarray(rec.t, dtype=float)
-        trim = np.minimum(round(float(EDGE_TRIM_S / float(np.median(np.diff(t))))), (stops - starts) // 4)
-        starts = starts + np.where(np.arange(starts.size) > 0, trim, 0)  # the still period's start is no edge
-        stops = stops - trim
     cg = np.concatenate((np.zeros((1, 3)), np.cumsum(gyro, axis=0)))
     ca = np.concatenate((np.zeros((1, 3)), np.cumsum(acc, axis=0)))
     n_k = (stops - starts).astype(float)
@@ -360,9 +355,12 @@ def verdict(ev: GyroEvidence, x: ArrayLike) -> Verdict:
     d, gtest = (None, None) if ev.specific_force is not None else _g_sensitivity(ev, fit)
     gs = 0.0 if d is None else float(np.sum((fit.M @ d) ** 2)) / P
     floor = _angle(white + gs)
-    lam = np.linalg.eigvalsh(MCM)
+    # the threshold is a perfect calibration's 99.9 % point: its residual has all of C (tr C, not tr M C M^T,
+    # what the fit reaches), so it lies above the floor by sqrt(tr C / tr M C M^T) on average (about 1.08)
+    lam = np.linalg.eigvalsh(fit.C)
     dof = float(lam.sum() ** 2 / np.sum(lam**2))
-    threshold = floor_threshold(dof)
+    perfect = float(np.trace(fit.C)) / P
+    threshold = floor_threshold(dof) * float(np.sqrt((perfect + gs) / (white + gs)))
     said = word(residual, floor, baseline, threshold)
     if said == AT_FLOOR:
         step = "nothing to do: the residual is at the noise floor of this recording"
@@ -401,7 +399,6 @@ def verdict(ev: GyroEvidence, x: ArrayLike) -> Verdict:
 
 
 __all__ = [
-    "EDGE_TRIM_S",
     "G_SENSITIVITY_P",
     "GSensitivityTest",
     "GyroEvidence",
