@@ -241,7 +241,7 @@ def test_shared_recording_lm_is_at_the_noise_floor(xsens):
     pg = ImuGyro(method="gravity", **kw)
     xg = _lm(pg)
     vg = pg.verdict(xg)
-    assert abs(vg.residual - 0.519) < 0.005 and vg.verdict == AT_FLOOR, vg.headline()
+    assert abs(vg.residual - 0.525) < 0.005 and vg.verdict == AT_FLOOR, vg.headline()  # 0.519 before the edge trim
     assert abs(vg.ratio - 1) <= 0.15, vg.headline()
     # white noise alone explains a fifth of it: the floor is the gyro's g-sensitivity
     assert vg.floor_still_period < 0.12 and vg.floor_g_sensitivity > 0.4 and "g-sensitivity" in vg.note

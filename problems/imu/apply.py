@@ -145,7 +145,7 @@ def apply_to_recording(cal: Calibration, rec: ImuRecording, *, gravity: float, t
             after = norm_rms(st.samples(acc), gravity)
         if acc is not None and gyro is not None and gyro_raw is not None and len(st) >= 2:
             sd = gyro_raw[: max(int(np.searchsorted(t, t[0] + t_init)), 2)].std(axis=0)
-            direction = _direction_rms(t, acc, gyro, st.trimmed_for_gyro(gyro_raw, sd))
+            direction = _direction_rms(t, acc, gyro, st.trimmed_for_gyro(gyro_raw, sd, int(det.get("window", 101))))
     return Applied(
         t=t,
         acc=acc,

@@ -106,13 +106,14 @@ class StaticIntervals:
         arr = np.asarray(x)
         return arr[self.mask(arr.shape[0])]
 
-    def trimmed_for_gyro(self, gyro: ArrayLike, sd: ArrayLike) -> StaticIntervals:
+    def trimmed_for_gyro(self, gyro: ArrayLike, sd: ArrayLike, most: int) -> StaticIntervals:
         """The intervals less the samples at their inner edges over which the gyro still turns.
 
         The detector's centred variance window lets the slow start and end of a motion into an
         interval; a gyro fit that takes them as static misses their rotation (docs/IMU.md
         section 14). The rotation, not the rate, is what matters, so each inner edge is moved
-        by the largest ``j`` (at most a quarter of the interval) for which the sum of the first
+        by the largest ``j`` (at most ``most`` samples, the detector's window, and a quarter of the
+        interval: slow drift over a long pose is no motion) for which the sum of the first
         ``j`` standardised deviations ``(y - m) / sd`` from the edge (``m`` the median of the
         interval's middle half, ``sd`` (3,) the still period's per-axis noise) exceeds
         :data:`EDGE_Z` ``sqrt(j)`` on some axis: the rotation left in the interval is then
@@ -125,10 +126,10 @@ class StaticIntervals:
         starts, stops = self.starts.copy(), self.stops.copy()
         for k in range(len(self)):
             a, b = int(self.starts[k]), int(self.stops[k])
-            cap = (b - a) // 4
+            cap = min((b - a) // 4, int(most))
             if cap < 1:
                 continue
-            m = np.median(y[a + cap : b - cap], axis=0)
+            m = np.median(y[a + (b - a) // 4 : b - (b - a) // 4], axis=0)
             for at_start, seg in ((True, y[a : a + cap]), (False, y[b - cap : b][::-1])):
                 if at_start and k == 0:
                     continue

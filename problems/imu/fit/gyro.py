@@ -165,7 +165,7 @@ class ImuGyro(Problem):
         self.gyro_bias0 = still.mean(axis=0)
         noise = still.std(axis=0)
         # the gyro's poses: inner edges where the gyro still turns trimmed (the detector's window lets motion in)
-        st = self.static = ds.static.trimmed_for_gyro(self._gyro, noise)
+        st = self.static = ds.static.trimmed_for_gyro(self._gyro, noise, options.window)
         u = np.einsum("ij,kj->ki", Ka[0], st.means(acc) - ba[0])  # the gravity directions of the poses
         self._u = u / np.linalg.norm(u, axis=1, keepdims=True)
         # 3. motions between consecutive static intervals
