@@ -15,7 +15,7 @@
    share detected by each test; and ``method=gravity_gsens`` fitted by LM: its ``G`` against
    the truth (z-scores over the judge's standard deviations).
 3. The shared Xsens recording (``$METAOPT_XSENS_DIR``): ``method=gravity`` against
-   ``method=gravity_gsens``, by LM and by pso, residual and verdict.
+   ``method=gravity_gsens``, by LM, by pso and by LM from pso's best (a polish), residual and verdict.
 
 The noise scale and ``G`` reach the problem through a private wrapper of the generator (the
 dataset's ``make_synthetic``), nothing else of the problem changes.
@@ -245,14 +245,18 @@ def xsens_section(budget: int) -> str:
     rows = []
     for method in ("gravity", "gravity_gsens"):
         p = metaopt.get_problem("imu_gyro", method=method, gravity=GRAVITY, **files)
-        for opt, b in (("lm", 3000), ("pso", budget)):
-            res, wall, _ = timed(lambda p=p, opt=opt, b=b: metaopt.minimize(p, opt, budget=b, seed=0))
+        found = None
+        for opt, b in (("lm", 3000), ("pso", budget), ("lm from pso's best", 500)):
+            x0 = found if opt.startswith("lm from") else None
+            name = "lm" if x0 is not None else opt
+            res, wall, _ = timed(lambda p=p, n=name, b=b, x0=x0: metaopt.minimize(p, n, budget=b, seed=0, x0=x0))
+            found = res.x
             v = p.verdict(res.x)
             g = "-" if v.floor_g_sensitivity is None else f"{v.floor_g_sensitivity:.3f}"
             rows.append(
                 [
                     method,
-                    opt if opt == "lm" else f"pso, budget {b}",
+                    f"pso, budget {b}" if opt == "pso" else opt,
                     f"{v.residual:.4f}",
                     f"{v.predicted_floor:.4f}",
                     f"{v.floor_still_period:.4f}",
