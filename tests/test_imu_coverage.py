@@ -25,7 +25,8 @@ from problems.imu.fit.accel import ImuAccel
 from problems.imu.fit.moments import calibrate_accelerometer
 from problems.imu.judge.coverage import MIN_POSES, check_gyro_poses, coverage, interval_means
 from problems.imu.judge.verdict import AT_FLOOR, UNDETERMINED
-from problems.imu.model.noise import axis_noise, noise_model, periodic_components
+from problems.imu.model.noise import axis_noise, noise_model
+from problems.imu.model.periodic import periodic_components
 from problems.imu.model.triad import TRI9
 from problems.imu.output.allan_plot import AXIS_COLOURS, allan_figure
 

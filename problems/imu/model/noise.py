@@ -43,7 +43,7 @@ Method, per axis of each sensor:
    vibrating table, a fan, a mains-locked disturbance) makes a bump in the Allan deviation
    near ``tau = 0.371 / f`` followed by a ``1/tau`` fall, which steps 4-5 would read as a
    flicker floor. They are found in the Hann-windowed periodogram of each axis: a local
-   maximum whose power exceeds :data:`PERIODIC_THRESHOLD` times the median of its
+   maximum whose power exceeds :data:`problems.imu.model.periodic.PERIODIC_THRESHOLD` times the median of its
    neighbourhood (bins within a factor 2 of its frequency, at least 12 either side), with at
    least :data:`PERIODIC_MIN_CYCLES` cycles in the still period. Measured when the threshold
    was chosen (5000 samples at 100 Hz): no false alarm in 300 white-noise series, a 0.08 Hz
@@ -76,15 +76,12 @@ from metaopt.space import FloatArray
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data.recording import ImuRecording
 from problems.imu.model.allan import allan_deviation
+from problems.imu.model.periodic import Periodic, periodic_components
 
 SENSORS = ("accelerometer", "gyroscope")
 AXES = ("x", "y", "z")
 SLOPE_TOLERANCE = 0.25  # a segment "follows" a -1/2 or +1/2 slope within this
 MIN_RRW_POINTS = 2  # octave taus past the minimum needed to call a +1/2 slope
-PERIODIC_THRESHOLD = 40.0  # periodogram peak over its neighbourhood's median: a periodic component
-PERIODIC_MIN_CYCLES = 3.0  # cycles within the still period for a component to count
-PERIODIC_MAX = 3  # components named per axis, strongest first
-ALLAN_PEAK_FACTOR = 0.371  # a sinusoid of frequency f has its Allan-deviation bump at tau = 0.371 / f
 BIAS_INSTABILITY_FACTOR = 0.664  # sqrt(2 ln 2 / pi): sigma of the flicker floor / B (IEEE Std 952)
 WHITE_READ_TAU = 1.0  # s, where the -1/2 line is read
 RRW_READ_TAU = 3.0  # s, where the +1/2 line is read
@@ -126,71 +123,6 @@ _SI_UNITS = {"accelerometer": "m/s^2", "gyroscope": "rad/s"}
 
 
 # -- results -------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Periodic:
-    """A periodic component of a still series: ``frequency_hz``, ``amplitude`` (SI, of the sinusoid) and the
-    ``power_ratio`` of its periodogram peak over its neighbourhood's median."""
-
-    frequency_hz: float
-    amplitude: float
-    power_ratio: float
-
-    @property
-    def period_s(self) -> float:
-        return 1.0 / self.frequency_hz
-
-    @property
-    def allan_tau_s(self) -> float:
-        """Where its bump sits in the Allan deviation."""
-        return ALLAN_PEAK_FACTOR / self.frequency_hz
-
-    def describe(self, unit: str) -> str:
-        return (
-            f"periodic component at {self.frequency_hz:.3g} Hz (period {self.period_s:.3g} s, amplitude "
-            f"{self.amplitude:.3g} {unit}, {self.power_ratio:.0f} times the noise around it)"
-        )
-
-    def to_dict(self) -> dict[str, float]:
-        return {
-            "frequency_hz": float(self.frequency_hz),
-            "period_s": float(self.period_s),
-            "amplitude": float(self.amplitude),
-            "allan_tau_s": float(self.allan_tau_s),
-            "power_ratio": float(self.power_ratio),
-        }
-
-
-def periodic_components(series: ArrayLike, rate: float) -> tuple[Periodic, ...]:
-    """The periodic components of a still series (N,) sampled at ``rate`` Hz, strongest first (module docstring, 6)."""
-    y = np.asarray(series, dtype=float)
-    n = y.size
-    if n < 64:
-        return ()
-    t = np.arange(n)
-    y = y - np.polyval(np.polyfit(t, y, 1), t)  # a drift is not periodic
-    w = np.hanning(n)
-    X = np.fft.rfft(y * w)
-    P = np.abs(X) ** 2
-    f = np.fft.rfftfreq(n, 1.0 / rate)
-    k_min = max(2, int(np.ceil(PERIODIC_MIN_CYCLES)))  # bin k holds k cycles of the still period
-    found: list[Periodic] = []
-    for k in range(k_min, P.size - 2):
-        if not (P[k] >= P[k - 1] and P[k] > P[k + 1]):
-            continue
-        lo, hi = max(1, min(k // 2, k - 12)), min(P.size, max(2 * k + 1, k + 16))  # 2x either side, or 12+ bins
-        near = np.r_[P[lo : max(lo, k - 3)], P[min(hi, k + 4) : hi]]
-        if near.size < 8:
-            continue
-        ratio = float(P[k] / np.median(near))
-        if ratio < PERIODIC_THRESHOLD:
-            continue
-        energy = float(np.sum(P[k - 2 : k + 3]))  # the Hann main lobe: a sinusoid's energy, whatever its bin offset
-        amplitude = 2.0 * math.sqrt(energy / (n * float(np.sum(w**2))))
-        found.append(Periodic(float(f[k]), amplitude, ratio))
-    found.sort(key=lambda c: -c.amplitude)
-    return tuple(found[:PERIODIC_MAX])
-
-
 @dataclass(frozen=True, eq=False)
 class AxisNoise:
     """The Allan deviation of one SI axis and the noise figures read from it (module docstring).
@@ -654,7 +586,6 @@ def _bias_datasheet(sensor: str, b: float) -> float:
 
 __all__ = [
     "METHOD",
-    "PERIODIC_THRESHOLD",
     "AxisNoise",
     "NoiseModel",
     "Periodic",
