@@ -21,6 +21,15 @@ class UnknownNameError(MetaoptError, KeyError):
         return str(self.args[0]) if self.args else ""
 
 
+class UnwritableError(MetaoptError):
+    """A run's directory cannot be written (disk full, read-only, permission denied, a file in the way):
+    exit code :data:`UNWRITABLE_EXIT_CODE`; what the run had written of its files is removed."""
+
+
+UNWRITABLE_EXIT_CODE = 5
+INTERRUPTED_EXIT_CODE = 130  # Ctrl-C (SIGINT), as a shell reports it
+
+
 def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
     """``value`` if it is one of ``choices``, else a :class:`MetaoptError` naming the option and the choices."""
     if value not in choices:
@@ -28,7 +37,7 @@ def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
     return str(value)
 
 
-def fail(message: str) -> NoReturn:
-    """A user's mistake on the command line: ``error: <message>`` on stderr and exit code 2."""
+def fail(message: str, code: int = 2) -> NoReturn:
+    """A user's mistake on the command line: ``error: <message>`` on stderr and exit code 2 (or ``code``)."""
     print(f"error: {message}", file=sys.stderr)
-    raise SystemExit(2)
+    raise SystemExit(code)

@@ -28,13 +28,14 @@ from typing import TYPE_CHECKING, Any
 from threadpoolctl import threadpool_limits
 
 from metaopt.config_types import RUN_KEYS
-from metaopt.errors import MetaoptError
+from metaopt.errors import MetaoptError, UnwritableError
 from metaopt.minimize import minimize
 from metaopt.plain import to_plain
 from metaopt.progress import progress_bar
 from metaopt.record import HISTORY_FILE, RESULT_FILE, RunRecord, SolutionReport
 from metaopt.registry import get_optimizer, get_problem, optimizers, problems
 from metaopt.result import Result, write_atomic
+from metaopt.run_dir import DISK_ERRNOS, unwritable
 
 if TYPE_CHECKING:
     from metaopt.problem import Problem
@@ -165,12 +166,17 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
             seed=seed,
             blas_threads=run_opts["blas_threads"],
         )
-    record = save_artifacts(problem, RunRecord.from_run(problem, result, optimizer=optimizer, config=config), outdir)
-    if inputs:  # the files it read, so that a re-run notices when they change (already_done)
-        write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
-    else:
-        (outdir / INPUTS_FILE).unlink(missing_ok=True)  # an earlier job's, which read files
-    record.save(outdir)  # history.csv, then result.json: a result.json marks the job done
+    before = _entries(outdir)
+    try:  # a failed write (full disk, read-only, permission) leaves nothing of this run: complete or absent
+        record = save_artifacts(problem, RunRecord.from_run(problem, result, optimizer=optimizer, config=config), outdir)
+        if inputs:  # the files it read, so that a re-run notices when they change (already_done)
+            write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
+        else:
+            (outdir / INPUTS_FILE).unlink(missing_ok=True)  # an earlier job's, which read files
+        record.save(outdir)  # history.csv, then result.json: a result.json marks the job done
+    except OSError as exc:
+        _remove_new(outdir, before)
+        raise unwritable(outdir, exc) from None
     if brief:
         print(brief_line(result))
     else:
@@ -186,11 +192,35 @@ def save_artifacts(problem: Problem, record: RunRecord, outdir: Path) -> RunReco
     hook = f"{record.problem or problem.name}.save_artifacts"
     try:
         artifacts = problem.save_artifacts(record, outdir)
+    except OSError as exc:
+        if exc.errno in DISK_ERRNOS:  # the directory cannot be written: the run's write fails (_run_job)
+            raise
+        error = " ".join(f"{hook}: {type(exc).__name__}: {exc}".split())
+        print(f"error: artifact failed: {error} (the result is kept in {outdir / RESULT_FILE})", file=sys.stderr)
+        return record.replace(artifact_errors=(error,))
     except Exception as exc:  # the result is finished: keep it, record the artifact's failure
         error = " ".join(f"{hook}: {type(exc).__name__}: {exc}".split())
         print(f"error: artifact failed: {error} (the result is kept in {outdir / RESULT_FILE})", file=sys.stderr)
         return record.replace(artifact_errors=(error,))
     return record.replace(artifacts=tuple(p.name for p in artifacts))
+
+
+def _entries(outdir: Path) -> set[str]:
+    try:
+        return set(os.listdir(outdir))
+    except OSError:
+        return set()
+
+
+def _remove_new(outdir: Path, before: set[str]) -> None:
+    """Remove the files of ``outdir`` that were not there in ``before`` (what a failed write left)."""
+    for name in _entries(outdir) - before:
+        p = outdir / name
+        try:
+            if p.is_file() or p.is_symlink():
+                p.unlink()
+        except OSError:
+            pass
 
 
 def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False) -> RunRecord:
@@ -205,6 +235,8 @@ def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: 
         if timeout is None or "fork" not in multiprocessing.get_all_start_methods():
             return run_job(config, outdir, brief=brief)
         return _run_in_child(config, outdir, float(timeout), brief)
+    except UnwritableError:
+        raise
     except MetaoptError as exc:
         if raise_user_errors:
             raise
@@ -215,7 +247,10 @@ def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: 
 
 def write_failure(config: dict[str, Any], outdir: Path, message: str, detail: str | None = None) -> RunRecord:
     record = RunRecord(status="failed", config=config, message=message, traceback=detail)
-    record.save(outdir)
+    try:
+        record.save(outdir)
+    except OSError as exc:
+        raise unwritable(outdir, exc) from None
     print(f"failed: {record.problem}/{record.optimizer} seed={record.seed}: {message}", file=sys.stderr)
     return record
 
@@ -240,6 +275,8 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: b
         kind, message, detail = errors.get()
         if kind == "user":
             raise MetaoptError(message)
+        if kind == "unwritable":
+            raise UnwritableError(message)
         return write_failure(config, outdir, message, detail)
     written = previous_record(outdir) if proc.exitcode == 0 else None
     if written is None:
@@ -251,6 +288,9 @@ def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool) 
     code = 0
     try:
         run_job(config, outdir, brief=brief)
+    except UnwritableError as exc:
+        errors.put(("unwritable", str(exc), ""))
+        code = 5
     except MetaoptError as exc:
         errors.put(("user", str(exc), ""))
         code = 2

@@ -119,7 +119,7 @@ CATALOGUE = [
     Case("x0-nan", "api", ("x0-nan",), "x0 must be finite"),
     Case("native-out-of-box", "api", ("out-of-box",), "asked 1 coordinate"),
     # real runs: Hydra made the run directory; after the error only what this run created is gone
-    Case("run-dir-is-cwd", "run", ("seed=-1", "hydra.run.dir=."), "seed must be a non-negative integer"),
+    Case("run-dir-is-cwd", "run", ("seed=-1", "hydra.run.dir=."), "already holds files this run did not write"),
     Case("run-default-dir", "run", (*IMU, "problem.data=header.csv"), "header.csv: no data rows"),
     Case("run-named-dir", "run", (*IMU, "problem.data=header.csv", "hydra.run.dir=new/run"), "no data rows"),
     # an experiment's plugin parameters reaching a problem that has none of them: refused before any job

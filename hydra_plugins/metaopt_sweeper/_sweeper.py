@@ -129,6 +129,37 @@ class ReusingConfigLoader(ConfigLoader):
         return cfg
 
 
+def claim_job_dirs(loader: ConfigLoader, master_config: DictConfig, batch: Any) -> None:
+    """Refuse (one line, exit 2) a batch in which a job's directory holds what that job did not write
+    (:func:`metaopt.run_dir.check_job_dir`), before any of its jobs runs."""
+    from pathlib import Path
+
+    from metaopt.errors import MetaoptError, fail
+    from metaopt.run_dir import check_job_dir
+
+    for overrides in batch:
+        cfg = loader.load_sweep_config(master_config, list(overrides))
+        try:
+            job_dir = Path(str(cfg.hydra.sweep.dir)) / str(cfg.hydra.sweep.subdir)
+        except Exception:  # a directory only the launcher resolves
+            continue
+        job = {k: v for k, v in cfg.items() if k != "hydra"}
+        try:
+            raw = OmegaConf.to_container(OmegaConf.create(job), resolve=False)
+            config = OmegaConf.to_container(OmegaConf.create(job), resolve=True)
+        except Exception:
+            raw = config = None
+        try:
+            check_job_dir(
+                job_dir,
+                config if isinstance(config, dict) else None,
+                raw if isinstance(raw, dict) else None,
+                f"the job {' '.join(overrides) or '(no overrides)'}",
+            )
+        except MetaoptError as exc:
+            fail(str(exc))
+
+
 class MetaoptSweeper(Sweeper):
     """Hydra's basic sweeper (same jobs, same order, same batch validation: it is the one that
     sweeps) with a :class:`ReusingConfigLoader` for its validation and its launcher."""
@@ -145,6 +176,13 @@ class MetaoptSweeper(Sweeper):
         if reuse:
             hydra_context = HydraContext(config_loader=ReusingConfigLoader(loader), callbacks=hydra_context.callbacks)
         self.basic.setup(hydra_context=hydra_context, task_function=task_function, config=config)
+        validate = self.basic.validate_batch_is_legal
+
+        def validate_and_claim(batch: Any) -> None:  # every job's directory, before any of the batch runs
+            validate(batch)
+            claim_job_dirs(hydra_context.config_loader, config, batch)
+
+        self.basic.validate_batch_is_legal = validate_and_claim
 
     def sweep(self, arguments: list[str]) -> Any:
         try:

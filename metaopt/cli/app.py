@@ -10,7 +10,7 @@ from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
 from metaopt.cli import hydra_door
-from metaopt.cli.task import note_run_dir, task
+from metaopt.cli.task import note_run_dir, note_sweep_dir, task
 from metaopt.configs import config_dir
 from metaopt.errors import MetaoptError
 from metaopt.outcome import SweepWatch, sweep_dir_of
@@ -24,7 +24,7 @@ def hydra_app(args: Any, note_run_dir_of_run: bool = False) -> Iterator[Any]:
     """Hydra with the search path ``hydra.main`` builds: metaopt's configs, and the directory of
     ``--config-dir`` before the generated ones (as Hydra adds it). With ``note_run_dir_of_run``, the
     config it composes for a single run is handed to :func:`metaopt.cli.task.note_run_dir` before
-    the run directory is created. Without the door's ``app`` feature, Hydra's public
+    the run directory is created, a sweep's to :func:`metaopt.cli.task.note_sweep_dir`. Without the door's ``app`` feature, Hydra's public
     ``initialize_config_dir`` (for the checks; the run then goes through ``hydra.main``)."""
     from hydra import initialize_config_dir, version
     from hydra.core.global_hydra import GlobalHydra
@@ -38,7 +38,12 @@ def hydra_app(args: Any, note_run_dir_of_run: bool = False) -> Iterator[Any]:
     GlobalHydra.instance().clear()
     try:
         if hydra_door.available("app"):
-            yield hydra_door.create_app(str(config_dir()), extra, note_run_dir if note_run_dir_of_run else None)
+            yield hydra_door.create_app(
+                str(config_dir()),
+                extra,
+                note_run_dir if note_run_dir_of_run else None,
+                note_sweep_dir if note_run_dir_of_run else None,
+            )
         else:
             with initialize_config_dir(config_dir=str(config_dir()), version_base="1.3", job_name="cli"):
                 yield SimpleNamespace(config_loader=GlobalHydra.instance().config_loader(), public=True)

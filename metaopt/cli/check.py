@@ -10,7 +10,7 @@ from metaopt.cli.app import hydra_app, run_overrides
 from metaopt.cli.command_line import CommandLine
 from metaopt.cli.generated import GROUPS, register_generated_configs
 from metaopt.cli.hydra_door import available, parse_arguments
-from metaopt.cli.overrides import SWEEPER_TRIALS, check_n_jobs, check_trials, hydra_error
+from metaopt.cli.overrides import SWEEPER_TRIALS, check_batch_size, check_n_jobs, check_trials, hydra_error
 from metaopt.config_types import plugin_types
 from metaopt.errors import MetaoptError
 from metaopt.tuning import check_job, check_tune
@@ -43,6 +43,7 @@ def check_composed(cfg: Any, multirun: bool) -> None:
             check_n_jobs(n_jobs)
         for key in SWEEPER_TRIALS:
             check_trials(key, OmegaConf.select(cfg, key, default=None))
+        check_batch_size(OmegaConf.select(cfg, "hydra.sweeper.max_batch_size", default=None))
 
 
 def check_tune_overrides(line: CommandLine) -> None:

@@ -13,6 +13,7 @@ from metaopt.cli.hydra_door import config_repository, keep_for_run
 from metaopt.cli.overrides import (
     SEARCH_KEYS,
     SWEEPER_TRIALS,
+    check_batch_size,
     check_n_jobs,
     check_trials,
     group_options,
@@ -261,6 +262,9 @@ class CommandLine:
             if o.key_or_group == "hydra.launcher.n_jobs" and self.multirun:
                 for v in override_values(o):
                     check_n_jobs(v)
+            if o.key_or_group == "hydra.sweeper.max_batch_size" and self.multirun:
+                for v in override_values(o):
+                    check_batch_size(v)
             if o.key_or_group in SWEEPER_TRIALS and self.multirun:
                 for v in override_values(o):
                     check_trials(o.key_or_group, v)

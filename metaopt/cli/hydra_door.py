@@ -227,11 +227,17 @@ def keep_for_run(loader: Any, config_name: str | None, overrides: list[str], cfg
         loader.keep(config_name, overrides, cfg)
 
 
-def create_app(config_dir: str, extra_dir: str | None, on_run_config: Callable[[Any], None] | None) -> Any:
+def create_app(
+    config_dir: str,
+    extra_dir: str | None,
+    on_run_config: Callable[[Any], None] | None,
+    on_sweep_config: Callable[[Any], None] | None = None,
+) -> Any:
     """Hydra with the search path ``hydra.main`` builds for ``config_path=config_dir`` (and
     ``--config-dir``, before the generated configs, as Hydra adds it), registered as the global
-    Hydra. ``on_run_config`` sees a single run's config before the run directory is created; a
-    sweep's composed config is kept as ``multirun_config``."""
+    Hydra. ``on_run_config`` sees a single run's config before the run directory is created,
+    ``on_sweep_config`` a sweep's before the sweep directory is; a sweep's composed config is kept as
+    ``multirun_config``."""
     from hydra._internal.hydra import Hydra
     from hydra._internal.utils import create_config_search_path
     from hydra.core.config_search_path import SearchPathQuery
@@ -246,6 +252,8 @@ def create_app(config_dir: str, extra_dir: str | None, on_run_config: Callable[[
             if on_run_config is not None and kw.get("run_mode") == RunMode.RUN:
                 on_run_config(cfg)
             if kw.get("run_mode") == RunMode.MULTIRUN and self.multirun_config is None:
+                if on_sweep_config is not None:
+                    on_sweep_config(cfg)
                 self.multirun_config = cfg
             return cfg
 
@@ -261,10 +269,28 @@ def create_app(config_dir: str, extra_dir: str | None, on_run_config: Callable[[
 
 
 def run_and_report(fn: Callable[[], Any]) -> Any:
-    """Hydra's way of ending a run that raised: the error without Hydra's frames (HYDRA_FULL_ERROR=1: all)."""
+    """Hydra's way of ending a run that raised: the error without Hydra's frames (HYDRA_FULL_ERROR=1: all);
+    an OSError of writing (Hydra's own ``.hydra/``, ``multirun.yaml``) passes through, for the command line's
+    one line (:func:`metaopt.cli.run.main`)."""
     from hydra._internal.utils import run_and_report as hydra_run_and_report
 
-    return hydra_run_and_report(fn)
+    from metaopt.run_dir import DISK_ERRNOS
+
+    caught: list[OSError] = []
+
+    def run() -> Any:
+        try:
+            return fn()
+        except OSError as exc:
+            if exc.errno not in DISK_ERRNOS:
+                raise
+            caught.append(exc)
+            return None
+
+    out = hydra_run_and_report(run)
+    if caught:
+        raise caught[0]
+    return out
 
 
 # -- repository: one config repository answers every group listing ---------------------------

@@ -3,6 +3,8 @@ Hydra's errors as one line, and the launcher and sweeper values checked before a
 
 from __future__ import annotations
 
+import re
+
 from typing import TYPE_CHECKING, Any
 
 from metaopt.errors import MetaoptError
@@ -79,7 +81,10 @@ def group_options(repo: Any, group: str) -> list[str]:
 def override_values(o: Override) -> list[Any]:
     """The typed values an override sets (each of a discrete sweep); [] for an interval."""
     if o.is_discrete_sweep():
-        return list(o.sweep_iterator())
+        try:
+            return list(o.sweep_iterator())
+        except ValueError as exc:  # range(0,10,0)
+            raise MetaoptError(f"{o.input_line}: {exc}; give a range with a non-zero step, e.g. range(0,10,1)") from None
     if o.is_sweep_override():
         return []
     return [o.value()]
@@ -94,6 +99,24 @@ def check_trials(key: str, value: Any) -> None:
         return
     if not isinstance(value, int) or isinstance(value, bool) or value < 1:
         raise MetaoptError(f"{key} must be a positive integer (the trials the sweeper runs), got {value!r}")
+
+
+def check_batch_size(value: Any) -> None:
+    if value is None or (isinstance(value, str) and "${" in value):
+        return
+    if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+        raise MetaoptError(
+            f"hydra.sweeper.max_batch_size must be a positive integer or null (jobs per batch), got {value!r}"
+        )
+
+
+_UNIT = re.compile(r"^([A-Za-z_][\w.]*=)([A-Za-z]+(?:/[A-Za-z]+)*\^\d+)$")
+
+
+def quote_units(args: list[str]) -> list[str]:
+    """``problem.acc_units=m/s^2`` as ``problem.acc_units='m/s^2'``: a unit the README lists, whose ``^`` Hydra's
+    override lexer refuses unquoted."""
+    return [f"{m.group(1)}'{m.group(2)}'" if (m := _UNIT.match(a)) else a for a in args]
 
 
 def check_n_jobs(n_jobs: Any) -> None:

@@ -4,6 +4,7 @@ or a sweep to Hydra (Hydra's other commands and flags go through ``hydra.main`` 
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Any
 
 from metaopt import __version__
@@ -12,15 +13,32 @@ from metaopt.cli.app import hydra_app, run_hydra
 from metaopt.cli.check import check_command, with_metaopt_sweeper
 from metaopt.cli.completion import shell_completion
 from metaopt.cli.help import help_text, list_plugins
+from metaopt.cli.overrides import quote_units
 from metaopt.cli.task import task
 from metaopt.configs import config_dir
-from metaopt.errors import MetaoptError, fail
+from metaopt.errors import INTERRUPTED_EXIT_CODE, UNWRITABLE_EXIT_CODE, MetaoptError, fail
+from metaopt.run_dir import DISK_ERRNOS, unwritable
 from metaopt.outcome import OUTCOME_CALLBACK
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Console entry point (``metaopt`` and ``python -m metaopt``)."""
-    args = sys.argv[1:] if argv is None else argv
+    """Console entry point (``metaopt`` and ``python -m metaopt``): Ctrl-C and a directory that cannot be
+    written end in one line (exit 130, exit 5), wherever they happen."""
+    try:
+        _main(argv)
+    except KeyboardInterrupt:
+        print(
+            "interrupted (Ctrl-C): finished jobs are kept; the same command runs the rest", file=sys.stderr, flush=True
+        )
+        raise SystemExit(INTERRUPTED_EXIT_CODE) from None
+    except OSError as exc:
+        if exc.errno not in DISK_ERRNOS:
+            raise
+        fail(str(unwritable(Path(exc.filename or ".").parent if exc.filename else Path("."), exc)), UNWRITABLE_EXIT_CODE)
+
+
+def _main(argv: list[str] | None = None) -> None:
+    args = quote_units(sys.argv[1:] if argv is None else argv)
     try:
         if args[:1] in (["list"], ["--list"]):
             print(list_plugins())

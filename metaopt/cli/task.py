@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 from metaopt.cli.overrides import one_line
 from metaopt.config_types import SWEEP_JOB_TIMEOUT
 from metaopt.configs import safe_dirname
-from metaopt.errors import MetaoptError, fail
+from metaopt.errors import UNWRITABLE_EXIT_CODE, MetaoptError, UnwritableError, fail
 from metaopt.tuning import check_job, run_trial
 
 if TYPE_CHECKING:
@@ -34,12 +34,63 @@ def note_run_dir(cfg: Any) -> None:
         run_dir = Path(str(cfg.hydra.run.dir)).resolve()
     except Exception:  # a directory name only Hydra can resolve: nothing is known about it
         return
+    _claim(run_dir, cfg, f"hydra.run.dir={cfg.hydra.run.dir}")
     _RUN_DIR_BEFORE[str(run_dir)] = frozenset(os.listdir(run_dir)) if run_dir.is_dir() else None
     top = run_dir
     while not top.parent.exists():
         top = top.parent
     if top != run_dir:  # the parents that Hydra will create (by the parent: ${now} may tick in between)
         _CREATED_TOP[str(run_dir.parent)] = top
+
+
+def _claim(run_dir: Path, cfg: Any, what: str) -> None:
+    """Refuse (one line, exit 2) a run directory that holds what this run did not write, or that another
+    process runs into (:mod:`metaopt.run_dir`); before Hydra writes anything into it."""
+    from omegaconf import OmegaConf
+
+    from metaopt.run_dir import check_job_dir, check_writable, lock
+
+    job = {k: v for k, v in cfg.items() if k != "hydra"}
+    try:
+        raw = OmegaConf.to_container(OmegaConf.create(job), resolve=False)
+    except Exception:
+        raw = None
+    try:
+        config = OmegaConf.to_container(OmegaConf.create(job), resolve=True)
+    except Exception:  # a bad value: the task refuses it, the directory must not hold another run's files
+        config = None
+    try:
+        check_job_dir(run_dir, config if isinstance(config, dict) else None, raw if isinstance(raw, dict) else None, what)
+        check_writable(run_dir, what)
+        lock(run_dir, what)
+    except UnwritableError as exc:
+        fail(str(exc), UNWRITABLE_EXIT_CODE)
+    except MetaoptError as exc:
+        fail(str(exc))
+
+
+def note_sweep_dir(cfg: Any) -> None:
+    """The sweep's counterpart of :func:`note_run_dir`: refuse a sweep directory that holds what no sweep
+    of these overrides wrote, or that another process sweeps into (:mod:`metaopt.run_dir`)."""
+    from metaopt.job import OUTPUT_OPTIONS
+    from metaopt.run_dir import check_sweep_dir, check_writable, lock
+
+    try:
+        sweep_dir = Path(str(cfg.hydra.sweep.dir)).resolve()
+        task_overrides = [str(o) for o in cfg.hydra.overrides.task]
+    except Exception:
+        return
+    ignored = (*OUTPUT_OPTIONS, "hydra")  # hydra/callbacks, hydra/launcher: how the sweep runs, not its jobs
+    mine = [o for o in task_overrides if o.split("=", 1)[0].lstrip("+~").split("/")[0] not in ignored]
+    what = f"hydra.sweep.dir={cfg.hydra.sweep.dir}"
+    try:
+        check_sweep_dir(sweep_dir, mine, what, ignored)
+        check_writable(sweep_dir, what)
+        lock(sweep_dir, what)
+    except UnwritableError as exc:
+        fail(str(exc), UNWRITABLE_EXIT_CODE)
+    except MetaoptError as exc:
+        fail(str(exc))
 
 
 def _register_resolvers() -> None:
@@ -106,6 +157,12 @@ def task(cfg: Any) -> float:
         return objective(previous_record(outdir))
     try:
         record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)
+    except UnwritableError as exc:  # nothing of the job is left; a sweep's job counts as failed (no record)
+        remove_if_only_hydra_files(outdir, hc.job.name)
+        if multirun:
+            print(f"error: {exc}", file=sys.stderr)
+            return math.nan
+        fail(str(exc), UNWRITABLE_EXIT_CODE)
     except MetaoptError as exc:
         remove_if_only_hydra_files(outdir, hc.job.name)
         fail(str(exc))

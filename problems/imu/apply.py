@@ -210,10 +210,42 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _check_orientation(cal: Calibration, path: str) -> None:
+    """Refuse a K that reverses orientation (det K <= 0): the residual of ||K (y - b)|| cannot tell it from
+    its reflection, and every axis it writes would be sign-flipped (a mirrored sensor frame is never a calibration)."""
+    for sec in cal.sensors:
+        det = float(np.linalg.det(np.asarray(sec.K, dtype=float)))
+        if not det > 0:
+            raise MetaoptError(
+                f"{path}: the {sec.sensor} K has det K = {det:.4g} < 0, a reflection: it would flip the sign "
+                "of the calibrated axes without changing the residual; refit it (a K with det K > 0)"
+            )
+
+
+def _check_out(out: Path, inputs: Sequence[str]) -> None:
+    """Refuse an ``--out`` that is one of the input files, or an existing file this command did not write
+    (apply writes over only a CSV of its own, recognised by its header)."""
+    for name in inputs:
+        if Path(name).exists() and out.exists() and out.resolve() == Path(name).resolve():
+            raise MetaoptError(f"--out {out} is one of the input files; nothing written: give another output file name")
+    if out.exists():
+        try:
+            with out.open(encoding="utf-8", errors="replace") as fh:
+                first = fh.readline()
+        except OSError as exc:
+            raise MetaoptError(f"cannot write {out}: {exc.strerror or exc}") from None
+        if not first.startswith("t [s],"):
+            raise MetaoptError(
+                f"--out {out} exists and is not a calibrated CSV written by apply; nothing written: "
+                "give a new file name (or remove that file)"
+            )
+
+
 def run(argv: Sequence[str]) -> str:
     """Do the work of the command; return the report. Raises :class:`MetaoptError` on bad input, before writing."""
     args = _parser().parse_args(list(argv))
     cal = load_calibration(args.calibration)
+    _check_orientation(cal, str(args.calibration))
     ref = cal.accelerometer or cal.gyroscope
     assert ref is not None
     gravity = args.gravity if args.gravity is not None else ref.data.get("gravity_m_s2") or STANDARD_GRAVITY
@@ -227,6 +259,7 @@ def run(argv: Sequence[str]) -> str:
     out = Path(args.out)
     if out.is_dir():
         raise MetaoptError(f"--out {out} is a directory; give a file name such as {out / 'calibrated.csv'}")
+    _check_out(out, [args.calibration, args.recording, *([args.gyro] if args.gyro else [])])
     applied = apply_to_recording(cal, rec, gravity=float(gravity), t_init=float(t_init))
     worse = applied.acc_rms_after is not None and applied.acc_rms_before is not None
     if worse and applied.acc_rms_after > applied.acc_rms_before and not args.force:  # type: ignore[operator]
