@@ -25,6 +25,7 @@ import traceback
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
 from threadpoolctl import threadpool_limits
 
 from metaopt.config_types import RUN_KEYS
@@ -39,6 +40,10 @@ from metaopt.run_dir import DISK_ERRNOS, unwritable
 
 if TYPE_CHECKING:
     from metaopt.problem import Problem
+
+class NoFiniteValue(RuntimeError):
+    """A run in which the objective never returned a finite value: a failed run."""
+
 
 OUTPUT_OPTIONS = ("progress", "strict", "job_timeout", "blas_threads")  # change how a job runs, not its result
 _MAX_PARAMS_SHOWN = 12
@@ -166,6 +171,11 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
             seed=seed,
             blas_threads=run_opts["blas_threads"],
         )
+    if not np.isfinite(result.f):  # only nan/inf: no parameters are better than any other
+        raise NoFiniteValue(
+            f"the objective returned no finite value in {result.n_evals} evaluations (only nan or inf): "
+            "there is no result; check the problem"
+        )
     before = _entries(outdir)
     try:  # a failed write (full disk, read-only, permission) leaves nothing of this run: complete or absent
         record = save_artifacts(problem, RunRecord.from_run(problem, result, optimizer=optimizer, config=config), outdir)
@@ -223,8 +233,11 @@ def _remove_new(outdir: Path, before: set[str]) -> None:
             pass
 
 
-def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False) -> RunRecord:
-    """Run a job, isolated in a child process when ``job_timeout`` is set; never lose a failure.
+def run_job_guarded(
+    config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False, isolate: bool = False
+) -> RunRecord:
+    """Run a job, isolated in a child process when ``job_timeout`` is set or ``isolate`` (no time limit then);
+    never lose a failure: a plugin's ``sys.exit``/``os._exit`` or a segfault is a failed job with its message.
 
     Failures (and, unless ``raise_user_errors``, bad input) are written as a failed
     ``result.json`` with the message, and returned.
@@ -232,9 +245,9 @@ def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: 
     timeout = config.get("job_timeout")
     timeout = None if timeout == "auto" else timeout  # the command line resolves auto; direct callers run in-process
     try:
-        if timeout is None or "fork" not in multiprocessing.get_all_start_methods():
+        if (timeout is None and not isolate) or "fork" not in multiprocessing.get_all_start_methods():
             return run_job(config, outdir, brief=brief)
-        return _run_in_child(config, outdir, float(timeout), brief)
+        return _run_in_child(config, outdir, None if timeout is None else float(timeout), brief)
     except UnwritableError:
         raise
     except MetaoptError as exc:
@@ -255,7 +268,7 @@ def write_failure(config: dict[str, Any], outdir: Path, message: str, detail: st
     return record
 
 
-def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: bool) -> RunRecord:
+def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float | None, brief: bool) -> RunRecord:
     # Import every plugin here, once per process: a forked child's imports die with it.
     optimizers.load_plugins()
     problems.load_plugins()
@@ -263,7 +276,12 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: b
     errors: multiprocessing.queues.SimpleQueue[tuple[str, str, str]] = ctx.SimpleQueue()
     proc = ctx.Process(target=_child_main, args=(config, outdir, errors, brief), daemon=False)
     proc.start()
-    proc.join(timeout)
+    try:
+        proc.join(timeout)
+    except BaseException:  # Ctrl-C: the job's process goes with it, leaving no record
+        proc.kill()
+        proc.join()
+        raise
     if proc.is_alive():
         proc.kill()
         proc.join()
@@ -271,6 +289,8 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: b
         if done is not None and already_done(outdir, config, complete=False):  # finished, then hung at exit
             return done
         return write_failure(config, outdir, f"timed out after {timeout:g} s (job_timeout)")
+    if proc.exitcode == 130:  # interrupted (Ctrl-C reached the job's process too)
+        raise KeyboardInterrupt
     if not errors.empty():
         kind, message, detail = errors.get()
         if kind == "user":
@@ -280,11 +300,43 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: b
         return write_failure(config, outdir, message, detail)
     written = previous_record(outdir) if proc.exitcode == 0 else None
     if written is None:
-        return write_failure(config, outdir, f"the job's process died with exit code {proc.exitcode}")
+        return write_failure(config, outdir, _death(proc.exitcode))
     return written
 
 
+def _death(code: int | None) -> str:
+    """Why a job's process ended without a record."""
+    import signal
+
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"the job's process was killed by {name} (a crash in the problem or optimizer, e.g. a segfault)"
+    return f"the job's process ended with exit code {code} without writing its result (sys.exit or os._exit in a plugin?)"
+
+
+def exit_with_parent() -> None:
+    """End this process when its parent dies (``kill -9`` of the command line): a daemon thread that sees
+    the process re-parented. A sweep's worker (joblib) and a job's child process call it, so that nothing
+    of a killed run keeps running (or holding its directory's lock)."""
+    import threading
+    import time
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(137)
+
+    threading.Thread(target=watch, name="metaopt-exit-with-parent", daemon=True).start()
+
+
 def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool) -> None:
+    exit_with_parent()
     code = 0
     try:
         run_job(config, outdir, brief=brief)
@@ -294,6 +346,11 @@ def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool) 
     except MetaoptError as exc:
         errors.put(("user", str(exc), ""))
         code = 2
+    except KeyboardInterrupt:
+        code = 130
+    except SystemExit as exc:  # a plugin ending the process: a failed job, not a quiet exit
+        errors.put(("crash", f"the problem or optimizer called sys.exit({exc.code!r}) during the run", ""))
+        code = 1
     except BaseException as exc:
         errors.put(("crash", f"{type(exc).__name__}: {exc}", traceback.format_exc()))
         code = 1

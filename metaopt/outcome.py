@@ -13,7 +13,8 @@ a list of batches of ``JobReturn``, each job's directory in its ``hydra_cfg``
 ``result.json`` files below its directory). A job skipped because it was already done counts
 among the sweep's jobs, as done. A sweeper that returns nothing (optuna) leaves the records of
 the sweep directory written or touched since the sweep started (a skipped job's ``result.json``
-is touched, :func:`metaopt.cli.task.task`). A record that cannot be read is not counted.
+is touched, :func:`metaopt.cli.task.task`). A record that cannot be read is not counted; a job the
+sweeper returned that left no record at all (it could not write one) counts as failed.
 
 The command line makes a :class:`SweepWatch` before ``app.multirun`` and hands what it returned
 to :meth:`SweepWatch.finish` (:func:`metaopt.cli.app.run_hydra`); a sweep through ``hydra.main``
@@ -100,6 +101,10 @@ def records_of(dirs: Iterable[Path]) -> list[Path]:
     return list(out)
 
 
+def _has_record(d: Path) -> bool:
+    return (d / RESULT_FILE).is_file() or (d.is_dir() and any(d.rglob(RESULT_FILE)))
+
+
 def records_since(sweep_dir: Path, since: float) -> list[Path]:
     """The ``result.json`` files under ``sweep_dir`` written or touched since ``since`` (a time.time())."""
     out = []
@@ -133,7 +138,10 @@ def sweep_outcome(returns: Any, *, sweep_dir: Path | None, started: float) -> Sw
     its jobs exactly when the sweeper returned them, else the records of ``sweep_dir`` since ``started``."""
     dirs = job_dirs(returns)
     if dirs is not None:
-        return outcome_of(records_of(dirs))
+        found = outcome_of(records_of(dirs))
+        # a job the sweeper ran that left no record at all (its directory could not be written) failed too
+        missing = tuple(d / RESULT_FILE for d in dict.fromkeys(dirs) if not _has_record(d))
+        return SweepOutcome(found.records + missing, found.failed + missing, True)
     if sweep_dir is None:
         return SweepOutcome(exact=False)
     return outcome_of(records_since(sweep_dir, started), exact=False)

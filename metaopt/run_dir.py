@@ -7,8 +7,10 @@ one, by its ``.hydra/config.yaml``. Such a directory is resumed: a finished job 
 unfinished or failed one runs again. Any other directory is refused in one line (exit 2) before
 Hydra writes anything into it: one that holds the result of another run, or files no run of
 metaopt wrote. A sweep's directory is refused the same way when it holds files that are not a
-sweep's (its ``multirun.yaml``, its job directories, ``report/``) or the ``multirun.yaml`` of a
-sweep with other overrides; each job's directory is checked as a run's is, before any job runs.
+sweep's (its ``multirun.yaml``, its job directories, ``report/``); an earlier sweep's
+``multirun.yaml`` with other overrides is moved aside to ``multirun.<its time>.yaml`` (the report,
+``report/``, is rebuilt from every job of the directory); each job's directory is checked as a
+run's is, before any job of its batch runs.
 
 Two processes never run into one directory at once: :func:`lock` takes an exclusive ``flock``
 on a file named after the directory in the system's temporary directory (not in the user's
@@ -22,6 +24,7 @@ from __future__ import annotations
 import errno
 import hashlib
 import os
+import re
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -30,6 +33,7 @@ from metaopt.errors import MetaoptError, UnwritableError
 from metaopt.record import RESULT_FILE, RunRecord
 
 SWEEP_FILES = {"multirun.yaml", "report"}  # what a sweep writes into its directory besides its jobs' directories
+_KEPT = re.compile(r"^multirun\.[0-9_-]+(\.[0-9]+)?\.yaml$")  # an earlier sweep's multirun.yaml, moved aside
 _HELD: dict[str, int] = {}  # resolved directory -> the file descriptor of its lock, held until the process ends
 
 
@@ -133,8 +137,8 @@ def check_job_dir(d: Path, config: dict[str, Any] | None, raw: dict[str, Any] | 
     )
 
 
-def check_sweep_dir(d: Path, task_overrides: list[str], what: str, ignored: tuple[str, ...] = ()) -> None:
-    """Raise :class:`MetaoptError` unless ``d`` is absent, empty, or an earlier sweep with the same overrides."""
+def check_sweep_dir(d: Path, what: str) -> None:
+    """Raise :class:`MetaoptError` unless ``d`` is absent, empty, or holds only what sweeps write."""
     if not d.is_dir():
         if d.exists() or d.is_symlink():
             raise MetaoptError(f"{what}: {d} is a file, not a directory; nothing written: choose another directory")
@@ -145,20 +149,34 @@ def check_sweep_dir(d: Path, task_overrides: list[str], what: str, ignored: tupl
         raise MetaoptError(f"{what}: cannot read {d}: {exc.strerror or exc}; choose another directory") from None
     if not entries:
         return
-    foreign = [n for n in entries if n not in SWEEP_FILES and not _is_job_dir(d / n)]
+    foreign = [n for n in entries if n not in SWEEP_FILES and not _is_job_dir(d / n) and not _KEPT.match(n)]
     if foreign or "multirun.yaml" not in entries:
         raise MetaoptError(
             f"{what}: {d} already holds files no sweep of metaopt wrote ({_shown(d, foreign or entries)}); "
             "nothing written: choose a new or empty directory"
         )
-    before = _sweep_overrides(d / "multirun.yaml")
-    if before is not None:
-        before = [o for o in before if o.split("=", 1)[0].lstrip("+~").split("/")[0] not in ignored]
-    if before is not None and sorted(before) != sorted(task_overrides):
-        raise MetaoptError(
-            f"{what}: {d} holds another sweep ({' '.join(before) or 'no overrides'}); nothing written: "
-            "choose a new directory, or run that sweep again with the same overrides to resume it"
-        )
+
+
+def keep_other_sweep(d: Path, task_overrides: list[str], ignored: tuple[str, ...] = ()) -> Path | None:
+    """Move the ``multirun.yaml`` of an earlier sweep with other overrides aside (``multirun.<time>.yaml``),
+    before this sweep writes its own; return where it went (None: nothing to keep)."""
+    import time
+
+    path = d / "multirun.yaml"
+    before = _sweep_overrides(path) if path.is_file() else None
+    if before is None:
+        return None
+    before = [o for o in before if o.split("=", 1)[0].lstrip("+~").split("/")[0] not in ignored]
+    if sorted(before) == sorted(task_overrides):
+        return None
+    stamp = time.strftime("%Y-%m-%d_%H-%M-%S", time.localtime(path.stat().st_mtime))
+    target = d / f"multirun.{stamp}.yaml"
+    n = 1
+    while target.exists():
+        n += 1
+        target = d / f"multirun.{stamp}.{n}.yaml"
+    os.replace(path, target)
+    return target
 
 
 def _is_job_dir(p: Path) -> bool:
@@ -211,4 +229,4 @@ def lock(d: Path, what: str) -> None:
     _HELD[key] = fd
 
 
-__all__ = ["check_job_dir", "check_sweep_dir", "lock"]
+__all__ = ["check_job_dir", "check_sweep_dir", "check_writable", "keep_other_sweep", "lock", "unwritable"]

@@ -28,6 +28,8 @@ class Case:
     args: tuple[str, ...]
     fragment: str
     code: int = 2
+    leaves: str | None = None  # the run or sweep directory a failed run writes its record into (exit 1)
+    setup: str | None = None  # "earlier-run": an earlier sphere run in work/earlier
 
 
 # -- recordings the cases read (written into the test's directory) ----------------------------
@@ -58,6 +60,9 @@ def _make_files(d: Path) -> None:
     inf[700, 3] = np.inf
     _write_csv(d / "inf.csv", inf)
     _write_csv(d / "nostatic.csv", rows[: 60 * 100])  # the still period and a few poses only
+    ms = rows.copy()
+    ms[:, 0] *= 1000.0  # milliseconds in a column named t
+    _write_csv(d / "ms.csv", ms)
     import pandas as pd
 
     pd.DataFrame(columns=["t", "ax", "ay", "az"]).to_excel(d / "header.xlsx", index=False)
@@ -65,6 +70,10 @@ def _make_files(d: Path) -> None:
 
 
 IMU = ("problem=imu_accel", "budget=50")
+SPHERE = ("problem=sphere", "budget=30", "progress=false")
+FAULT = ("problem=fault", "budget=30", "progress=false")  # tests/fault_plugin, on PYTHONPATH for these cases
+QUIET_SWEEP = ("seed=0,1", "~hydra/callbacks", "hydra/launcher=basic", "hydra.sweep.dir=sw")
+FAULT_PLUGIN = Path(__file__).parent / "fault_plugin"
 CATALOGUE = [
     # values of the wrong type, caught before Hydra starts (types from the constructors' signatures)
     Case("gravity-text", "cli", (*IMU, "problem.gravity=abc"), "parameter gravity must be a number or null, got 'abc'"),
@@ -136,6 +145,104 @@ CATALOGUE = [
         "cli",
         ("problem=sphere", "+experiment=paper_tables"),
         "problem 'sphere' has no parameter 'data'",
+    ),
+    # issue 18, a hostile catalogue. The user's data first: nothing of theirs is written over
+    Case("apply-out-is-the-recording", "apply", ("good.csv", "--out", "good.csv"), "is one of the input files"),
+    Case("apply-out-is-a-foreign-file", "apply", ("good.csv", "--out", "mine/a.log"), "not a calibrated CSV"),
+    Case("run-dir-holds-user-files", "run", (*SPHERE, "hydra.run.dir=mine"), "already holds files this run did not"),
+    Case(
+        "run-dir-holds-another-run",
+        "run",
+        (*SPHERE, "hydra.run.dir=earlier"),
+        "holds the result of another run",
+        setup="earlier-run",
+    ),
+    Case(
+        "sweep-dir-holds-user-files",
+        "run",
+        ("-m", *SPHERE, "seed=0,1", "hydra.sweep.dir=mine"),
+        "already holds files no sweep of metaopt wrote",
+    ),
+    Case("run-dir-file-in-the-way", "run", (*SPHERE, "hydra.run.dir=good.csv/run"), "is a file in the way", code=5),
+    # fits the data cannot support
+    Case("apply-reflected-k", "apply", ("good.csv", "--calibration=reflected"), "det K = -"),
+    Case(
+        "nan-objective-is-a-failed-run",
+        "run",
+        (*FAULT, "problem.mode=nans", "hydra.run.dir=out"),
+        "the objective returned no finite value",
+        code=1,
+        leaves="out",
+    ),
+    Case("rate-negative", "run", (*IMU, "problem.data=good.csv", "problem.rate=-5"), "positive sampling rate in Hz"),
+    Case(
+        "rate-contradicts-timestamps",
+        "run",
+        (*IMU, "problem.data=good.csv", "problem.rate=50"),
+        "rate=50 Hz contradicts the file's timestamps",
+    ),
+    Case("timestamps-in-milliseconds", "job", ("data=ms.csv",), "they look like milliseconds or microseconds"),
+    # faults and exit codes
+    Case(
+        "plugin-sys-exit-0",
+        "run",
+        (*FAULT, "problem.mode=exit0", "hydra.run.dir=out"),
+        "called sys.exit(0)",
+        code=1,
+        leaves="out",
+    ),
+    Case(
+        "plugin-os-exit-0",
+        "run",
+        (*FAULT, "problem.mode=os_exit0", "hydra.run.dir=out"),
+        "ended with exit code 0 without writing its result",
+        code=1,
+        leaves="out",
+    ),
+    Case(
+        "plugin-segfault-single-run",
+        "run",
+        (*FAULT, "problem.mode=segfault", "hydra.run.dir=out"),
+        "killed by SIGSEGV",
+        code=1,
+        leaves="out",
+    ),
+    Case(
+        "sweep-all-failed-report-off",
+        "run",
+        ("-m", *FAULT, "problem.mode=raise", *QUIET_SWEEP),
+        "2 of 2 jobs failed",
+        code=1,
+        leaves="sw",
+    ),
+    Case(
+        "sweep-all-timed-out-report-off",
+        "run",
+        ("-m", *FAULT, "problem.mode=sleep", "problem.seconds=60", "job_timeout=1", *QUIET_SWEEP),
+        "2 of 2 jobs failed",
+        code=1,
+        leaves="sw",
+    ),
+    Case(
+        "sweep-all-crashed-report-off",
+        "run",
+        ("-m", *FAULT, "problem.mode=segfault", *QUIET_SWEEP),
+        "2 of 2 jobs failed",
+        code=1,
+        leaves="sw",
+    ),
+    Case("range-step-zero", "cli", ("-m", "seed=range(0,10,0)"), "give a range with a non-zero step"),
+    Case(
+        "max-batch-size-zero",
+        "cli",
+        ("-m", "seed=0,1", "hydra.sweeper.max_batch_size=0"),
+        "hydra.sweeper.max_batch_size must be a positive integer",
+    ),
+    Case(
+        "acc-units-unquoted",
+        "run",
+        ("problem=imu_accel", "problem.acc_units=m/s^2", "budget=50"),
+        "acc_units='m/s^2' is for a recording file",
     ),
 ]
 
@@ -212,8 +319,12 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
         from problems.imu.apply import main as apply_main
 
         monkeypatch.chdir(work)
+        cal = _calibration(files)
+        extra = [a for a in case.args[1:] if not a.startswith("--calibration=")]
+        if "--calibration=reflected" in case.args:
+            cal = _reflected(cal, tmp_path)
         with pytest.raises(SystemExit) as exit_:
-            apply_main([str(_calibration(files)), case.args[0], "--out", "calibrated.csv"])
+            apply_main([str(cal), case.args[0], *(extra or ["--out", "calibrated.csv"])])
         code = int(exit_.value.code or 0)
         message = capsys.readouterr().err
         assert message.startswith("error: ") and len(message.strip().splitlines()) == 1, message
@@ -228,15 +339,30 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
         assert message.startswith("error: ") and len(message.strip().splitlines()) == 1, message
     else:
         cwd = user if "hydra.run.dir=." in case.args else work
+        if case.setup == "earlier-run":
+            from metaopt.job import run_job
+
+            run_job({"problem": {"name": "sphere", "dim": 2}, "optimizer": {"name": "random_search"}, "seed": 0,
+                     "budget": 20, "progress": False}, work / "earlier")  # fmt: skip
+            before = _snapshot(work)
         if cwd == user:
             before = _snapshot(work)
-        p = run_cli(*case.args, cwd=cwd)
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(FAULT_PLUGIN), os.environ.get("PYTHONPATH", "")])}
+        p = run_cli(*case.args, cwd=cwd, env=env)
         code, message = p.returncode, p.stderr
-        assert len(message.strip().splitlines()) == 1 and "Traceback" not in message, message
+        assert "Traceback" not in message, message
+        if "-m" in case.args and case.leaves:  # a sweep: a line per failed job, then the sweep's own
+            message = message.strip().splitlines()[-1]
+        assert len(message.strip().splitlines()) == 1, message
     assert code == case.code
     assert case.fragment in message, message
     assert "\n" not in message.strip()
-    assert _snapshot(work) == before  # nothing written, nothing of the user's removed
+    after = _snapshot(work)
+    if case.leaves:  # a failed run: its record (with the message) and nothing else of it, nothing of the user's
+        left = {k for k in after if k == case.leaves or k.startswith(case.leaves + os.sep)}
+        assert f"{case.leaves}{os.sep}result.json" in left or any(k.endswith("result.json") for k in left), left
+        after = {k: v for k, v in after.items() if k not in left}
+    assert after == before  # nothing written, nothing of the user's removed
 
 
 def _calibration(d: Path) -> Path:
@@ -248,6 +374,17 @@ def _calibration(d: Path) -> Path:
         config = {"problem": {"name": "imu_accel_tri9"}, "optimizer": {"name": "lm"}, "seed": 0, "budget": 300}
         run_job({**config, "progress": False}, out)
     return out / "calibration.yaml"
+
+
+def _reflected(cal: Path, d: Path) -> Path:
+    """The calibration file with its accelerometer K negated (det K < 0: a reflection, same residual)."""
+    import yaml
+
+    data = yaml.safe_load(cal.read_text())
+    data["accelerometer"]["K"] = [[-v for v in row] for row in data["accelerometer"]["K"]]
+    out = d / "reflected.yaml"
+    out.write_text(yaml.safe_dump(data, sort_keys=False))
+    return out
 
 
 def _write_record(run: Path, args: tuple[str, ...]) -> None:

@@ -87,8 +87,8 @@ def load_results(dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
     """Load every ``result.json`` under ``dirs`` into a :class:`Results`.
 
     Failed jobs are kept (``status == "failed"``, their ``message`` says why). When the same
-    job (optimiser label, setting, seed) appears more than once, the newest file (by
-    modification time) is kept and a note says which were dropped.
+    job (optimiser label, setting, seed) appears more than once, a successful run is kept before a
+    failed one, then the newest file (by modification time), and a note says which were dropped.
     """
     dir_list = [dirs] if isinstance(dirs, str | os.PathLike) else list(dirs)
     notes: list[str] = []
@@ -217,7 +217,11 @@ def _short(v: Any) -> str:
 
 def _drop_duplicates(runs: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
     key = ["optimizer", "setting", "seed"]
-    newest_first = runs.sort_values("mtime", ascending=False, kind="stable")
+    # a successful run before a failed one, then the newest: a later failure does not hide a good result
+    ranked = runs.assign(_failed=runs["status"] != "ok")
+    newest_first = ranked.sort_values(["_failed", "mtime"], ascending=[True, False], kind="stable").drop(
+        columns="_failed"
+    )
     dup = newest_first.duplicated(subset=key, keep="first")
     notes = []
     if dup.any():
@@ -226,7 +230,7 @@ def _drop_duplicates(runs: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
             k = (row["optimizer"], row["setting"], row["seed"])
             notes.append(
                 f"duplicate job {row['optimizer']} on {row['setting']} seed {row['seed']}: "
-                f"kept the newest {kept.loc[k]}, dropped {row['path']}"
+                f"kept {kept.loc[k]} (a successful run before a failed one, then the newest), dropped {row['path']}"
             )
     return newest_first[~dup], notes
 

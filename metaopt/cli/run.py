@@ -3,6 +3,7 @@ or a sweep to Hydra (Hydra's other commands and flags go through ``hydra.main`` 
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -14,7 +15,7 @@ from metaopt.cli.check import check_command, with_metaopt_sweeper
 from metaopt.cli.completion import shell_completion
 from metaopt.cli.help import help_text, list_plugins
 from metaopt.cli.overrides import quote_units
-from metaopt.cli.task import task
+from metaopt.cli.task import MAIN_PID, task, undo_started_runs
 from metaopt.configs import config_dir
 from metaopt.errors import INTERRUPTED_EXIT_CODE, UNWRITABLE_EXIT_CODE, MetaoptError, fail
 from metaopt.run_dir import DISK_ERRNOS, unwritable
@@ -24,9 +25,11 @@ from metaopt.outcome import OUTCOME_CALLBACK
 def main(argv: list[str] | None = None) -> None:
     """Console entry point (``metaopt`` and ``python -m metaopt``): Ctrl-C and a directory that cannot be
     written end in one line (exit 130, exit 5), wherever they happen."""
+    os.environ[MAIN_PID] = str(os.getpid())  # a sweep's worker knows it is one (it ends with this process)
     try:
         _main(argv)
     except KeyboardInterrupt:
+        undo_started_runs()
         print(
             "interrupted (Ctrl-C): finished jobs are kept; the same command runs the rest", file=sys.stderr, flush=True
         )
@@ -34,6 +37,7 @@ def main(argv: list[str] | None = None) -> None:
     except OSError as exc:
         if exc.errno not in DISK_ERRNOS:
             raise
+        undo_started_runs()
         fail(str(unwritable(Path(exc.filename or ".").parent if exc.filename else Path("."), exc)), UNWRITABLE_EXIT_CODE)
 
 

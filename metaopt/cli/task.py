@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from metaopt.record import RunRecord
 
 _STARTED = time.time()
+MAIN_PID = "METAOPT_MAIN_PID"  # the command line's process (metaopt.cli.run.main), inherited by a sweep's workers
 _UNKNOWN = object()
 # the run directory of a single run as it was before Hydra started: resolved path -> its entries (None: absent)
 _RUN_DIR_BEFORE: dict[str, frozenset[str] | None] = {}
@@ -73,7 +74,7 @@ def note_sweep_dir(cfg: Any) -> None:
     """The sweep's counterpart of :func:`note_run_dir`: refuse a sweep directory that holds what no sweep
     of these overrides wrote, or that another process sweeps into (:mod:`metaopt.run_dir`)."""
     from metaopt.job import OUTPUT_OPTIONS
-    from metaopt.run_dir import check_sweep_dir, check_writable, lock
+    from metaopt.run_dir import check_sweep_dir, check_writable, keep_other_sweep, lock
 
     try:
         sweep_dir = Path(str(cfg.hydra.sweep.dir)).resolve()
@@ -84,9 +85,12 @@ def note_sweep_dir(cfg: Any) -> None:
     mine = [o for o in task_overrides if o.split("=", 1)[0].lstrip("+~").split("/")[0] not in ignored]
     what = f"hydra.sweep.dir={cfg.hydra.sweep.dir}"
     try:
-        check_sweep_dir(sweep_dir, mine, what, ignored)
+        check_sweep_dir(sweep_dir, what)
         check_writable(sweep_dir, what)
         lock(sweep_dir, what)
+        kept = keep_other_sweep(sweep_dir, mine, ignored)
+        if kept is not None:
+            print(f"note: {sweep_dir} held a sweep with other overrides: its multirun.yaml is kept as {kept.name}")
     except UnwritableError as exc:
         fail(str(exc), UNWRITABLE_EXIT_CODE)
     except MetaoptError as exc:
@@ -130,6 +134,10 @@ def task(cfg: Any) -> float:
     hc = HydraConfig.get()
     outdir = Path(hc.runtime.output_dir)
     multirun = hc.mode == RunMode.MULTIRUN
+    if multirun and os.environ.get(MAIN_PID, str(os.getpid())) != str(os.getpid()):
+        from metaopt.job import exit_with_parent
+
+        exit_with_parent()  # a sweep's worker process: it ends with the sweep's (kill -9 included)
     config: Any = None
     try:
         config = OmegaConf.to_container(cfg, resolve=True)
@@ -142,8 +150,10 @@ def task(cfg: Any) -> float:
             return math.nan
         remove_if_only_hydra_files(outdir, hc.job.name)
         fail(message)
-    if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run need not fork
+    isolate = False
+    if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run a crashing one
         config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
+        isolate = not multirun
     clean_stale_temporaries(outdir)  # left by a job killed during a write
     if config.get("tune") is not None:  # a tuning trial: one score over a problem set (metaopt.tuning)
         try:
@@ -156,7 +166,7 @@ def task(cfg: Any) -> float:
             _touch(outdir / "result.json")  # a sweep's job, for a sweeper that returns no jobs (metaopt.outcome)
         return objective(previous_record(outdir))
     try:
-        record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)
+        record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun, isolate=isolate)
     except UnwritableError as exc:  # nothing of the job is left; a sweep's job counts as failed (no record)
         remove_if_only_hydra_files(outdir, hc.job.name)
         if multirun:
@@ -166,6 +176,10 @@ def task(cfg: Any) -> float:
     except MetaoptError as exc:
         remove_if_only_hydra_files(outdir, hc.job.name)
         fail(str(exc))
+    except KeyboardInterrupt:  # the command line says it in one line (metaopt.cli.run.main)
+        if not (outdir / "result.json").is_file():
+            remove_if_only_hydra_files(outdir, hc.job.name)
+        raise
     if not multirun and not record.ok:
         raise SystemExit(1)
     if not multirun and record.artifact_errors:  # the result is written, a file the problem writes is not
@@ -182,6 +196,14 @@ def _touch(path: Path) -> None:
         os.utime(path)
     except OSError:
         pass
+
+
+def undo_started_runs(job_name: str = "metaopt") -> None:
+    """After a run that could not start (Hydra's own ``.hydra/`` could not be written, Ctrl-C before the
+    task): remove what it created of the run directories noted by :func:`note_run_dir`."""
+    for run_dir in list(_RUN_DIR_BEFORE):
+        if not (Path(run_dir) / "result.json").is_file():
+            remove_if_only_hydra_files(Path(run_dir), job_name)
 
 
 def remove_if_only_hydra_files(outdir: Path, job_name: str = "cli") -> None:

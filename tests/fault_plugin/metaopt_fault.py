@@ -10,7 +10,8 @@ beside this file declares it, so no install is needed and SLURM jobs inherit it 
 * ``sleep``: sleep ``seconds`` per evaluation;
 * ``raise``: raise RuntimeError;
 * ``segfault``: kill its own process with SIGSEGV;
-* ``nans``: return NaN values (not ``nan``, which Hydra reads as a float).
+* ``nans``: return NaN values (not ``nan``, which Hydra reads as a float);
+* ``exit0``, ``os_exit0``: end the process with ``sys.exit(0)``, ``os._exit(0)``.
 
 ``fault_hold`` is ``fault`` with ``mode=hold``, so a sweep can mix it with other problems.
 ``fault_artifact`` is the plain sphere of ``fault`` whose artifact hook raises (after writing a file)
@@ -26,7 +27,7 @@ import numpy as np
 
 from metaopt import Problem, register_problem
 
-MODES = ("ok", "hold", "sleep", "raise", "segfault", "nans")
+MODES = ("ok", "hold", "sleep", "raise", "segfault", "nans", "exit0", "os_exit0")
 
 
 @register_problem("fault")
@@ -52,6 +53,10 @@ class Fault(Problem):
             raise RuntimeError("fault injected: raise")
         elif self.mode == "segfault":
             os.kill(os.getpid(), signal.SIGSEGV)
+        elif self.mode == "exit0":
+            raise SystemExit(0)
+        elif self.mode == "os_exit0":
+            os._exit(0)
         elif self.mode == "nans":
             return np.full(X.shape[0], np.nan)
         return np.sum((X - 0.5) ** 2, axis=1)

@@ -322,6 +322,30 @@ def _check_finite_and_time(t: FloatArray, triads: list[FloatArray], where: str) 
         )
 
 
+MIN_RATE_HZ = 1.0  # a recording sampled slower than this is timed in another unit than seconds
+
+
+def _check_rate(t: FloatArray, rate: float | None, where: str) -> None:
+    """Refuse timestamps that are not in seconds (a median step of 1 s or more: milliseconds, microseconds),
+    and a ``rate`` that the file's own timestamps contradict."""
+    if t.shape[0] < 2:
+        return
+    step = float(np.median(np.diff(t)))
+    if not step > 0:
+        return
+    if 1.0 / step < MIN_RATE_HZ:
+        raise MetaoptError(
+            f"{where}: the timestamps step by a median of {step:.6g}, i.e. {1 / step:.3g} Hz if they were seconds: "
+            "they look like milliseconds or microseconds; convert the time column to seconds, or name its unit "
+            "in the header (t [ms])"
+        )
+    if rate is not None and abs(1.0 / step - rate) > 0.02 * rate:
+        raise MetaoptError(
+            f"{where}: rate={rate:g} Hz contradicts the file's timestamps ({1 / step:.6g} Hz); rate is only for "
+            "Xsens files timed by PacketCounter: drop it, or correct it"
+        )
+
+
 def _check_axes(x: FloatArray, name: str, where: str, units: str, check_saturation: bool) -> None:
     for j in np.flatnonzero(np.ptp(x, axis=0) == 0):
         raise MetaoptError(
@@ -445,6 +469,8 @@ def load_recording(
     ImuRecording
         ``source`` is the file path, or ``"<acc path> + <gyro path>"``.
     """
+    if rate is not None and not (isinstance(rate, int | float) and np.isfinite(rate) and rate > 0):
+        raise MetaoptError(f"rate={rate!r} must be a positive sampling rate in Hz (or null)")
     main_path = Path(path)
     acc_cols = None if columns is None else {k: v for k, v in columns.items() if not (gyro_path and k[0] == "g")}
     main = read_columns(main_path, format, columns=acc_cols, role="main", rate=rate, sheet=sheet)
@@ -452,6 +478,7 @@ def load_recording(
     if main.acc is None:  # pragma: no cover - the readers require the accelerometer columns
         raise MetaoptError(f"{main_path}: no accelerometer columns")
     _check_finite_and_time(main.t, [main.acc] if main.gyro is None else [main.acc, main.gyro], source)
+    _check_rate(main.t, rate, source)
     gyro, gyro_unit = main.gyro, main.gyro_unit
     if gyro_path is not None:
         if main.gyro is not None:
