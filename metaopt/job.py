@@ -41,6 +41,7 @@ from metaopt.run_dir import DISK_ERRNOS, unwritable
 if TYPE_CHECKING:
     from metaopt.problem import Problem
 
+
 class NoFiniteValue(RuntimeError):
     """A run in which the objective never returned a finite value: a failed run."""
 
@@ -178,7 +179,8 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
         )
     before = _entries(outdir)
     try:  # a failed write (full disk, read-only, permission) leaves nothing of this run: complete or absent
-        record = save_artifacts(problem, RunRecord.from_run(problem, result, optimizer=optimizer, config=config), outdir)
+        record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config)
+        record = save_artifacts(problem, record, outdir)
         if inputs:  # the files it read, so that a re-run notices when they change (already_done)
             write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
         else:
@@ -314,7 +316,7 @@ def _death(code: int | None) -> str:
         except ValueError:
             name = f"signal {-code}"
         return f"the job's process was killed by {name} (a crash in the problem or optimizer, e.g. a segfault)"
-    return f"the job's process ended with exit code {code} without writing its result (sys.exit or os._exit in a plugin?)"
+    return f"the job's process ended with exit code {code} without writing its result (os._exit in a plugin?)"
 
 
 def exit_with_parent() -> None:

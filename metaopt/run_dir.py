@@ -38,7 +38,8 @@ _HELD: dict[str, int] = {}  # resolved directory -> the file descriptor of its l
 
 
 MIN_FREE_BYTES = 1 << 20  # a run directory on a disk with less free space is refused before anything is written
-DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR, errno.EEXIST})
+# the errors of a write that say the directory cannot be written (not a bug)
+DISK_ERRNOS = frozenset({errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOTDIR})
 
 
 def unwritable(d: Path, exc: OSError) -> UnwritableError:
@@ -60,7 +61,9 @@ def check_writable(d: Path, what: str) -> None:
     if not top.is_dir():
         raise UnwritableError(f"{what}: {top} is a file in the way of {d}; choose another directory")
     if not os.access(top, os.W_OK | os.X_OK):
-        raise UnwritableError(f"{what}: {top} is not writable (permission denied or read-only); choose another directory")
+        raise UnwritableError(
+            f"{what}: {top} is not writable (permission denied or read-only); choose another directory"
+        )
     try:
         st = os.statvfs(top)
     except (OSError, AttributeError):

@@ -231,6 +231,7 @@ CATALOGUE = [
         code=1,
         leaves="sw",
     ),
+    Case("report-newer-failed-duplicate", "report-dup", (), "kept ", code=0),
     Case("range-step-zero", "cli", ("-m", "seed=range(0,10,0)"), "give a range with a non-zero step"),
     Case(
         "max-batch-size-zero",
@@ -328,6 +329,20 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
         code = int(exit_.value.code or 0)
         message = capsys.readouterr().err
         assert message.startswith("error: ") and len(message.strip().splitlines()) == 1, message
+    elif case.kind == "report-dup":  # the same job twice in a report: the older good run over the newer failed one
+        from metaopt.analysis.load import load_results
+        from metaopt.record import RunRecord
+
+        from metaopt.job import run_job
+
+        config = {"problem": {"name": "sphere", "dim": 2}, "optimizer": {"name": "random_search"}, "seed": 0}
+        run_job({**config, "budget": 20, "progress": False}, work / "sweep" / "good")
+        RunRecord(status="failed", config={**config, "budget": 20}, message="x").save(work / "sweep" / "failed")
+        os.utime(work / "sweep" / "good" / "result.json", (1e9, 1e9))  # the good one is older
+        before = _snapshot(work)
+        loaded = load_results(work / "sweep")
+        assert list(loaded.runs["status"]) == ["ok"], loaded.runs
+        message, code = " ".join(loaded.notes), 0
     elif case.kind == "report":
         from metaopt import report
 

@@ -24,7 +24,8 @@ def hydra_app(args: Any, note_run_dir_of_run: bool = False) -> Iterator[Any]:
     """Hydra with the search path ``hydra.main`` builds: metaopt's configs, and the directory of
     ``--config-dir`` before the generated ones (as Hydra adds it). With ``note_run_dir_of_run``, the
     config it composes for a single run is handed to :func:`metaopt.cli.task.note_run_dir` before
-    the run directory is created, a sweep's to :func:`metaopt.cli.task.note_sweep_dir`. Without the door's ``app`` feature, Hydra's public
+    the run directory is created, a sweep's to :func:`metaopt.cli.task.note_sweep_dir`.
+    Without the door's ``app`` feature, Hydra's public
     ``initialize_config_dir`` (for the checks; the run then goes through ``hydra.main``)."""
     from hydra import initialize_config_dir, version
     from hydra.core.global_hydra import GlobalHydra

@@ -4,7 +4,6 @@ Hydra's errors as one line, and the launcher and sweeper values checked before a
 from __future__ import annotations
 
 import re
-
 from typing import TYPE_CHECKING, Any
 
 from metaopt.errors import MetaoptError
@@ -84,7 +83,9 @@ def override_values(o: Override) -> list[Any]:
         try:
             return list(o.sweep_iterator())
         except ValueError as exc:  # range(0,10,0)
-            raise MetaoptError(f"{o.input_line}: {exc}; give a range with a non-zero step, e.g. range(0,10,1)") from None
+            raise MetaoptError(
+                f"{o.input_line}: {exc}; give a range with a non-zero step, e.g. range(0,10,1)"
+            ) from None
     if o.is_sweep_override():
         return []
     return [o.value()]

@@ -18,8 +18,8 @@ from metaopt.cli.overrides import quote_units
 from metaopt.cli.task import MAIN_PID, task, undo_started_runs
 from metaopt.configs import config_dir
 from metaopt.errors import INTERRUPTED_EXIT_CODE, UNWRITABLE_EXIT_CODE, MetaoptError, fail
-from metaopt.run_dir import DISK_ERRNOS, unwritable
 from metaopt.outcome import OUTCOME_CALLBACK
+from metaopt.run_dir import DISK_ERRNOS, unwritable
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -38,7 +38,8 @@ def main(argv: list[str] | None = None) -> None:
         if exc.errno not in DISK_ERRNOS:
             raise
         undo_started_runs()
-        fail(str(unwritable(Path(exc.filename or ".").parent if exc.filename else Path("."), exc)), UNWRITABLE_EXIT_CODE)
+        where = Path(exc.filename).parent if exc.filename else Path(".")
+        fail(str(unwritable(where, exc)), UNWRITABLE_EXIT_CODE)
 
 
 def _main(argv: list[str] | None = None) -> None:

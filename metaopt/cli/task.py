@@ -61,7 +61,8 @@ def _claim(run_dir: Path, cfg: Any, what: str) -> None:
     except Exception:  # a bad value: the task refuses it, the directory must not hold another run's files
         config = None
     try:
-        check_job_dir(run_dir, config if isinstance(config, dict) else None, raw if isinstance(raw, dict) else None, what)
+        resolved = config if isinstance(config, dict) else None
+        check_job_dir(run_dir, resolved, raw if isinstance(raw, dict) else None, what)
         check_writable(run_dir, what)
         lock(run_dir, what)
     except UnwritableError as exc:

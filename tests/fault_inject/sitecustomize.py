@@ -37,7 +37,7 @@ if _SPEC and _UNDER:
 
     _open, _os_open, _replace, _rename, _mkdir = builtins.open, os.open, os.replace, os.rename, os.mkdir
 
-    def open(file, mode="r", *a, **kw):  # noqa: A001
+    def open(file, mode="r", *a, **kw):
         if any(c in mode for c in "wax+"):
             _hit(file)
         return _open(file, mode, *a, **kw)
