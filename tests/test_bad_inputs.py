@@ -331,9 +331,8 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
         assert message.startswith("error: ") and len(message.strip().splitlines()) == 1, message
     elif case.kind == "report-dup":  # the same job twice in a report: the older good run over the newer failed one
         from metaopt.analysis.load import load_results
-        from metaopt.record import RunRecord
-
         from metaopt.job import run_job
+        from metaopt.record import RunRecord
 
         config = {"problem": {"name": "sphere", "dim": 2}, "optimizer": {"name": "random_search"}, "seed": 0}
         run_job({**config, "budget": 20, "progress": False}, work / "sweep" / "good")
