@@ -86,7 +86,7 @@ def _hydra_config(d: Path) -> dict[str, Any] | None:
     try:
         from omegaconf import OmegaConf
 
-        data = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
+        data: Any = OmegaConf.to_container(OmegaConf.load(path), resolve=False)
     except Exception:
         return None
     return data if isinstance(data, dict) else None

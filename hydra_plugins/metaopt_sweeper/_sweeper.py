@@ -144,11 +144,13 @@ def claim_job_dirs(loader: ConfigLoader, master_config: DictConfig, batch: Any) 
         except Exception:  # a directory only the launcher resolves
             continue
         job = {k: v for k, v in cfg.items() if k != "hydra"}
+        raw: Any = None
+        config: Any = None
         try:
             raw = OmegaConf.to_container(OmegaConf.create(job), resolve=False)
             config = OmegaConf.to_container(OmegaConf.create(job), resolve=True)
         except Exception:
-            raw = config = None
+            pass
         try:
             check_job_dir(
                 job_dir,

@@ -53,11 +53,11 @@ def _claim(run_dir: Path, cfg: Any, what: str) -> None:
 
     job = {k: v for k, v in cfg.items() if k != "hydra"}
     try:
-        raw = OmegaConf.to_container(OmegaConf.create(job), resolve=False)
+        raw: Any = OmegaConf.to_container(OmegaConf.create(job), resolve=False)
     except Exception:
         raw = None
     try:
-        config = OmegaConf.to_container(OmegaConf.create(job), resolve=True)
+        config: Any = OmegaConf.to_container(OmegaConf.create(job), resolve=True)
     except Exception:  # a bad value: the task refuses it, the directory must not hold another run's files
         config = None
     try:
