@@ -32,7 +32,9 @@ from typing import Any
 from metaopt.errors import MetaoptError, UnwritableError
 from metaopt.record import RESULT_FILE, RunRecord
 
-SWEEP_FILES = {"multirun.yaml", "report"}  # what a sweep writes into its directory besides its jobs' directories
+# what sweeps write into their directory besides their jobs' directories: Hydra's multirun.yaml, the report,
+# the optuna sweeper's optimization_results.yaml, the SLURM launcher's .submitit/, a Hydra log
+SWEEP_FILES = {"multirun.yaml", "report", "optimization_results.yaml", ".submitit", "metaopt.log", "cli.log"}
 _KEPT = re.compile(r"^multirun\.[0-9_-]+(\.[0-9]+)?\.yaml$")  # an earlier sweep's multirun.yaml, moved aside
 _HELD: dict[str, int] = {}  # resolved directory -> the file descriptor of its lock, held until the process ends
 

@@ -43,6 +43,9 @@ SHIFT_MARGIN = 0.1
 """Fraction of the box width on each side where a shifted optimum is never placed."""
 
 
+MAX_DIM = 1_000_000  # a larger dimension is a typo (and arrays too large to draw)
+
+
 class BenchmarkFunction(Problem):
     """A shifted and optionally rotated instance of a textbook function (see the module docstring).
 
@@ -82,6 +85,8 @@ class BenchmarkFunction(Problem):
         label = self.name or type(self).__name__
         if isinstance(dim, bool) or not isinstance(dim, int | np.integer) or dim < self.min_dim:
             raise MetaoptError(f"problem {label!r}: dim must be an integer >= {self.min_dim}, got {dim!r}")
+        if dim > MAX_DIM:
+            raise MetaoptError(f"problem {label!r}: dim must be at most {MAX_DIM:_}, got {dim!r}")
         if isinstance(instance, bool) or not isinstance(instance, int | np.integer) or instance < 0:
             raise MetaoptError(f"problem {label!r}: instance must be a non-negative integer, got {instance!r}")
         for key, flag in (("shift", shift), ("rotate", rotate)):
