@@ -161,7 +161,7 @@ def check_job_config(config: dict[str, Any]) -> None:
     check_job_timeout(config.get("job_timeout"))
 
 
-SWEEP_JOB_TIMEOUT = 3600.0  # seconds: what job_timeout=auto is in a sweep (a single run does not fork)
+SWEEP_JOB_TIMEOUT = 3600.0  # seconds: what job_timeout=auto is in a sweep (a single run forks, no limit)
 
 
 def check_job_timeout(timeout: Any) -> None:

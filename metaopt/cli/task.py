@@ -154,7 +154,7 @@ def task(cfg: Any) -> float:
     isolate = False
     if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run a crashing one
         config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
-        isolate = not multirun
+        isolate = not multirun and _writes_to_a_file(sys.stdout)  # a child's output must reach the same place
     clean_stale_temporaries(outdir)  # left by a job killed during a write
     if config.get("tune") is not None:  # a tuning trial: one score over a problem set (metaopt.tuning)
         try:
@@ -190,6 +190,15 @@ def task(cfg: Any) -> float:
         print(f"error: {failure}", file=sys.stderr)
         raise SystemExit(3)
     return objective(record)
+
+
+def _writes_to_a_file(stream: Any) -> bool:
+    """Whether ``stream`` writes to a file descriptor (a forked child's writes reach it; not an in-memory capture)."""
+    try:
+        stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        return False
+    return True
 
 
 def _touch(path: Path) -> None:
