@@ -161,6 +161,14 @@ def check_job_config(config: dict[str, Any]) -> None:
     check_job_timeout(config.get("job_timeout"))
 
 
+OUTPUT_OPTIONS = ("progress", "strict", "job_timeout", "blas_threads")  # change how a job runs, not its result
+
+
+def job_identity(config: dict[str, Any]) -> dict[str, Any]:
+    """The part of a config that decides a job's outcome (output options excluded)."""
+    return {k: v for k, v in config.items() if k not in OUTPUT_OPTIONS}
+
+
 SWEEP_JOB_TIMEOUT = 3600.0  # seconds: what job_timeout=auto is in a sweep (a single run forks, no limit)
 
 
@@ -171,6 +179,7 @@ def check_job_timeout(timeout: Any) -> None:
 
 
 __all__ = [
+    "OUTPUT_OPTIONS",
     "RUN_KEYS",
     "SWEEP_JOB_TIMEOUT",
     "check_job_config",
@@ -179,6 +188,7 @@ __all__ = [
     "check_value",
     "conforms",
     "describe_type",
+    "job_identity",
     "parameter_types",
     "plugin_types",
     "setting_types",

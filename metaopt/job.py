@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from metaopt.config_types import RUN_KEYS
+from metaopt.config_types import RUN_KEYS, job_identity
 from metaopt.errors import MetaoptError, UnwritableError
 from metaopt.minimize import minimize
 from metaopt.plain import to_plain
@@ -46,16 +46,10 @@ class NoFiniteValue(RuntimeError):
     """A run in which the objective never returned a finite value: a failed run."""
 
 
-OUTPUT_OPTIONS = ("progress", "strict", "job_timeout", "blas_threads")  # change how a job runs, not its result
 _MAX_PARAMS_SHOWN = 12
 
 
 INPUTS_FILE = "inputs.json"  # the input files a job read, with their SHA-256 (see input_fingerprint)
-
-
-def job_identity(config: dict[str, Any]) -> dict[str, Any]:
-    """The part of a config that decides a job's outcome (output options excluded)."""
-    return {k: v for k, v in config.items() if k not in OUTPUT_OPTIONS}
 
 
 # -- the input files a job read -----------------------------------------------------------------

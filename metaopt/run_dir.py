@@ -29,6 +29,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from metaopt.config_types import job_identity
 from metaopt.errors import MetaoptError, UnwritableError
 from metaopt.record import RESULT_FILE, RunRecord
 
@@ -75,8 +76,6 @@ def check_writable(d: Path, what: str) -> None:
 
 
 def _identity(config: dict[str, Any]) -> dict[str, Any]:
-    from metaopt.job import job_identity
-
     return job_identity({k: v for k, v in config.items() if k != "hydra"})
 
 

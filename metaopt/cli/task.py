@@ -74,7 +74,7 @@ def _claim(run_dir: Path, cfg: Any, what: str) -> None:
 def note_sweep_dir(cfg: Any) -> None:
     """The sweep's counterpart of :func:`note_run_dir`: refuse a sweep directory that holds what no sweep
     of these overrides wrote, or that another process sweeps into (:mod:`metaopt.run_dir`)."""
-    from metaopt.job import OUTPUT_OPTIONS
+    from metaopt.config_types import OUTPUT_OPTIONS
     from metaopt.run_dir import check_sweep_dir, check_writable, keep_other_sweep, lock
 
     try:
