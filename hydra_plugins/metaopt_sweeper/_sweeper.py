@@ -178,11 +178,12 @@ class MetaoptSweeper(Sweeper):
         if reuse:
             hydra_context = HydraContext(config_loader=ReusingConfigLoader(loader), callbacks=hydra_context.callbacks)
         self.basic.setup(hydra_context=hydra_context, task_function=task_function, config=config)
-        validate = self.basic.validate_batch_is_legal
+        context = hydra_context
 
-        def validate_and_claim(batch: Any) -> None:  # every job's directory, before any of the batch runs
-            validate(batch)
-            claim_job_dirs(hydra_context.config_loader, config, batch)
+        def validate_and_claim(batch: Any) -> None:
+            # Hydra's validation (each job's config composed, as Sweeper.validate_batch_is_legal does), and
+            # with the config it composed, each job's directory checked before any job of the batch runs
+            claim_job_dirs(context.config_loader, config, batch)
 
         self.basic.validate_batch_is_legal = validate_and_claim
 
