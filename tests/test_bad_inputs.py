@@ -5,6 +5,13 @@ message, and is checked to write nothing and to remove nothing of the user's. Mo
 process (the command line's checks before Hydra starts, the job's checks before it writes,
 ``metaopt.report``'s entry point); a few need a real ``python -m metaopt`` (a run directory that
 Hydra creates). ``conftest.py`` prints ``bad-input catalogue: N cases, all handled`` at the end.
+
+Issue 18 (a hostile catalogue) added the user's data (a run directory or ``--out`` holding what the run
+did not write), fits the data cannot support (a reflected K, no finite value, a wrong rate or time
+unit) and faults (a plugin's ``sys.exit``/``os._exit``/segfault, sweeps whose every job failed with the
+report off). A failed run (exit 1) may leave its record, in ``Case.leaves``, and nothing else. The
+catalogue grows by kinds too: every setting and plugin parameter against hostile values
+(``test_hostile_values.py``), and faults at random points of a run and a sweep (``test_faults.py``).
 """
 
 from __future__ import annotations
