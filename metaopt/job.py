@@ -28,28 +28,28 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from metaopt.config_types import RUN_KEYS
-from metaopt.errors import MetaoptError
+from metaopt.config_types import RUN_KEYS, job_identity
+from metaopt.errors import MetaoptError, UnwritableError
 from metaopt.minimize import minimize
 from metaopt.plain import to_plain
 from metaopt.progress import progress_bar
 from metaopt.record import HISTORY_FILE, RESULT_FILE, RunRecord, SolutionReport
 from metaopt.registry import get_optimizer, get_problem, optimizers, problems
 from metaopt.result import Result, write_atomic
+from metaopt.run_dir import DISK_ERRNOS, unwritable
 
 if TYPE_CHECKING:
     from metaopt.problem import Problem
 
-OUTPUT_OPTIONS = ("progress", "strict", "job_timeout", "blas_threads")  # change how a job runs, not its result
+
+class NoFiniteValue(RuntimeError):
+    """A run in which the objective never returned a finite value: a failed run."""
+
+
 _MAX_PARAMS_SHOWN = 12
 
 
 INPUTS_FILE = "inputs.json"  # the input files a job read, with their SHA-256 (see input_fingerprint)
-
-
-def job_identity(config: dict[str, Any]) -> dict[str, Any]:
-    """The part of a config that decides a job's outcome (output options excluded)."""
-    return {k: v for k, v in config.items() if k not in OUTPUT_OPTIONS}
 
 
 # -- the input files a job read -----------------------------------------------------------------
@@ -155,6 +155,11 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
     desc = f"{problem.name}/{optimizer.name}"
     with progress_bar(int(budget) if isinstance(budget, int) else 0, desc, bool(config.get("progress", True))) as cb:
         result = minimize(problem, optimizer, budget=budget, seed=seed, callbacks=[cb] if cb else (), **run_opts)
+    if not np.isfinite(result.f):  # only nan/inf: no parameters are better than any other
+        raise NoFiniteValue(
+            f"the objective returned no finite value in {result.n_evals} evaluations (only nan or inf): "
+            "there is no result; check the problem"
+        )
     from metaopt.polish import polish, resolve_polish
 
     method = resolve_polish(config.get("polish"), problem, optimizer)
@@ -170,13 +175,18 @@ def _run_job(config: dict[str, Any], outdir: Path, brief: bool) -> RunRecord:
             blas_threads=run_opts["blas_threads"],
         )
         before = optimizer_stage(problem, alone, method)
-    record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config).replace(before_polish=before)
-    record = save_artifacts(problem, record, outdir)
-    if inputs:  # the files it read, so that a re-run notices when they change (already_done)
-        write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
-    else:
-        (outdir / INPUTS_FILE).unlink(missing_ok=True)  # an earlier job's, which read files
-    record.save(outdir)  # history.csv, then result.json: a result.json marks the job done
+    existing = _entries(outdir)
+    try:  # a failed write (full disk, read-only, permission) leaves nothing of this run: complete or absent
+        record = RunRecord.from_run(problem, result, optimizer=optimizer, config=config).replace(before_polish=before)
+        record = save_artifacts(problem, record, outdir)
+        if inputs:  # the files it read, so that a re-run notices when they change (already_done)
+            write_atomic(outdir / INPUTS_FILE, json.dumps(inputs, indent=2) + "\n")
+        else:
+            (outdir / INPUTS_FILE).unlink(missing_ok=True)  # an earlier job's, which read files
+        record.save(outdir)  # history.csv, then result.json: a result.json marks the job done
+    except OSError as exc:
+        _remove_new(outdir, existing)
+        raise unwritable(outdir, exc) from None
     if brief:
         print(brief_line(result))
     else:
@@ -224,6 +234,12 @@ def save_artifacts(problem: Problem, record: RunRecord, outdir: Path) -> RunReco
     hook = f"{record.problem or problem.name}.save_artifacts"
     try:
         artifacts = problem.save_artifacts(record, outdir)
+    except OSError as exc:
+        if exc.errno in DISK_ERRNOS:  # the directory cannot be written: the run's write fails (_run_job)
+            raise
+        error = " ".join(f"{hook}: {type(exc).__name__}: {exc}".split())
+        print(f"error: artifact failed: {error} (the result is kept in {outdir / RESULT_FILE})", file=sys.stderr)
+        return record.replace(artifact_errors=(error,))
     except Exception as exc:  # the result is finished: keep it, record the artifact's failure
         error = " ".join(f"{hook}: {type(exc).__name__}: {exc}".split())
         print(f"error: artifact failed: {error} (the result is kept in {outdir / RESULT_FILE})", file=sys.stderr)
@@ -231,8 +247,29 @@ def save_artifacts(problem: Problem, record: RunRecord, outdir: Path) -> RunReco
     return record.replace(artifacts=tuple(p.name for p in artifacts))
 
 
-def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False) -> RunRecord:
-    """Run a job, isolated in a child process when ``job_timeout`` is set; never lose a failure.
+def _entries(outdir: Path) -> set[str]:
+    try:
+        return set(os.listdir(outdir))
+    except OSError:
+        return set()
+
+
+def _remove_new(outdir: Path, before: set[str]) -> None:
+    """Remove the files of ``outdir`` that were not there in ``before`` (what a failed write left)."""
+    for name in _entries(outdir) - before:
+        p = outdir / name
+        try:
+            if p.is_file() or p.is_symlink():
+                p.unlink()
+        except OSError:
+            pass
+
+
+def run_job_guarded(
+    config: dict[str, Any], outdir: Path, *, raise_user_errors: bool, brief: bool = False, isolate: bool = False
+) -> RunRecord:
+    """Run a job, isolated in a child process when ``job_timeout`` is set or ``isolate`` (no time limit then);
+    never lose a failure: a plugin's ``sys.exit``/``os._exit`` or a segfault is a failed job with its message.
 
     Failures (and, unless ``raise_user_errors``, bad input) are written as a failed
     ``result.json`` with the message, and returned.
@@ -240,9 +277,11 @@ def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: 
     timeout = config.get("job_timeout")
     timeout = None if timeout == "auto" else timeout  # the command line resolves auto; direct callers run in-process
     try:
-        if timeout is None or "fork" not in multiprocessing.get_all_start_methods():
+        if (timeout is None and not isolate) or "fork" not in multiprocessing.get_all_start_methods():
             return run_job(config, outdir, brief=brief)
-        return _run_in_child(config, outdir, float(timeout), brief)
+        return _run_in_child(config, outdir, None if timeout is None else float(timeout), brief)
+    except UnwritableError:
+        raise
     except MetaoptError as exc:
         if raise_user_errors:
             raise
@@ -253,12 +292,15 @@ def run_job_guarded(config: dict[str, Any], outdir: Path, *, raise_user_errors: 
 
 def write_failure(config: dict[str, Any], outdir: Path, message: str, detail: str | None = None) -> RunRecord:
     record = RunRecord(status="failed", config=config, message=message, traceback=detail)
-    record.save(outdir)
+    try:
+        record.save(outdir)
+    except OSError as exc:
+        raise unwritable(outdir, exc) from None
     print(f"failed: {record.problem}/{record.optimizer} seed={record.seed}: {message}", file=sys.stderr)
     return record
 
 
-def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: bool) -> RunRecord:
+def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float | None, brief: bool) -> RunRecord:
     # Import every plugin here, once per process: a forked child's imports die with it.
     optimizers.load_plugins()
     problems.load_plugins()
@@ -266,7 +308,12 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: b
     errors: multiprocessing.queues.SimpleQueue[tuple[str, str, str]] = ctx.SimpleQueue()
     proc = ctx.Process(target=_child_main, args=(config, outdir, errors, brief), daemon=False)
     proc.start()
-    proc.join(timeout)
+    try:
+        proc.join(timeout)
+    except BaseException:  # Ctrl-C: the job's process goes with it, leaving no record
+        proc.kill()
+        proc.join()
+        raise
     if proc.is_alive():
         proc.kill()
         proc.join()
@@ -274,24 +321,68 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float, brief: b
         if done is not None and already_done(outdir, config, complete=False):  # finished, then hung at exit
             return done
         return write_failure(config, outdir, f"timed out after {timeout:g} s (job_timeout)")
+    if proc.exitcode == 130:  # interrupted (Ctrl-C reached the job's process too)
+        raise KeyboardInterrupt
     if not errors.empty():
         kind, message, detail = errors.get()
         if kind == "user":
             raise MetaoptError(message)
+        if kind == "unwritable":
+            raise UnwritableError(message)
         return write_failure(config, outdir, message, detail)
     written = previous_record(outdir) if proc.exitcode == 0 else None
     if written is None:
-        return write_failure(config, outdir, f"the job's process died with exit code {proc.exitcode}")
+        return write_failure(config, outdir, _death(proc.exitcode))
     return written
 
 
+def _death(code: int | None) -> str:
+    """Why a job's process ended without a record."""
+    import signal
+
+    if code is not None and code < 0:
+        try:
+            name = signal.Signals(-code).name
+        except ValueError:
+            name = f"signal {-code}"
+        return f"the job's process was killed by {name} (a crash in the problem or optimizer, e.g. a segfault)"
+    return f"the job's process ended with exit code {code} without writing its result (os._exit in a plugin?)"
+
+
+def exit_with_parent() -> None:
+    """End this process when its parent dies (``kill -9`` of the command line): a daemon thread that sees
+    the process re-parented. A sweep's worker (joblib) and a job's child process call it, so that nothing
+    of a killed run keeps running (or holding its directory's lock)."""
+    import threading
+    import time
+
+    parent = os.getppid()
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(137)
+
+    threading.Thread(target=watch, name="metaopt-exit-with-parent", daemon=True).start()
+
+
 def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool) -> None:
+    exit_with_parent()
     code = 0
     try:
         run_job(config, outdir, brief=brief)
+    except UnwritableError as exc:
+        errors.put(("unwritable", str(exc), ""))
+        code = 5
     except MetaoptError as exc:
         errors.put(("user", str(exc), ""))
         code = 2
+    except KeyboardInterrupt:
+        code = 130
+    except SystemExit as exc:  # a plugin ending the process: a failed job, not a quiet exit
+        errors.put(("crash", f"the problem or optimizer called sys.exit({exc.code!r}) during the run", ""))
+        code = 1
     except BaseException as exc:
         errors.put(("crash", f"{type(exc).__name__}: {exc}", traceback.format_exc()))
         code = 1

@@ -13,13 +13,14 @@ from typing import TYPE_CHECKING, Any
 from metaopt.cli.overrides import one_line
 from metaopt.config_types import SWEEP_JOB_TIMEOUT
 from metaopt.configs import safe_dirname
-from metaopt.errors import MetaoptError, fail
+from metaopt.errors import UNWRITABLE_EXIT_CODE, MetaoptError, UnwritableError, fail
 from metaopt.tuning import check_job, run_trial
 
 if TYPE_CHECKING:
     from metaopt.record import RunRecord
 
 _STARTED = time.time()
+MAIN_PID = "METAOPT_MAIN_PID"  # the command line's process (metaopt.cli.run.main), inherited by a sweep's workers
 _UNKNOWN = object()
 # the run directory of a single run as it was before Hydra started: resolved path -> its entries (None: absent)
 _RUN_DIR_BEFORE: dict[str, frozenset[str] | None] = {}
@@ -34,12 +35,67 @@ def note_run_dir(cfg: Any) -> None:
         run_dir = Path(str(cfg.hydra.run.dir)).resolve()
     except Exception:  # a directory name only Hydra can resolve: nothing is known about it
         return
+    _claim(run_dir, cfg, f"hydra.run.dir={cfg.hydra.run.dir}")
     _RUN_DIR_BEFORE[str(run_dir)] = frozenset(os.listdir(run_dir)) if run_dir.is_dir() else None
     top = run_dir
     while not top.parent.exists():
         top = top.parent
     if top != run_dir:  # the parents that Hydra will create (by the parent: ${now} may tick in between)
         _CREATED_TOP[str(run_dir.parent)] = top
+
+
+def _claim(run_dir: Path, cfg: Any, what: str) -> None:
+    """Refuse (one line, exit 2) a run directory that holds what this run did not write, or that another
+    process runs into (:mod:`metaopt.run_dir`); before Hydra writes anything into it."""
+    from omegaconf import OmegaConf
+
+    from metaopt.run_dir import check_job_dir, check_writable, lock
+
+    job = {k: v for k, v in cfg.items() if k != "hydra"}
+    try:
+        raw: Any = OmegaConf.to_container(OmegaConf.create(job), resolve=False)
+    except Exception:
+        raw = None
+    try:
+        config: Any = OmegaConf.to_container(OmegaConf.create(job), resolve=True)
+    except Exception:  # a bad value: the task refuses it, the directory must not hold another run's files
+        config = None
+    try:
+        resolved = config if isinstance(config, dict) else None
+        check_job_dir(run_dir, resolved, raw if isinstance(raw, dict) else None, what)
+        check_writable(run_dir, what)
+        lock(run_dir, what)
+    except UnwritableError as exc:
+        fail(str(exc), UNWRITABLE_EXIT_CODE)
+    except MetaoptError as exc:
+        fail(str(exc))
+
+
+def note_sweep_dir(cfg: Any) -> None:
+    """The sweep's counterpart of :func:`note_run_dir`: refuse a sweep directory that holds what no sweep
+    of these overrides wrote, or that another process sweeps into (:mod:`metaopt.run_dir`)."""
+    from metaopt.config_types import OUTPUT_OPTIONS
+    from metaopt.run_dir import check_sweep_dir, check_writable, keep_other_sweep, lock
+
+    try:
+        sweep_dir = Path(str(cfg.hydra.sweep.dir)).resolve()
+        task_overrides = [str(o) for o in cfg.hydra.overrides.task]
+    except Exception:
+        return
+    ignored = (*OUTPUT_OPTIONS, "hydra")  # hydra/callbacks, hydra/launcher: how the sweep runs, not its jobs
+    mine = [o for o in task_overrides if o.split("=", 1)[0].lstrip("+~").split("/")[0] not in ignored]
+    what = f"hydra.sweep.dir={cfg.hydra.sweep.dir}"
+    try:
+        check_sweep_dir(sweep_dir, what)
+        check_writable(sweep_dir, what)
+        lock(sweep_dir, what)
+        kept = keep_other_sweep(sweep_dir, mine, ignored)
+        if kept is not None:
+            print(f"note: {sweep_dir} held a sweep with other overrides: its multirun.yaml is kept as {kept.name}")
+    except UnwritableError as exc:
+        fail(str(exc), UNWRITABLE_EXIT_CODE)
+    except MetaoptError as exc:
+        fail(str(exc))
 
 
 def _register_resolvers() -> None:
@@ -79,6 +135,10 @@ def task(cfg: Any) -> float:
     hc = HydraConfig.get()
     outdir = Path(hc.runtime.output_dir)
     multirun = hc.mode == RunMode.MULTIRUN
+    if multirun and os.environ.get(MAIN_PID, str(os.getpid())) != str(os.getpid()):
+        from metaopt.job import exit_with_parent
+
+        exit_with_parent()  # a sweep's worker process: it ends with the sweep's (kill -9 included)
     config: Any = None
     try:
         config = OmegaConf.to_container(cfg, resolve=True)
@@ -91,8 +151,10 @@ def task(cfg: Any) -> float:
             return math.nan
         remove_if_only_hydra_files(outdir, hc.job.name)
         fail(message)
-    if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run need not fork
+    isolate = False
+    if config.get("job_timeout") == "auto":  # a sweep must survive a hanging job; a single run a crashing one
         config["job_timeout"] = SWEEP_JOB_TIMEOUT if multirun else None
+        isolate = not multirun and _writes_to_a_file(sys.stdout)  # a child's output must reach the same place
     clean_stale_temporaries(outdir)  # left by a job killed during a write
     if config.get("tune") is not None:  # a tuning trial: one score over a problem set (metaopt.tuning)
         try:
@@ -105,10 +167,20 @@ def task(cfg: Any) -> float:
             _touch(outdir / "result.json")  # a sweep's job, for a sweeper that returns no jobs (metaopt.outcome)
         return objective(previous_record(outdir))
     try:
-        record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun)
+        record = run_job_guarded(config, outdir, raise_user_errors=not multirun, brief=multirun, isolate=isolate)
+    except UnwritableError as exc:  # nothing of the job is left; a sweep's job counts as failed (no record)
+        remove_if_only_hydra_files(outdir, hc.job.name)
+        if multirun:
+            print(f"error: {exc}", file=sys.stderr)
+            return math.nan
+        fail(str(exc), UNWRITABLE_EXIT_CODE)
     except MetaoptError as exc:
         remove_if_only_hydra_files(outdir, hc.job.name)
         fail(str(exc))
+    except KeyboardInterrupt:  # the command line says it in one line (metaopt.cli.run.main)
+        if not (outdir / "result.json").is_file():
+            remove_if_only_hydra_files(outdir, hc.job.name)
+        raise
     if not multirun and not record.ok:
         raise SystemExit(1)
     if not multirun and record.artifact_errors:  # the result is written, a file the problem writes is not
@@ -120,11 +192,28 @@ def task(cfg: Any) -> float:
     return objective(record)
 
 
+def _writes_to_a_file(stream: Any) -> bool:
+    """Whether ``stream`` writes to a file descriptor (a forked child's writes reach it; not an in-memory capture)."""
+    try:
+        stream.fileno()
+    except (AttributeError, OSError, ValueError):
+        return False
+    return True
+
+
 def _touch(path: Path) -> None:
     try:
         os.utime(path)
     except OSError:
         pass
+
+
+def undo_started_runs(job_name: str = "metaopt") -> None:
+    """After a run that could not start (Hydra's own ``.hydra/`` could not be written, Ctrl-C before the
+    task): remove what it created of the run directories noted by :func:`note_run_dir`."""
+    for run_dir in list(_RUN_DIR_BEFORE):
+        if not (Path(run_dir) / "result.json").is_file():
+            remove_if_only_hydra_files(Path(run_dir), job_name)
 
 
 def remove_if_only_hydra_files(outdir: Path, job_name: str = "cli") -> None:
