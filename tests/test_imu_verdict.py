@@ -3,6 +3,7 @@
 import json
 from datetime import UTC, datetime, timedelta
 
+import numpy as np
 import pytest
 import yaml
 
@@ -99,3 +100,22 @@ def test_the_readme_commands_that_reach_the_floor_do(tmp_path, args):
     assert "AT THE NOISE FLOOR" in verdicts[-1], verdicts  # the final stage (after the polish, when there is one)
     if args == ["optimizer=hod_adaptive"]:  # HOD made to converge: at the floor before any polish
         assert "hod_adaptive alone: AT THE NOISE FLOOR" in verdicts[0], verdicts
+
+
+def test_a_reflected_calibration_is_never_called_good():
+    """A norm cost cannot tell K from -K: the mirrored solution has the same residual, and the verdict
+    says it reverses the axes (det K < 0) instead of "at the noise floor"."""
+    import metaopt
+    from problems.imu.judge.verdict import AT_FLOOR, REFLECTED
+    from problems.imu.model.triad import TRI9
+
+    p = metaopt.get_problem("imu_accel_tri9")
+    x = metaopt.minimize(p, "lm", budget=3000, seed=0).x
+    mirrored = x.copy()
+    mirrored[3:6] *= -1  # every scale negated: K -> -K
+    K, _ = TRI9.Kb(mirrored[None])
+    assert np.linalg.det(K[0]) < 0
+    good, bad = p.verdict(x), p.verdict(mirrored)
+    assert good.verdict == AT_FLOOR and bad.verdict == REFLECTED
+    assert bad.residual == pytest.approx(good.residual, rel=1e-12)
+    assert "det K < 0" in bad.headline() and not bad.acceptable

@@ -51,6 +51,7 @@ from problems.imu.judge.verdict import (
     AT_FLOOR,
     CLOSE,
     NOT_CONVERGED,
+    REFLECTED,
     UNDETERMINED,
     Uncertainty,
     Verdict,
@@ -304,6 +305,12 @@ def verdict(ev: AccelEvidence, x: ArrayLike) -> Verdict:
         step = (
             f"add a pose reading +g along {direction_name(cov.next_pose)} (sensor axes) and refit: the poses leave "
             "a direction poorly covered (coverage in the solution report)"
+        )
+    if np.linalg.det(fit.K) <= 0:  # a norm cost cannot tell K from -K: the same residual, every axis flipped
+        said = REFLECTED
+        step = (
+            "K reverses the orientation of the axes (det K < 0): refit from the problem's start with optimizer=lm "
+            "and problem.model=tri9 (whose scales are positive), or keep the tri9 equivalent"
         )
     if not ev.model.identifiable and said != AT_FLOOR:
         step += "; problem.model=tri9 is the identifiable form of the same fit"

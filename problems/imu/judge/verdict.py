@@ -31,8 +31,9 @@ NOT_CONVERGED = "not converged"
 WORSE = "worse than no calibration"
 DEGENERATE = "degenerate fitness"
 UNDETERMINED = "poorly determined by the poses"  # at the floor of its own poses, which leave a direction uncovered
+REFLECTED = "reflected axes"  # det K < 0: the residual of a mirror image of the sensor, not a calibration
 NO_VERDICT = "no verdict"
-VERDICTS = (AT_FLOOR, CLOSE, NOT_CONVERGED, WORSE, DEGENERATE, UNDETERMINED)
+VERDICTS = (AT_FLOOR, CLOSE, NOT_CONVERGED, WORSE, DEGENERATE, UNDETERMINED, REFLECTED)
 
 FLOOR_RATIO = 1.05  # smallest "at the noise floor" threshold: room for a floor predicted a few per cent low
 CLOSE_RATIO = 2.0
@@ -345,6 +346,7 @@ __all__ = [
     "DEGENERATE",
     "NOT_CONVERGED",
     "NO_VERDICT",
+    "REFLECTED",
     "UNDETERMINED",
     "VERDICTS",
     "WORSE",
