@@ -306,7 +306,8 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float | None, b
     problems.load_plugins()
     ctx = multiprocessing.get_context("fork")
     errors: multiprocessing.queues.SimpleQueue[tuple[str, str, str]] = ctx.SimpleQueue()
-    proc = ctx.Process(target=_child_main, args=(config, outdir, errors, brief), daemon=False)
+    reports: multiprocessing.queues.SimpleQueue[Any] = ctx.SimpleQueue()  # the typed solution report, for strict
+    proc = ctx.Process(target=_child_main, args=(config, outdir, errors, brief, reports), daemon=False)
     proc.start()
     try:
         proc.join(timeout)
@@ -333,6 +334,8 @@ def _run_in_child(config: dict[str, Any], outdir: Path, timeout: float | None, b
     written = previous_record(outdir) if proc.exitcode == 0 else None
     if written is None:
         return write_failure(config, outdir, _death(proc.exitcode))
+    if not reports.empty():  # the problem's own judgement, typed as the child had it (quality_failure reads it)
+        written = written.replace(solution=reports.get())
     return written
 
 
@@ -367,11 +370,13 @@ def exit_with_parent() -> None:
     threading.Thread(target=watch, name="metaopt-exit-with-parent", daemon=True).start()
 
 
-def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool) -> None:
+def _child_main(config: dict[str, Any], outdir: Path, errors: Any, brief: bool, reports: Any = None) -> None:
     exit_with_parent()
     code = 0
     try:
-        run_job(config, outdir, brief=brief)
+        record = run_job(config, outdir, brief=brief)
+        if reports is not None and isinstance(record.solution, SolutionReport):
+            reports.put(record.solution)
     except UnwritableError as exc:
         errors.put(("unwritable", str(exc), ""))
         code = 5

@@ -30,7 +30,8 @@ HOSTILE = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
 )
 FAST = settings(max_examples=12, derandomize=True, deadline=None, suppress_health_check=list(HealthCheck))
-SKIP = ("imu", "fault", "paper", "cec")  # recordings or large data: their own catalogues (test_bad_inputs)
+SKIP = ("imu", "fault", "paper", "cec", "test_")  # recordings or large data: their own catalogues
+# (test_bad_inputs); test_*: the suite's own fixture plugins, registered by other test modules
 
 
 def _one_line(exc: MetaoptError) -> None:
