@@ -98,20 +98,26 @@ def _shown(d: Path, names: list[str]) -> str:
     return listed + (f" and {len(names) - 4} more" if len(names) > 4 else "")
 
 
+def _entries(d: Path, what: str) -> list[str]:
+    """The names in directory ``d``; [] when it does not exist; a file in its place or an unreadable
+    directory is a one-line :class:`MetaoptError`."""
+    if not d.is_dir():
+        if d.exists() or d.is_symlink():
+            raise MetaoptError(f"{what}: {d} is a file, not a directory; nothing written: choose another directory")
+        return []
+    try:
+        return os.listdir(d)
+    except OSError as exc:
+        raise MetaoptError(f"{what}: cannot read {d}: {exc.strerror or exc}; choose another directory") from None
+
+
 def check_job_dir(d: Path, config: dict[str, Any] | None, raw: dict[str, Any] | None, what: str) -> None:
     """Raise :class:`MetaoptError` unless ``d`` may hold this job: absent, empty, or an earlier run of it.
 
     ``config``: the job's resolved config (None when it cannot be resolved); ``raw``: the same unresolved
     (as Hydra saves it in ``.hydra/config.yaml``); ``what``: how the directory was named (``hydra.run.dir=...``)."""
-    if not d.is_dir():
-        if d.exists() or d.is_symlink():
-            raise MetaoptError(f"{what}: {d} is a file, not a directory; nothing written: choose another directory")
-        return
-    try:
-        entries = os.listdir(d)
-    except OSError as exc:
-        raise MetaoptError(f"{what}: cannot read {d}: {exc.strerror or exc}; choose another directory") from None
-    if not entries:
+    entries = _entries(d, what)
+    if not entries:  # absent or empty
         return
     result = d / RESULT_FILE
     if result.is_file():
@@ -143,15 +149,8 @@ def check_job_dir(d: Path, config: dict[str, Any] | None, raw: dict[str, Any] | 
 
 def check_sweep_dir(d: Path, what: str) -> None:
     """Raise :class:`MetaoptError` unless ``d`` is absent, empty, or holds only what sweeps write."""
-    if not d.is_dir():
-        if d.exists() or d.is_symlink():
-            raise MetaoptError(f"{what}: {d} is a file, not a directory; nothing written: choose another directory")
-        return
-    try:
-        entries = os.listdir(d)
-    except OSError as exc:
-        raise MetaoptError(f"{what}: cannot read {d}: {exc.strerror or exc}; choose another directory") from None
-    if not entries:
+    entries = _entries(d, what)
+    if not entries:  # absent or empty
         return
     foreign = [n for n in entries if n not in SWEEP_FILES and not _is_job_dir(d / n) and not _KEPT.match(n)]
     if foreign or "multirun.yaml" not in entries:

@@ -42,6 +42,7 @@ from metaopt.space import FloatArray
 from problems.imu.data.dataset import Dataset
 from problems.imu.fit.methods import G_NAMES, GyroMethod
 from problems.imu.fit.reports import AccelSolution, GyroSolution
+from problems.imu.judge.verdict import Uncertainty
 from problems.imu.model.noise import NoiseModel, noise_model
 from problems.imu.model.triad import (
     NOMINAL_DESCRIPTION,
@@ -218,6 +219,17 @@ def _best_x(record: RunRecord) -> FloatArray:
     return np.asarray(record.result.x, dtype=float)
 
 
+def _attach_sds(parameters: dict[str, dict[str, Any]], residuals: dict[str, Any], uncertainty: Uncertainty) -> None:
+    """Each parameter's sd beside its value (a fixed one too: the still-period bias, not fitted and not in
+    the correlations), and the fitted parameters' correlations under ``residuals``."""
+    sds = uncertainty.sd_by_name()
+    for n, sd in sds.items():
+        parameters[n]["sd"] = sd
+    for n, sd in zip(uncertainty.fixed_names, uncertainty.fixed_sd, strict=True):
+        parameters[n]["sd"] = float(sd)
+    residuals["parameter_correlation"] = {"names": list(sds), "matrix": uncertainty.rounded_correlation()}
+
+
 def accelerometer_calibration(problem: AccelFit, record: RunRecord) -> SensorCalibration:
     """The accelerometer section for the solution of an ``imu_accel`` run."""
     x = _best_x(record)
@@ -252,9 +264,7 @@ def accelerometer_calibration(problem: AccelFit, record: RunRecord) -> SensorCal
             invariants["tri9_equivalent_sd"] = sds
             invariants["tri9_equivalent_correlation"] = rep.uncertainty.rounded_correlation()
         else:
-            for n, sd in sds.items():
-                parameters[n]["sd"] = sd
-            residuals["parameter_correlation"] = {"names": list(sds), "matrix": rep.uncertainty.rounded_correlation()}
+            _attach_sds(parameters, residuals, rep.uncertainty)
     return SensorCalibration(
         sensor="accelerometer",
         model=triad.name,
@@ -357,12 +367,7 @@ def gyroscope_calibration(problem: GyroFit, record: RunRecord) -> SensorCalibrat
         b = problem.constant_bias(x)[None, :]
         parameters |= _parameters(G_NAMES, G.ravel(), "gyroscope", rec.gyro_units)
     if rep.uncertainty is not None:
-        sds = rep.uncertainty.sd_by_name()
-        for n, sd in sds.items():
-            parameters[n]["sd"] = sd
-        for n, sd in zip(rep.uncertainty.fixed_names, rep.uncertainty.fixed_sd, strict=True):
-            parameters[n]["sd"] = float(sd)  # the still-period bias: not fitted, not in the correlations
-        residuals["parameter_correlation"] = {"names": list(sds), "matrix": rep.uncertainty.rounded_correlation()}
+        _attach_sds(parameters, residuals, rep.uncertainty)
     return SensorCalibration(
         sensor="gyroscope",
         verdict=rep.verdict,
