@@ -67,7 +67,7 @@ def accel_rows(files: dict[str, str]) -> tuple[str, Any]:
                 [
                     "lm (trf, box centre)",
                     cost,
-                    static_k if static_k != "sweep" else f"sweep (k = {rep['static_k']:g})",
+                    static_k if static_k != "sweep" else f"sweep (k = {rep.static_k:g})",
                     rep.static_intervals,
                     rep.n_samples_used,
                     res.n_evals,
@@ -75,7 +75,7 @@ def accel_rows(files: dict[str, str]) -> tuple[str, Any]:
                     f"{rms:.6f}",
                     f"{NOISE_FLOOR:.4f}",
                     f"{rms / NOISE_FLOOR:.3f}",
-                    f"{rep['static_mean_abs_sq_residual']:.4f}",
+                    f"{rep.static_mean_abs_sq_residual:.4f}",
                     verdict(rms <= TOLERANCE * NOISE_FLOOR),
                 ]
             )
