@@ -46,7 +46,7 @@ from metaopt.space import FloatArray
 from problems.imu.data.recording import ImuRecording
 from problems.imu.data.static import StaticIntervals
 from problems.imu.judge.coverage import Coverage, coverage, direction_name, interval_means
-from problems.imu.judge.crb import crb_covariance, jacobian
+from problems.imu.judge.crb import crb_covariance, norm_jacobian
 from problems.imu.judge.verdict import (
     AT_FLOOR,
     CLOSE,
@@ -61,7 +61,7 @@ from problems.imu.judge.verdict import (
     still_noise,
     word,
 )
-from problems.imu.model.triad import TRI9, TRI9_NAMES, TriadModel, apply_calibration, nominal_accelerometer, norm_rms
+from problems.imu.model.triad import TRI9_NAMES, TriadModel, apply_calibration, nominal_accelerometer, norm_rms
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,16 +148,8 @@ def uncertainty(ev: AccelEvidence, x: ArrayLike, errors: str = "robust") -> Unce
     fit = _fit(ev, x)
     if fit.x9 is None:
         raise MetaoptError("K^T K of this solution is not positive definite: no identifiable parameters to bound")
-    x9, Y, g = fit.x9, fit.Y, ev.gravity
-    span = np.ptp(Y, axis=0)
-    step = np.concatenate([1e-6 * np.maximum(span, 1e-12), 1e-6 * np.abs(x9[3:6]), np.full(3, 1e-6)])
-
-    def resid(X: FloatArray) -> FloatArray:
-        K, b = TRI9.Kb(X)
-        a = np.einsum("nij,sj->nsi", K, Y) - np.einsum("nij,nj->ni", K, b)[:, None, :]
-        return np.asarray(np.linalg.norm(a, axis=2) - g)
-
-    J = jacobian(resid, x9, step)
+    x9, Y = fit.x9, fit.Y
+    J = norm_jacobian(x9, Y, ev.gravity, np.ptp(Y, axis=0))
     n, p = J.shape
     s2 = float(fit.r @ fit.r) / (n - p)
     src = "" if ev.model.identifiable else " of the tri9 equivalent (biases and K^T K) of the paper12 solution"

@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike
 
 from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
-from problems.imu.judge.crb import jacobian
+from problems.imu.judge.crb import norm_jacobian
 from problems.imu.model.triad import TRI9, TRI9_NAMES
 
 POSE_MERGE_DEG = 3.0  # two intervals whose gravity directions are closer than this are one pose (held twice)
@@ -198,15 +198,7 @@ def coverage(means: FloatArray, x9: FloatArray, gravity: float, *, n_params: int
     cand = _sphere(N_CANDIDATES)
     raw_cand = np.linalg.solve(K, (gravity * cand).T).T + b  # what a pose reading +g along v would give
     pts = np.vstack([means, raw_cand])
-    span = np.ptp(means, axis=0)
-    step = np.concatenate([1e-6 * np.maximum(span, 1e-12), 1e-6 * np.abs(x9[3:6]), np.full(3, 1e-6)])
-
-    def resid(X: FloatArray) -> FloatArray:
-        KK, bb = TRI9.Kb(X)
-        aa = np.einsum("nij,sj->nsi", KK, pts) - np.einsum("nij,nj->ni", KK, bb)[:, None, :]
-        return np.asarray(np.linalg.norm(aa, axis=2) - gravity)
-
-    J = jacobian(resid, x9, step)  # (G + N_CANDIDATES, 9)
+    J = norm_jacobian(x9, pts, gravity, np.ptp(means, axis=0))  # (G + N_CANDIDATES, 9)
     Jp, Jc = J[: means.shape[0]], J[means.shape[0] :]
     scale = np.sqrt(np.sum(Jp**2, axis=0))
     scale[scale == 0] = 1.0

@@ -47,7 +47,7 @@ from problems.imu.model.kinematics import (
     quat_to_matrix,
     rk4_step_propagators,
 )
-from problems.imu.model.triad import paper_K, param_names, params_to_Kb, squared_norms
+from problems.imu.model.triad import TRI9, paper_K, param_names, params_to_Kb, squared_norms
 
 QUANTIZATION_VARIANCE = 1.0 / 12.0  # count^2: rounding to integer counts (uniform error of width 1)
 
@@ -65,6 +65,19 @@ def jacobian(fun: Callable[[FloatArray], FloatArray], x: ArrayLike, step: ArrayL
     E = np.diag(h)
     R = np.asarray(fun(np.vstack([x + E, x - E])), dtype=float).reshape(2 * x.size, -1)
     return np.asarray((R[: x.size] - R[x.size :]).T / (2.0 * h[None, :]))
+
+
+def norm_jacobian(x9: FloatArray, Y: FloatArray, gravity: float, span: FloatArray) -> FloatArray:
+    """d(||K (y - b)|| - g)/dx of the tri9 parameters ``x9`` at the raw readings ``Y`` (n, 3), forward
+    differences with steps relative to ``span`` (the readings' range per axis) and to the scales."""
+    step = np.concatenate([1e-6 * np.maximum(span, 1e-12), 1e-6 * np.abs(x9[3:6]), np.full(3, 1e-6)])
+
+    def resid(X: FloatArray) -> FloatArray:
+        K, b = TRI9.Kb(X)
+        a = np.einsum("nij,sj->nsi", K, Y) - np.einsum("nij,nj->ni", K, b)[:, None, :]
+        return np.asarray(np.linalg.norm(a, axis=2) - gravity)
+
+    return jacobian(resid, x9, step)
 
 
 def crb_covariance(
