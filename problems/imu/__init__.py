@@ -1,4 +1,4 @@
-"""IMU calibration: the problems ``imu_accel`` and ``imu_gyro`` and everything they stand on.
+"""IMU calibration: the problems ``imu_accel``, ``imu_gyro`` and ``imu_ferraris`` and everything they stand on.
 
 Importing this package registers both problems (``problems/__init__.py``, the ``metaopt.problems``
 entry point). One room per concept (docs/IMU.md names what lives where):
@@ -8,6 +8,7 @@ entry point). One room per concept (docs/IMU.md names what lives where):
 * :mod:`problems.imu.fit`: the fits (the two problems, their costs, gyro methods, boxes, reports).
 * :mod:`problems.imu.judge`: how good a fit is (verdict, uncertainty, Cramér-Rao bounds).
 * :mod:`problems.imu.output`: what is written (the calibration file, the Allan plot).
+* :mod:`problems.imu.ferraris`: the Ferraris protocol (six faces, three turns) beside imucal.
 
 At the top: the entry points (``python -m problems.imu.apply``, ``python -m problems.imu.tables``
 and its Hydra callback, :mod:`problems.imu.calibrate` for scripts) and the physical constants.
@@ -16,11 +17,13 @@ and its Hydra callback, :mod:`problems.imu.calibrate` for scripts) and the physi
 from problems.imu.data.recording import ImuRecording, load_recording
 from problems.imu.data.static import StaticIntervals, detect_static, detect_static_sweep
 from problems.imu.data.synthetic import ImuTruth, default_truth, make_synthetic
+from problems.imu.ferraris import ImuFerraris
 from problems.imu.fit.accel import ImuAccel
 from problems.imu.fit.gyro import ImuGyro
 
 __all__ = [
     "ImuAccel",
+    "ImuFerraris",
     "ImuGyro",
     "ImuRecording",
     "ImuTruth",

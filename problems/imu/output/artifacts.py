@@ -40,6 +40,7 @@ from metaopt.errors import MetaoptError
 from metaopt.record import RunRecord
 from metaopt.space import FloatArray
 from problems.imu.data.dataset import Dataset
+from problems.imu.data.recording import ImuRecording
 from problems.imu.fit.methods import G_NAMES, GyroMethod
 from problems.imu.fit.reports import AccelSolution, GyroSolution
 from problems.imu.judge.verdict import Uncertainty
@@ -398,11 +399,18 @@ def calibration_of(problem: Any, record: RunRecord) -> Calibration:
 
 def with_noise_model(problem: Calibrated, cal: Calibration) -> tuple[Calibration, NoiseModel | None]:
     """``cal`` with each sensor's stochastic error model from the initial still period (or why there is none)."""
-    ds = problem.dataset
+    return with_noise_from(cal, problem.dataset.recording, problem.dataset.options.t_init)
+
+
+def with_noise_from(
+    cal: Calibration, recording: ImuRecording, t_init: float | None
+) -> tuple[Calibration, NoiseModel | None]:
+    """``cal`` with each sensor's stochastic error model from the still samples ``t < t0 + t_init`` of
+    ``recording`` (all of it for None), or why there is none."""
     try:
         noise = noise_model(
-            ds.recording,
-            ds.options.t_init,
+            recording,
+            t_init,
             acc_K=None if cal.accelerometer is None else cal.accelerometer.K,
             gyro_K=None if cal.gyroscope is None else cal.gyroscope.K,
             sensors=tuple(s.sensor for s in cal.sensors),
@@ -439,5 +447,6 @@ __all__ = [
     "gyro_accelerometer_calibration",
     "gyroscope_calibration",
     "save_calibration_artifacts",
+    "with_noise_from",
     "with_noise_model",
 ]

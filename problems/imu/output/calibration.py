@@ -56,7 +56,11 @@ from problems.imu.model.triad import NOMINAL_DESCRIPTION, apply_calibration, nom
 FORMAT_NAME = "metaopt-imu-calibration"
 FORMAT_VERSION = 1
 SENSORS = ("accelerometer", "gyroscope")
-MODELS = {"accelerometer": ("paper12", "tri9"), "gyroscope": ("paper12", "gravity", "gravity_bias", "gravity_gsens")}
+MODELS = {
+    "accelerometer": ("paper12", "tri9", "ferraris"),
+    "gyroscope": ("paper12", "gravity", "gravity_bias", "gravity_gsens", "ferraris"),
+}
+G_MODELS = ("gravity_gsens", "ferraris")  # gyro models with a g-sensitivity matrix (required by gravity_gsens)
 OUTPUT_UNITS = {"accelerometer": "m/s^2", "gyroscope": "rad/s"}
 INPUT_UNITS = {"accelerometer": ("counts", "m/s^2"), "gyroscope": ("counts", "rad/s")}
 EQUATION = "calibrated = K (raw - b)"
@@ -72,6 +76,9 @@ PARAMETERISATION = {
     "gravity": "K = S M as paper12, in the calibrated accelerometer frame; b = mean raw gyro over the initial "
     "still period (Tedaldi et al. ICRA 2014)",
     "gravity_bias": "K = S M as paper12, in the calibrated accelerometer frame; b fitted (Tedaldi et al. ICRA 2014)",
+    "ferraris": "K = R^-1 K_s^-1 (imucal's FerrarisCalibrationInfo: K_s = diag(k_x, k_y, k_z), R with unit rows, "
+    "off-diagonal r_ij, R_ii = sqrt(1 - sum_j r_ij^2)); the gyroscope's bias is b + G a (Ferraris et al. 1995, "
+    "docs/IMU.md section 15)",
     "gravity_gsens": "K = S M as paper12, in the calibrated accelerometer frame; bias b + G a, G (3x3, G_ij: gyro "
     "axis i per m/s^2 of specific force along j) fitted; b = b0 - G a0, b0 the mean raw gyro and a0 the mean "
     "calibrated specific force over the initial still period (docs/IMU.md section 14)",
@@ -170,8 +177,12 @@ class SensorCalibration:
             )
         object.__setattr__(self, "K", K)
         object.__setattr__(self, "b", b)
-        if (self.G is None) != (self.model != "gravity_gsens"):
-            raise MetaoptError(f"{where}: a G matrix belongs to model gravity_gsens and is required by it")
+        if (self.G is None and self.model == "gravity_gsens") or (
+            self.G is not None and (self.sensor != "gyroscope" or self.model not in G_MODELS)
+        ):
+            raise MetaoptError(
+                f"{where}: a G matrix belongs to model gravity_gsens (which requires it) or ferraris (gyroscope)"
+            )
         if self.G is not None:
             object.__setattr__(self, "G", _finite_array(self.G, (3, 3), f"{where}: G"))
         object.__setattr__(self, "notes", tuple(str(n) for n in self.notes))
@@ -337,6 +348,10 @@ def load_calibration(path: str | PathLike[str]) -> Calibration:
         raise MetaoptError(f"{p}: not valid {'JSON' if p.suffix.lower() == '.json' else 'YAML'} ({first})") from None
     if not isinstance(doc, Mapping):
         raise MetaoptError(f"{p}: a calibration file is a mapping with an accelerometer and/or gyroscope section")
+    if "cal_type" in doc:  # imucal's CalibrationInfo JSON (FerrarisCalibrationInfo.to_json_file)
+        from problems.imu.ferraris.interchange import calibration_from_imucal
+
+        return calibration_from_imucal(doc, str(p))
     if doc.get("format", FORMAT_NAME) != FORMAT_NAME:
         raise MetaoptError(f"{p}: format is {doc.get('format')!r}, expected {FORMAT_NAME!r}")
     if doc.get("version", FORMAT_VERSION) != FORMAT_VERSION:
