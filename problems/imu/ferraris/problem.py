@@ -73,7 +73,7 @@ class FerrarisSolution(_Judged):
 
     def warnings(self) -> tuple[str, ...]:
         other = self.accelerometer_verdict if self.verdict is not self.accelerometer_verdict else None
-        lines = [] if other is None else [other.headline()]
+        lines = [] if other is None else [f"accelerometer: {other.headline()}"]
         return (*lines, *super().warnings())
 
 
