@@ -17,6 +17,7 @@ from conftest import REPO, run_cli
 from metaopt import minimize
 from metaopt.errors import MetaoptError
 from problems.imu.ferraris import ImuFerraris, find_sections, load_session
+from problems.imu.ferraris.interchange import read_calibration
 from problems.imu.ferraris.model import parameters_of
 from problems.imu.ferraris.session import EXAMPLE_RATE, EXAMPLE_SECTIONS, EXAMPLE_SESSION, FACES, SECTIONS, TURNS
 from problems.imu.output.calibration import load_calibration
@@ -152,7 +153,7 @@ def test_cli_calibration_is_read_back_by_imucal_with_the_same_numbers(lm_run, fr
 def test_imucal_json_is_read_into_apply(imucal_info, frame, tmp_path):
     path = tmp_path / "imucal.json"
     imucal_info.to_json_file(path)
-    cal = load_calibration(path)  # the reader behind python -m problems.imu.apply
+    cal = read_calibration(path)  # the reader of python -m problems.imu.apply
     acc, gyr = imucal_info.calibrate(frame[ACC].to_numpy(), frame[GYR].to_numpy(), "m/s^2", "deg/s")
     ours_acc = cal.accelerometer.apply(frame[ACC].to_numpy())
     np.testing.assert_allclose(ours_acc, acc, atol=1e-12)
@@ -181,4 +182,4 @@ def test_bad_imucal_json_is_one_line(tmp_path):
     path = tmp_path / "bad.json"
     path.write_text(json.dumps({"cal_type": "Ferraris", "K_a": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}))
     with pytest.raises(MetaoptError, match="imucal calibration without R_a, b_a, K_g"):
-        load_calibration(path)
+        read_calibration(path)

@@ -5,7 +5,8 @@ Usage::
     python -m problems.imu.apply calibration.yaml recording.csv [--gyro GYRO_FILE] [--format auto]
         [--out calibrated.csv] [--gravity G] [--t-init 50]
 
-Loads the calibration (:func:`problems.imu.output.calibration.load_calibration`) and the recording
+Loads the calibration (:func:`problems.imu.output.calibration.load_calibration`, or imucal's JSON by
+:func:`problems.imu.ferraris.interchange.read_calibration`) and the recording
 (:func:`problems.imu.data.recording.load_recording`), applies ``K (y - b)`` to each sensor the
 calibration holds (seed paper, Sinha and Maurya, Eq. 1-5; a gyro with a g-sensitivity matrix
 ``G`` gets ``K (y - b - G a)``, ``a`` the calibrated accelerometer), and writes a CSV
@@ -37,10 +38,10 @@ from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data.plausibility import check_static_poses
 from problems.imu.data.recording import ImuRecording, load_recording
 from problems.imu.data.static import StaticIntervals, detect_static
+from problems.imu.ferraris.interchange import read_calibration
 from problems.imu.output.calibration import (
     Calibration,
     apply_calibration,
-    load_calibration,
     nominal_accelerometer,
     norm_rms,
 )
@@ -200,7 +201,7 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m problems.imu.apply", description=__doc__.split("\n")[0])
-    p.add_argument("calibration", help="calibration file (YAML or JSON) written by metaopt")
+    p.add_argument("calibration", help="calibration file (YAML or JSON) written by metaopt, or imucal's JSON")
     p.add_argument("recording", help="the recording: one file with both triads, or the accelerometer file")
     p.add_argument("--gyro", default=None, help="separate gyroscope file with the same timestamps")
     p.add_argument("--format", default="auto", help="recording format: auto, txt, csv, xsens, xlsx")
@@ -251,7 +252,7 @@ def _check_out(out: Path, inputs: Sequence[str]) -> None:
 def run(argv: Sequence[str]) -> str:
     """Do the work of the command; return the report. Raises :class:`MetaoptError` on bad input, before writing."""
     args = _parser().parse_args(list(argv))
-    cal = load_calibration(args.calibration)
+    cal = read_calibration(args.calibration)  # the project's file, or imucal's calibration JSON
     _check_orientation(cal, str(args.calibration))
     ref = cal.accelerometer or cal.gyroscope
     assert ref is not None

@@ -21,7 +21,7 @@ import numpy as np
 from metaopt.errors import MetaoptError
 from metaopt.result import write_atomic
 from metaopt.space import FloatArray
-from problems.imu.output.calibration import Calibration, SensorCalibration
+from problems.imu.output.calibration import Calibration, SensorCalibration, load_calibration
 
 IMUCAL_FORMAT_VERSION = "2.0"
 DEG = 180.0 / np.pi
@@ -120,4 +120,18 @@ def calibration_from_imucal(doc: Mapping[str, Any], where: str = "imucal calibra
     return Calibration(accelerometer=acc, gyroscope=gyr)
 
 
-__all__ = ["calibration_from_imucal", "imucal_dict", "save_imucal_json"]
+def read_calibration(path: str | Path) -> Calibration:
+    """A calibration file of the project (:func:`~problems.imu.output.calibration.load_calibration`) or imucal's
+    JSON (a ``cal_type`` key), as ``python -m problems.imu.apply`` reads its first argument."""
+    p = Path(path)
+    if p.suffix.lower() == ".json":
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError, UnicodeDecodeError):
+            doc = None  # load_calibration says what is wrong with the file
+        if isinstance(doc, Mapping) and "cal_type" in doc:
+            return calibration_from_imucal(doc, str(p))
+    return load_calibration(p)
+
+
+__all__ = ["calibration_from_imucal", "imucal_dict", "read_calibration", "save_imucal_json"]

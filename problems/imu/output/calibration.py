@@ -348,10 +348,6 @@ def load_calibration(path: str | PathLike[str]) -> Calibration:
         raise MetaoptError(f"{p}: not valid {'JSON' if p.suffix.lower() == '.json' else 'YAML'} ({first})") from None
     if not isinstance(doc, Mapping):
         raise MetaoptError(f"{p}: a calibration file is a mapping with an accelerometer and/or gyroscope section")
-    if "cal_type" in doc:  # imucal's CalibrationInfo JSON (FerrarisCalibrationInfo.to_json_file)
-        from problems.imu.ferraris.interchange import calibration_from_imucal
-
-        return calibration_from_imucal(doc, str(p))
     if doc.get("format", FORMAT_NAME) != FORMAT_NAME:
         raise MetaoptError(f"{p}: format is {doc.get('format')!r}, expected {FORMAT_NAME!r}")
     if doc.get("version", FORMAT_VERSION) != FORMAT_VERSION:
