@@ -15,8 +15,8 @@ are of order one and LM's tolerances mean the same in every block:
   :func:`placement_sd`) and the 6 along by the noise of the mean and ``sigma_p^2 / (sqrt(2) g)``:
   the biases and scales come from the components along, as in imucal's closed form (its
   Eq. 20-23 read each bias from its own pair), the misalignments from those across. With
-  equal weights the tilts enter the biases: on imucal's example session they move ``b_x`` and
-  ``b_z`` by 1.4-1.5 of their sds and the static norm error from 0.0148 to 0.0190 m/s^2;
+  equal weights (``face_weights="equal"``) the tilts enter the biases and the static norm error
+  grows (benchmarks/results/imu_ferraris.md);
 * gyroscope at rest, 18: ``mean_k(y_g) - b_g - K_ga a_k`` (``a_k`` the calibrated face mean),
   over the noise of the mean ``sd / sqrt(n_k)`` (imucal's bias is the mean of all face
   samples: weighted by their number, as here);
@@ -55,7 +55,11 @@ class FerrarisEvidence:
     along_sd: FloatArray  # (6,) sd of each face's calibrated mean along its axis, m/s^2
 
     @classmethod
-    def of(cls, session: FerrarisSession, gravity: float, turn_angle_deg: float) -> FerrarisEvidence:
+    def of(
+        cls, session: FerrarisSession, gravity: float, turn_angle_deg: float, face_weights: str = "placement"
+    ) -> FerrarisEvidence:
+        """The evidence of ``session``; ``face_weights="equal"``: every face component over the same noise scale
+        (no placement model, kept to measure what the placement model changes)."""
         faces = [(session.part(f, session.acc), session.part(f, session.gyr)) for f in FACES]
         turns = [(session.part(t, session.acc), session.part(t, session.gyr)) for t in TURNS]
         target = np.zeros((6, 3))
@@ -65,7 +69,9 @@ class FerrarisEvidence:
         n = np.array([a.shape[0] for a, _ in faces], dtype=float)
         face_acc = np.array([a.mean(axis=0) for a, _ in faces])
         acc_sd = _pooled_sd([a for a, _ in faces])
-        sp = placement_sd(face_acc, float(np.mean(acc_sd)))
+        noise = float(np.mean(acc_sd))
+        sp = placement_sd(face_acc, noise) if face_weights == "placement" else noise
+        along = np.sqrt(noise**2 / n + (sp**2 / (np.sqrt(2.0) * gravity)) ** 2) if face_weights == "placement" else None
         return cls(
             session=session,
             gravity=float(gravity),
@@ -80,7 +86,7 @@ class FerrarisEvidence:
             acc_sd=acc_sd,
             gyr_sd=_pooled_sd([w for _, w in faces]),
             placement=sp,
-            along_sd=np.sqrt(float(np.mean(acc_sd**2)) / n + (sp**2 / (np.sqrt(2.0) * gravity)) ** 2),
+            along_sd=np.full(6, noise) if along is None else along,
         )
 
     @property

@@ -37,6 +37,7 @@ from .session import EXAMPLE_RATE, EXAMPLE_SECTIONS, EXAMPLE_SESSION, FerrarisSe
 
 SENSORS = ("both", "accelerometer")
 METHODS = ("ferraris", "norm")
+FACE_WEIGHTS = ("placement", "equal")
 MISALIGNMENT_HALF_WIDTH = 0.1  # |R_ij|: imucal's example sensor has up to 0.04
 SCALE_BAND = 0.2  # scales within +-20 % of the session's nominal value
 G_HALF_WIDTH = 2e-3  # rad/s per m/s^2 (about 1.1 deg/s per g), as imu_gyro's gravity_gsens box
@@ -99,6 +100,9 @@ class ImuFerraris(Problem):
         Local gravity, m/s^2 (9.81, imucal's default).
     turn_angle_deg : float
         The angle of each turn, signed as the gyroscope reads it (-360: imucal's default, clockwise).
+    face_weights : str
+        ``"placement"`` (default): the faces' components across their axes weighted by the placement's
+        sd, those along by the noise (:mod:`problems.imu.ferraris.evidence`); ``"equal"``: all alike.
     """
 
     single_basin = True  # least squares from a box around the nominal values
@@ -115,9 +119,11 @@ class ImuFerraris(Problem):
         rate: float = EXAMPLE_RATE,
         gravity: float = 9.81,
         turn_angle_deg: float = -360.0,
+        face_weights: str = "placement",
     ) -> None:
         self.sensor = check_choice("sensor", sensor, SENSORS)
         self.method = check_choice("method", method, METHODS)
+        self.face_weights = check_choice("face_weights", face_weights, FACE_WEIGHTS)
         if not (np.isfinite(gravity) and 9.7 < gravity < 9.9):
             raise MetaoptError(f"gravity={gravity!r} m/s^2 is not found on Earth; pass the local gravity (about 9.81)")
         if not (np.isfinite(turn_angle_deg) and abs(turn_angle_deg) >= 90):
@@ -135,17 +141,24 @@ class ImuFerraris(Problem):
 
     @classmethod
     def from_session(
-        cls, session: FerrarisSession, *, sensor: str = "both", gravity: float = 9.81, turn_angle_deg: float = -360.0
+        cls,
+        session: FerrarisSession,
+        *,
+        sensor: str = "both",
+        gravity: float = 9.81,
+        turn_angle_deg: float = -360.0,
+        face_weights: str = "placement",
     ) -> ImuFerraris:
         """The problem on a session already read (no file is read)."""
         self = cls.__new__(cls)
         self.sensor = check_choice("sensor", sensor, SENSORS)
+        self.face_weights = check_choice("face_weights", face_weights, FACE_WEIGHTS)
         self.method = "ferraris"
         self._build(session, gravity, turn_angle_deg)
         return self
 
     def _build(self, session: FerrarisSession, gravity: float, turn_angle_deg: float) -> None:
-        ev = FerrarisEvidence.of(session, gravity, turn_angle_deg)
+        ev = FerrarisEvidence.of(session, gravity, turn_angle_deg, self.face_weights)
         self.evidence_ = ev
         self.session = session
         self.gravity = float(gravity)
@@ -180,7 +193,7 @@ class ImuFerraris(Problem):
     # -- judge -----------------------------------------------------------------------------
     @property
     def formulation(self) -> str:
-        return f"ferraris, sensor={self.sensor}"
+        return f"ferraris, sensor={self.sensor}, face_weights={self.face_weights}"
 
     def verdicts(self, x: ArrayLike) -> tuple[Verdict, Verdict | None]:
         """The accelerometer's verdict and (sensor=both) the gyroscope's."""
