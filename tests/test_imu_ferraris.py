@@ -183,3 +183,12 @@ def test_bad_imucal_json_is_one_line(tmp_path):
     path.write_text(json.dumps({"cal_type": "Ferraris", "K_a": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}))
     with pytest.raises(MetaoptError, match="imucal calibration without R_a, b_a, K_g"):
         read_calibration(path)
+
+
+def test_accelerometer_alone_is_the_first_twelve_of_the_joint_fit():
+    alone, joint = ImuFerraris(sensor="accelerometer"), ImuFerraris()
+    assert alone.dim == 12 and alone.param_names == joint.param_names[:12]
+    x12, x33 = _lm(alone), _lm(joint)
+    np.testing.assert_allclose(x12, x33[:12], rtol=0, atol=1e-3 * alone.uncertainty(x12).sd.max())
+    acc, gyr = alone.verdicts(x12)
+    assert gyr is None and acc.verdict == "at the noise floor"
