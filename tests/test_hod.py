@@ -20,6 +20,7 @@ from metaopt.optimizers.hod import (
     normalize_fitness,
     opinion_distances,
     opinion_drift,
+    opinion_drift_fixed_order,
     opinion_update,
     social_rank,
 )
@@ -168,7 +169,13 @@ def test_one_step_of_the_class_composes_the_kernels(topology: str) -> None:
         nb, d = lattice_neighbourhood(3, 1)
     W = influence_weights(social_rank(f), d, nb)
     expected = opinion_update(
-        O, opinion_drift(O, W), noise_sigma(f, 0.3, nb), replay.standard_normal((n, 3)), moving_mask(f), lo, hi
+        O,
+        opinion_drift_fixed_order(O, W),
+        noise_sigma(f, 0.3, nb),
+        replay.standard_normal((n, 3)),
+        moving_mask(f),
+        lo,
+        hi,
     )
     new = opt.ask()
     np.testing.assert_array_equal(new, expected)

@@ -144,8 +144,9 @@ def test_sigma_and_spread_shrink_as_the_society_converges_and_values_never_worse
 
 def test_beats_the_paper_hod_on_shifted_rastrigin() -> None:
     prob = get_problem("rastrigin", dim=10)
-    ours = np.median([minimize(prob, "hod_adaptive", budget=10_000, seed=s).f for s in range(3)])
-    paper = np.median([minimize(prob, "hod", budget=10_000, seed=s).f for s in range(3)])
+    # 5 seeds: hod's result on one seed moves with the last bits of its kernel (11-40 over seeds 0-4)
+    ours = np.median([minimize(prob, "hod_adaptive", budget=10_000, seed=s).f for s in range(5)])
+    paper = np.median([minimize(prob, "hod", budget=10_000, seed=s).f for s in range(5)])
     assert ours < 0.7 * paper, (ours, paper)
 
 

@@ -65,7 +65,10 @@ The same account is docs/ALGORITHMS.md section 3; the settings study is its sect
 
 from __future__ import annotations
 
+import decimal
+import functools
 import math
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
@@ -88,23 +91,40 @@ COINCIDENT = 1e-300
 def social_rank(f: FloatArray) -> FloatArray:
     """Social rank ``SR`` ``(n,)``: dense rank of ``f``, the best value gets the highest number, the worst 1.
 
-    Equal values share a rank; ``f`` may contain ``+inf`` (ranked worst), not NaN.
+    Equal values share a rank; ``f`` may contain ``+inf`` (ranked worst), not NaN. One sort
+    and a cumulative count of the distinct values (the same numbers as ``np.unique``'s
+    inverse, at a third of its cost).
     """
-    unique, inverse = np.unique(f, return_inverse=True)
-    return (unique.size - inverse.reshape(-1)).astype(float)
+    order = np.argsort(f, kind="stable")
+    fs = f[order]
+    new = np.empty(f.size, dtype=np.intp)
+    new[:1] = 1
+    np.not_equal(fs[1:], fs[:-1], out=new[1:], casting="unsafe")
+    dense = np.cumsum(new)  # 1 for the smallest value, +1 at each new distinct value
+    rank = np.empty(f.size)
+    rank[order] = dense[-1] + 1 - dense
+    return rank
 
 
 def opinion_distances(O: FloatArray) -> FloatArray:
     """Euclidean distances ``d_ij`` ``(n, n)`` between the opinions ``O`` ``(n, d)``.
 
-    ``scipy.spatial.distance.cdist`` sums squared differences (not the Gram identity
-    ``|a|^2 + |b|^2 - 2ab``), so identical opinions give exactly 0, and it is about 9x
-    faster than the ``(n, n, d)`` broadcast for ``n = 50, d = 10``
-    (``python benchmarks/bench_micro_claims.py``, section 4).
+    ``scipy.spatial.distance.cdist`` sums squared differences in a fixed order (not the Gram
+    identity ``|a|^2 + |b|^2 - 2ab``, not BLAS), so identical opinions give exactly 0 and
+    the result does not depend on the CPU; it is about 9x faster than the ``(n, n, d)``
+    broadcast for ``n = 50, d = 10`` (``python benchmarks/bench_micro_claims.py``, section 4).
+    The optimisers call :func:`load_distance_kernel` in their set-up, so the import is
+    never inside a timed run.
     """
-    from scipy.spatial.distance import cdist  # on use: scipy.spatial costs 70 ms at start-up
+    return load_distance_kernel()(O, O)
 
-    return cdist(O, O)
+
+@functools.cache
+def load_distance_kernel() -> Callable[[FloatArray, FloatArray], FloatArray]:
+    """``scipy.spatial.distance.cdist``, imported on first use: scipy.spatial costs 70 ms (1.6-1.9 s cold) to import."""
+    from scipy.spatial.distance import cdist
+
+    return cdist
 
 
 def influence_weights(rank: FloatArray, d: FloatArray, neighbours: BoolArray) -> FloatArray:
@@ -119,24 +139,116 @@ def influence_weights(rank: FloatArray, d: FloatArray, neighbours: BoolArray) ->
 def opinion_drift(O: FloatArray, W: FloatArray) -> FloatArray:
     """Eq. 22 without the noise: ``sum_j (O_j - O_i) w_ij / sum_j w_ij`` ``(n, d)``; 0 where all ``w_ij = 0``.
 
-    Written as (weights normalised per row) @ O - O, a matrix product instead of an
-    ``(n, n, d)`` array.
+    Written as (weights normalised per row) @ O - O, one BLAS matrix product: fast, but its
+    last bits depend on the BLAS kernel the CPU selects (blocking, FMA). The paper's ``hod``
+    uses :func:`opinion_drift_fixed_order`; the variants keep this one.
     """
     total = W.sum(axis=1, keepdims=True)
     P = W / np.where(total > 0.0, total, 1.0)
     return P @ O - np.where(total > 0.0, O, 0.0)
 
 
-def noise_sigma(f: FloatArray, strength: float, neighbours: BoolArray) -> FloatArray:
+def opinion_drift_fixed_order(O: FloatArray, W: FloatArray) -> FloatArray:
+    """:func:`opinion_drift` with the sum over ``j`` taken in index order by numpy, not by BLAS.
+
+    Every product ``P_ij O_jk`` is one rounded multiplication and the sums run ``j = 0, 1,
+    ...`` (a reduction over the first axis), so the result is the same on every CPU; a BLAS
+    product's order and fused multiply-adds depend on the kernel OpenBLAS picks for the CPU.
+    """
+    total = W.sum(axis=1)
+    live = total > 0.0
+    P = W / np.where(live, total, 1.0)[:, None]
+    # (j, k, i) = P_ij O_jk, summed over the first axis: n - 1 whole-array additions in order
+    PO = np.add.reduce(O[:, :, None] * P.T[:, None, :], axis=0)
+    return PO.T - np.where(live[:, None], O, 0.0)
+
+
+def neighbour_pairs(neighbours: BoolArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """The pairs ``(i, j)``, ``i < j``, of a symmetric neighbourhood ``(n, n)`` (row-major order)."""
+    i, j = np.nonzero(np.triu(neighbours, 1))
+    return i, j
+
+
+def noise_sigma(
+    f: FloatArray,
+    strength: float,
+    neighbours: BoolArray,
+    pairs: tuple[NDArray[np.intp], NDArray[np.intp]] | None = None,
+) -> FloatArray:
     """Eq. 23: ``sigma_i = S * sum_{j in N(i)} exp(-|f_i - f_j|)`` ``(n,)``.
 
-    ``neighbours`` ``(n, n)`` excludes ``i`` itself. ``|inf - inf|`` counts as 0.
+    ``neighbours`` ``(n, n)`` is symmetric and excludes ``i`` itself; ``pairs`` is its
+    :func:`neighbour_pairs` (computed when not given). ``|inf - inf|`` counts as 0. Each
+    pair's exponential is computed once, by :func:`portable_exp` (the same bits on every
+    CPU), and the row sums run over the full ``(n, n)`` matrix in numpy's fixed order.
     """
+    i, j = neighbour_pairs(neighbours) if pairs is None else pairs
     with np.errstate(invalid="ignore"):
-        gap = np.abs(f[:, None] - f[None, :])
+        gap = np.abs(f[i] - f[j])
     if not np.isfinite(f).all():
-        gap = np.where(np.isnan(gap), 0.0, gap)
-    return strength * np.where(neighbours, np.exp(-gap), 0.0).sum(axis=1)
+        gap[np.isnan(gap)] = 0.0
+    e = portable_exp(np.negative(gap, out=gap))
+    n = f.size
+    E = np.zeros(n * n)
+    E[i * n + j] = e
+    E[j * n + i] = e
+    return strength * E.reshape(n, n).sum(axis=1)
+
+
+_EXP_TABLE_BITS = 8
+_EXP_N = 1 << _EXP_TABLE_BITS
+
+
+@functools.cache
+def _exp_constants() -> tuple[FloatArray, FloatArray, float, float, float]:
+    """``2^(j/N)`` for ``j < N`` as a high and a low double, ``N / ln 2``, and ``ln 2 / N`` as 32 high bits + the rest.
+
+    Computed with :mod:`decimal` (software arithmetic, the same on every machine) once per process.
+    """
+    ctx = decimal.Context(prec=40)
+    ln2 = ctx.ln(decimal.Decimal(2))
+    exact = [ctx.exp(ln2 * j / _EXP_N) for j in range(_EXP_N)]
+    hi = [float(v) for v in exact]
+    lo = [float(v - decimal.Decimal(h)) for v, h in zip(exact, hi, strict=True)]
+    step = ln2 / _EXP_N
+    step_hi = math.ldexp(math.floor(math.ldexp(float(step), 40)), -40)  # 32 significant bits: k * step_hi is exact
+    step_lo = float(step - decimal.Decimal(step_hi))
+    return np.array(hi), np.array(lo), float(_EXP_N / ln2), step_hi, step_lo
+
+
+def portable_exp(x: FloatArray) -> FloatArray:
+    """``exp(x)`` for ``x <= 709`` (not NaN) from IEEE-rounded numpy operations only: the same bits on every CPU.
+
+    numpy's ``exp`` takes an AVX-512 code path on CPUs that have it and libm's otherwise,
+    and glibc's own ``exp`` differs with and without FMA (1 in 1500 values by one unit in
+    the last place, measured): enough for a chaotic optimiser to diverge. Here ``x = (kN
+    + j) ln 2 / N + r``, ``exp(x) = 2^k 2^(j/N) exp(r)`` with ``2^(j/N)`` tabulated to 106
+    bits for ``N = 256``, ``|r| <= ln 2 / 2N`` and the Taylor polynomial of degree 5
+    (truncation below 1e-20): within 1 unit in the last place and equal to glibc's in all
+    but about 1 in 1000 values (measured). Values below -746 give 0. Each step is one add,
+    multiply, rint or ldexp, which IEEE 754 rounds the same on every CPU and SIMD width.
+    """
+    t_hi, t_lo, inv_step, step_hi, step_lo = _exp_constants()
+    x = np.maximum(x, -746.0)  # exp(-746) underflows to 0; keeps k an integer for -inf
+    k = np.rint(x * inv_step)
+    r = x - k * step_hi  # exact: |k| < 2^19, step_hi has 32 bits
+    r -= k * step_lo
+    q = r * (1.0 / 120.0)
+    q += 1.0 / 24.0
+    q *= r
+    q += 1.0 / 6.0
+    q *= r
+    q += 0.5
+    q *= r
+    q += 1.0
+    q *= r  # exp(r) - 1
+    ki = k.astype(np.int64)
+    j = ki & (_EXP_N - 1)
+    hi = t_hi[j]
+    q *= hi
+    q += t_lo[j]
+    q += hi  # 2^(j/N) exp(r) = hi + (lo + hi (exp(r) - 1)), one rounding at the end
+    return np.ldexp(q, (ki >> _EXP_TABLE_BITS).astype(np.int32))
 
 
 def normalize_fitness(f: FloatArray) -> FloatArray:
@@ -171,7 +283,10 @@ def opinion_update(
     ``O, drift, z`` ``(n, d)`` with ``z ~ N(0, 1)`` (so ``xi_i = sigma_i z_i``); ``sigma``
     ``(n,)``; ``moving`` ``(n,)`` from :func:`moving_mask`. Returns a new ``(n, d)`` array.
     """
-    moved = np.clip(O + drift + sigma[:, None] * z, lower, upper)
+    moved = O + drift
+    moved += sigma[:, None] * z  # the same rounding as O + drift + sigma z
+    np.maximum(moved, lower, out=moved)  # the box (as np.clip, without its call overhead)
+    np.minimum(moved, upper, out=moved)
     return np.where(moving[:, None], moved, O)
 
 
@@ -245,6 +360,9 @@ class HOD(Optimizer):
             self._neighbours, self._grid_d = lattice_neighbourhood(side, int(self.radius))
         else:
             raise MetaoptError(f"hod: topology must be 'full' or 'lattice', got {self.topology!r}")
+        self._pairs = neighbour_pairs(self._neighbours)
+        load_distance_kernel()  # imports here, before the run's clock starts
+        _exp_constants()
         self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
         if self.x0 is not None:
             self.O[0] = self.x0
@@ -253,10 +371,12 @@ class HOD(Optimizer):
         return self.O.copy()  # a caller that edits the array cannot corrupt the society
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
+        # every kernel here gives the same bits on every CPU: no BLAS, no SIMD-dependent exp
         rank = social_rank(f)  # SR_j
         d = opinion_distances(X) if self._grid_d is None else self._grid_d  # d_ij
         W = influence_weights(rank, d, self._neighbours)  # w_ij, Eq. 21
         f_sigma = f if self.fitness_scale == "raw" else normalize_fitness(f)
-        sigma = noise_sigma(f_sigma, float(self.strength), self._neighbours)  # sigma_i, Eq. 23
+        sigma = noise_sigma(f_sigma, float(self.strength), self._neighbours, self._pairs)  # sigma_i, Eq. 23
         z = self.rng.standard_normal(X.shape)  # xi_i = sigma_i z_i
-        self.O = opinion_update(X, opinion_drift(X, W), sigma, z, moving_mask(f), self.lower, self.upper)
+        drift = opinion_drift_fixed_order(X, W)
+        self.O = opinion_update(X, drift, sigma, z, moving_mask(f), self.lower, self.upper)
