@@ -69,7 +69,7 @@ import decimal
 import functools
 import math
 from collections.abc import Callable
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -163,17 +163,24 @@ def opinion_drift_fixed_order(O: FloatArray, W: FloatArray) -> FloatArray:
     return PO.T - np.where(live[:, None], O, 0.0)
 
 
-def neighbour_pairs(neighbours: BoolArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """The pairs ``(i, j)``, ``i < j``, of a symmetric neighbourhood ``(n, n)`` (row-major order)."""
+class NeighbourPairs(NamedTuple):
+    """The pairs ``i < j`` of a symmetric neighbourhood and where each lands in the ``(n, n)`` matrix."""
+
+    i: NDArray[np.intp]
+    j: NDArray[np.intp]
+    slot: NDArray[np.intp]  # (n, n): 1 + the pair's index at (i, j) and (j, i), 0 elsewhere
+
+
+def neighbour_pairs(neighbours: BoolArray) -> NeighbourPairs:
+    """:class:`NeighbourPairs` of a symmetric neighbourhood ``(n, n)`` (pairs in row-major order)."""
     i, j = np.nonzero(np.triu(neighbours, 1))
-    return i, j
+    slot = np.zeros(neighbours.shape, dtype=np.intp)
+    slot[i, j] = slot[j, i] = np.arange(1, i.size + 1)
+    return NeighbourPairs(i, j, slot)
 
 
 def noise_sigma(
-    f: FloatArray,
-    strength: float,
-    neighbours: BoolArray,
-    pairs: tuple[NDArray[np.intp], NDArray[np.intp]] | None = None,
+    f: FloatArray, strength: float, neighbours: BoolArray, pairs: NeighbourPairs | None = None
 ) -> FloatArray:
     """Eq. 23: ``sigma_i = S * sum_{j in N(i)} exp(-|f_i - f_j|)`` ``(n,)``.
 
@@ -182,17 +189,17 @@ def noise_sigma(
     pair's exponential is computed once, by :func:`portable_exp` (the same bits on every
     CPU), and the row sums run over the full ``(n, n)`` matrix in numpy's fixed order.
     """
-    i, j = neighbour_pairs(neighbours) if pairs is None else pairs
+    i, j, slot = neighbour_pairs(neighbours) if pairs is None else pairs
     with np.errstate(invalid="ignore"):
-        gap = np.abs(f[i] - f[j])
+        gap = f.take(i)
+        gap -= f.take(j)
     if not np.isfinite(f).all():
         gap[np.isnan(gap)] = 0.0
-    e = portable_exp(np.negative(gap, out=gap))
-    n = f.size
-    E = np.zeros(n * n)
-    E[i * n + j] = e
-    E[j * n + i] = e
-    return strength * E.reshape(n, n).sum(axis=1)
+    np.abs(gap, out=gap)
+    e = np.empty(gap.size + 1)
+    e[0] = 0.0  # slot 0: i itself and non-neighbours
+    e[1:] = portable_exp(np.negative(gap, out=gap))
+    return strength * e.take(slot).sum(axis=1)
 
 
 _EXP_TABLE_BITS = 8

@@ -1,0 +1,142 @@
+"""The HOD rows of issue 22's table: ``hod`` / ``hod_adaptive`` per evaluation against a bare numpy PSO.
+
+10-D sphere, population 50, 50,000 evaluations. Each side is one whole run, timed in CPU
+seconds of this process (objective included); the bare PSO and the two optimisers are
+interleaved within each repeat, so load on a shared machine affects them alike, and the
+ratio is the median of the per-repeat ratios (spread: min-max over repeats). A third row
+checks issue 21 section 3: the first ``hod`` run of a fresh process against its second,
+so an import inside the timed run (scipy.spatial, 1.6-1.9 s cold) would show.
+
+``rows()`` returns the rows for benchmarks/bench_lean.py; run this file to print them::
+
+    python benchmarks/_lean_hod.py [--repeats 7] [--out benchmarks/results/lean_hod.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from _imu_common import header, table, write_output
+
+from metaopt import FunctionProblem, minimize
+
+DIM, POP, BUDGET = 10, 50, 50_000
+LOWER, UPPER = -5.0, 5.0
+TARGET = 2.0
+REPO = Path(__file__).resolve().parents[1]
+
+
+def sphere(X: np.ndarray) -> np.ndarray:
+    return np.sum(X * X, axis=1)
+
+
+def bare_pso(seed: int, budget: int = BUDGET) -> float:
+    """A bare global-best PSO in numpy (inertia 0.9 -> 0.4, c1 = c2 = 2, velocity clamp 0.2 of the box)."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(LOWER, UPPER, (POP, DIM))
+    v = np.zeros((POP, DIM))
+    p, pf = x.copy(), sphere(x)
+    g = p[pf.argmin()].copy()
+    vmax, T = 0.2 * (UPPER - LOWER), budget // POP
+    for t in range(1, T):
+        w = 0.9 - 0.5 * t / T
+        r1, r2 = rng.random((POP, DIM)), rng.random((POP, DIM))
+        v = np.clip(w * v + 2.0 * r1 * (p - x) + 2.0 * r2 * (g - x), -vmax, vmax)
+        x = np.clip(x + v, LOWER, UPPER)
+        f = sphere(x)
+        better = f <= pf
+        p[better], pf[better] = x[better], f[better]
+        g = p[pf.argmin()].copy()
+    return float(pf.min())
+
+
+def cpu_seconds(run: Any) -> float:
+    t = time.process_time()
+    run()
+    return time.process_time() - t
+
+
+def _first_and_second_run() -> tuple[float, float]:
+    """``Result.wall_time`` (the run's clock, which reports divide) of a fresh process's first and second ``hod`` run.
+
+    Set-up (where ``hod`` imports scipy.spatial and builds its exp table) is outside that clock.
+    """
+    code = (
+        "import json, numpy as np\n"
+        "from metaopt import FunctionProblem, minimize\n"
+        "p = FunctionProblem(lambda X: np.sum(X * X, axis=1), np.full(10, -5.0), np.full(10, 5.0))\n"
+        "out = []\n"
+        "for s in (0, 1):\n"
+        "    out.append(minimize(p, 'hod', budget=5000, seed=s).wall_time)\n"
+        "print(json.dumps(out))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    first, second = json.loads(proc.stdout.strip().splitlines()[-1])
+    return first, second
+
+
+def _ratio_text(ratios: list[float]) -> str:
+    return f"{statistics.median(ratios):.2f}x (CPU; {min(ratios):.2f}-{max(ratios):.2f})"
+
+
+def rows(repeats: int = 7) -> list[dict[str, Any]]:
+    """The HOD rows: what / today (median ratio with its spread) / target / ratio (the median)."""
+    problem = FunctionProblem(sphere, np.full(DIM, LOWER), np.full(DIM, UPPER))
+    names = ("hod", "hod_adaptive")
+    for name in names:  # warm: imports and first-call costs are not what is compared
+        minimize(problem, name, budget=2 * POP, seed=0)
+    bare_pso(0, budget=2 * POP)
+    ratios: dict[str, list[float]] = {n: [] for n in names}
+    for seed in range(repeats):
+        base = cpu_seconds(lambda s=seed: bare_pso(s))
+        for name in names if seed % 2 == 0 else names[::-1]:
+            ratios[name].append(cpu_seconds(lambda n=name, s=seed: minimize(problem, n, budget=BUDGET, seed=s)) / base)
+    out = [
+        {
+            "what": f"`{name}` per evaluation, 10-D sphere, pop 50, 50k evaluations, against a bare 20-line numpy PSO",
+            "today": _ratio_text(ratios[name]),
+            "target": f"<= {TARGET:.1f}x",
+            "ratio": statistics.median(ratios[name]),
+        }
+        for name in names
+    ]
+    firsts = [_first_and_second_run() for _ in range(3)]
+    first_ratio = [a / b for a, b in firsts]
+    out.append(
+        {
+            "what": "`hod`'s first run in a fresh process against its second (5k evals, run clock): no import timed",
+            "today": f"{statistics.median(first_ratio):.2f}x (wall; {min(first_ratio):.2f}-{max(first_ratio):.2f})",
+            "target": "<= 1.2x",
+            "ratio": statistics.median(first_ratio),
+        }
+    )
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--out", help="also write the Markdown to this file")
+    args = parser.parse_args(argv)
+    result = rows(args.repeats)
+    parts = [
+        header("HOD per evaluation against a bare numpy PSO (issue 22)"),
+        f"Median of {args.repeats} interleaved repeats (min-max in brackets); CPU seconds of whole runs.\n",
+        table(["what", "today", "target"], [[r["what"], r["today"], r["target"]] for r in result]),
+    ]
+    print("\n".join(parts))
+    write_output(parts, args.out)
+
+
+if __name__ == "__main__":
+    main()
