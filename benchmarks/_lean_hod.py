@@ -7,7 +7,7 @@ ratio is the median of the per-repeat ratios (spread: min-max over repeats). A t
 checks issue 21 section 3: the first ``hod`` run of a fresh process against its second,
 so an import inside the timed run (scipy.spatial, 1.6-1.9 s cold) would show.
 
-``rows()`` returns the rows for benchmarks/bench_lean.py; run this file to print them::
+``rows()`` returns the rows for the lean benchmark of issue 22; run this file to print them::
 
     python benchmarks/_lean_hod.py [--repeats 7] [--out benchmarks/results/lean_hod.md]
 """
@@ -123,6 +123,45 @@ def rows(repeats: int = 7) -> list[dict[str, Any]]:
     return out
 
 
+def kernel_profile(number: int = 300) -> list[list[str]]:
+    """Where one ``hod`` generation's time goes: each step of ``HOD._tell`` on a mid-run state, us (best of 5)."""
+    import timeit
+
+    from metaopt.minimize import make_rng
+    from metaopt.optimizers import hod as H
+
+    opt = H.HOD(popsize=POP).setup(np.zeros(DIM), np.ones(DIM), make_rng(0), budget=BUDGET)
+    for _ in range(100):
+        X = opt.ask()
+        opt.tell(X, sphere(LOWER + X * (UPPER - LOWER)))
+    X = opt.ask()
+    f = sphere(LOWER + X * (UPPER - LOWER))
+    rank = H.social_rank(f)
+    d = H.opinion_distances(X)
+    W = H.influence_weights(rank, d, opt._neighbours)
+    sigma = H.noise_sigma(f, 0.1, opt._neighbours, opt._pairs)
+    z = opt.rng.standard_normal(X.shape)
+    drift = H.opinion_drift_fixed_order(X, W)
+    gap = -np.abs(f[opt._pairs.i] - f[opt._pairs.j])
+    steps = {
+        "social_rank (one sort)": lambda: H.social_rank(f),
+        "opinion_distances (cdist)": lambda: H.opinion_distances(X),
+        "influence_weights (Eq. 21)": lambda: H.influence_weights(rank, d, opt._neighbours),
+        "noise_sigma (Eq. 23), all": lambda: H.noise_sigma(f, 0.1, opt._neighbours, opt._pairs),
+        "  of which portable_exp, 1225 pairs": lambda: H.portable_exp(gap),
+        "  (np.exp on the same pairs, for comparison)": lambda: np.exp(gap),
+        "opinion_drift_fixed_order (Eq. 22)": lambda: H.opinion_drift_fixed_order(X, W),
+        "  (opinion_drift, BLAS, for comparison)": lambda: H.opinion_drift(X, W),
+        "standard_normal (n, d)": lambda: opt.rng.standard_normal(X.shape),
+        "moving_mask + opinion_update": lambda: H.opinion_update(
+            X, drift, sigma, z, H.moving_mask(f), opt.lower, opt.upper
+        ),
+        "whole tell()": lambda: opt.tell(X, f),
+        "bare PSO, one generation (for scale)": lambda: bare_pso(0, budget=2 * POP),
+    }
+    return [[k, f"{min(timeit.repeat(fn, number=number, repeat=5)) / number * 1e6:.1f}"] for k, fn in steps.items()]
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=7)
@@ -133,6 +172,8 @@ def main(argv: list[str] | None = None) -> None:
         header("HOD per evaluation against a bare numpy PSO (issue 22)"),
         f"Median of {args.repeats} interleaved repeats (min-max in brackets); CPU seconds of whole runs.\n",
         table(["what", "today", "target"], [[r["what"], r["today"], r["target"]] for r in result]),
+        "\nWhere one `hod` generation goes (population 50, 10-D, a mid-run state; us, best of 5):\n",
+        table(["step", "us"], kernel_profile()),
     ]
     print("\n".join(parts))
     write_output(parts, args.out)
