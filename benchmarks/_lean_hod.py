@@ -28,6 +28,8 @@ import numpy as np
 from _imu_common import header, table, write_output
 
 from metaopt import FunctionProblem, minimize
+from metaopt.optimizers import hod as H
+from metaopt.optimizers.hod import HOD
 
 DIM, POP, BUDGET = 10, 50, 50_000
 LOWER, UPPER = -5.0, 5.0
@@ -57,6 +59,24 @@ def bare_pso(seed: int, budget: int = BUDGET) -> float:
         p[better], pf[better] = x[better], f[better]
         g = p[pf.argmin()].copy()
     return float(pf.min())
+
+
+class MachineDependentHOD(HOD):
+    """``hod`` with the kernel it had before it was made CPU-independent: BLAS drift, numpy's ``exp``.
+
+    Only to measure what the CPU independence costs; same Eq. 21-23, other last bits.
+    """
+
+    def _tell(self, X: np.ndarray, f: np.ndarray) -> None:
+        rank = H.social_rank(f)
+        W = H.influence_weights(rank, H.opinion_distances(X), self._neighbours)
+        with np.errstate(invalid="ignore"):
+            gap = np.abs(f[:, None] - f[None, :])
+        if not np.isfinite(f).all():
+            gap = np.where(np.isnan(gap), 0.0, gap)
+        sigma = float(self.strength) * np.where(self._neighbours, np.exp(-gap), 0.0).sum(axis=1)
+        z = self.rng.standard_normal(X.shape)
+        self.O = H.opinion_update(X, H.opinion_drift(X, W), sigma, z, H.moving_mask(f), self.lower, self.upper)
 
 
 def cpu_seconds(run: Any) -> float:
@@ -93,14 +113,20 @@ def rows(repeats: int = 7) -> list[dict[str, Any]]:
     """The HOD rows: what / today (median ratio with its spread) / target / ratio (the median)."""
     problem = FunctionProblem(sphere, np.full(DIM, LOWER), np.full(DIM, UPPER))
     names = ("hod", "hod_adaptive")
-    for name in names:  # warm: imports and first-call costs are not what is compared
-        minimize(problem, name, budget=2 * POP, seed=0)
+    optimizers: dict[str, Any] = {"hod": "hod", "hod_adaptive": "hod_adaptive", "before": MachineDependentHOD()}
+    for opt in optimizers.values():  # warm: imports and first-call costs are not what is compared
+        minimize(problem, opt, budget=2 * POP, seed=0)
     bare_pso(0, budget=2 * POP)
-    ratios: dict[str, list[float]] = {n: [] for n in names}
+    ratios: dict[str, list[float]] = {n: [] for n in optimizers}
+    before: list[float] = []
     for seed in range(repeats):
         base = cpu_seconds(lambda s=seed: bare_pso(s))
-        for name in names if seed % 2 == 0 else names[::-1]:
-            ratios[name].append(cpu_seconds(lambda n=name, s=seed: minimize(problem, n, budget=BUDGET, seed=s)) / base)
+        secs = {}
+        for name in list(optimizers) if seed % 2 == 0 else list(optimizers)[::-1]:
+            opt = optimizers[name]
+            secs[name] = cpu_seconds(lambda o=opt, s=seed: minimize(problem, o, budget=BUDGET, seed=s))
+            ratios[name].append(secs[name] / base)
+        before.append(secs["hod"] / secs["before"])
     out = [
         {
             "what": f"`{name}` per evaluation, 10-D sphere, pop 50, 50k evaluations, against a bare 20-line numpy PSO",
@@ -110,6 +136,14 @@ def rows(repeats: int = 7) -> list[dict[str, Any]]:
         }
         for name in names
     ]
+    out.append(
+        {
+            "what": "`hod`, CPU-independent kernel, against its kernel before (BLAS drift, numpy exp): the cost",
+            "today": _ratio_text(before),
+            "target": "small",
+            "ratio": statistics.median(before),
+        }
+    )
     firsts = [_first_and_second_run() for _ in range(3)]
     first_ratio = [a / b for a, b in firsts]
     out.append(
