@@ -196,6 +196,19 @@ def kernel_profile(number: int = 300) -> list[list[str]]:
     return [[k, f"{min(timeit.repeat(fn, number=number, repeat=5)) / number * 1e6:.1f}"] for k, fn in steps.items()]
 
 
+READING = """
+Reading. The 2.0x target is not met. A bare PSO generation is about 25 numpy calls on
+(50, 10) arrays; a `hod` generation is about 75 calls (ranks, distances, Eq. 21's weights,
+Eq. 22's (n, n) x (n, d) sum, Eq. 23's pairwise exponentials, the update), several on
+(50, 50) or (50, 10, 50) arrays, plus the run loop's books. The CPU independence adds
+about 25 of those calls: `portable_exp` builds `exp` from rounded adds and multiplies
+(np.exp is one call, but its bits depend on the CPU), and the drift's sum in index order
+costs a (50, 10, 50) product and reduction where BLAS did one call. On a shared 2-core
+machine the per-call overhead dominates, which is why the spread is wide; compare the
+ratios, not the microseconds.
+"""
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=7)
@@ -208,6 +221,7 @@ def main(argv: list[str] | None = None) -> None:
         table(["what", "today", "target"], [[r["what"], r["today"], r["target"]] for r in result]),
         "\nWhere one `hod` generation goes (population 50, 10-D, a mid-run state; us, best of 5):\n",
         table(["step", "us"], kernel_profile()),
+        READING,
     ]
     print("\n".join(parts))
     write_output(parts, args.out)
