@@ -61,6 +61,8 @@ between grid cells rather than between opinions, and the sigma sum runs over the
 neighbourhood. Ranks and elitism stay global, as in ``CODO.m``.
 
 The same account is docs/ALGORITHMS.md section 3; the settings study is its section 4.
+Every step of :meth:`HOD._tell` gives the same bits on every CPU (no BLAS product, no
+SIMD or libm ``exp``): section 3, "Reproducible across CPUs"; tests/test_cpu_independence.py.
 """
 
 from __future__ import annotations
