@@ -1,0 +1,231 @@
+"""The HOD rows of issue 22's table: ``hod`` / ``hod_adaptive`` per evaluation against a bare numpy PSO.
+
+10-D sphere, population 50, 50,000 evaluations. Each side is one whole run, timed in CPU
+seconds of this process (objective included); the bare PSO and the two optimisers are
+interleaved within each repeat, so load on a shared machine affects them alike, and the
+ratio is the median of the per-repeat ratios (spread: min-max over repeats). A third row
+checks issue 21 section 3: the first ``hod`` run of a fresh process against its second,
+so an import inside the timed run (scipy.spatial, 1.6-1.9 s cold) would show.
+
+``rows()`` returns the rows for the lean benchmark of issue 22; run this file to print them::
+
+    python benchmarks/_lean_hod.py [--repeats 7] [--out benchmarks/results/lean_hod.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from _imu_common import header, table, write_output
+
+from metaopt import FunctionProblem, minimize
+from metaopt.optimizers import hod as H
+from metaopt.optimizers.hod import HOD
+
+DIM, POP, BUDGET = 10, 50, 50_000
+LOWER, UPPER = -5.0, 5.0
+TARGET = 2.0
+REPO = Path(__file__).resolve().parents[1]
+
+
+def sphere(X: np.ndarray) -> np.ndarray:
+    return np.sum(X * X, axis=1)
+
+
+def bare_pso(seed: int, budget: int = BUDGET) -> float:
+    """A bare global-best PSO in numpy (inertia 0.9 -> 0.4, c1 = c2 = 2, velocity clamp 0.2 of the box)."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(LOWER, UPPER, (POP, DIM))
+    v = np.zeros((POP, DIM))
+    p, pf = x.copy(), sphere(x)
+    g = p[pf.argmin()].copy()
+    vmax, T = 0.2 * (UPPER - LOWER), budget // POP
+    for t in range(1, T):
+        w = 0.9 - 0.5 * t / T
+        r1, r2 = rng.random((POP, DIM)), rng.random((POP, DIM))
+        v = np.clip(w * v + 2.0 * r1 * (p - x) + 2.0 * r2 * (g - x), -vmax, vmax)
+        x = np.clip(x + v, LOWER, UPPER)
+        f = sphere(x)
+        better = f <= pf
+        p[better], pf[better] = x[better], f[better]
+        g = p[pf.argmin()].copy()
+    return float(pf.min())
+
+
+class MachineDependentHOD(HOD):
+    """``hod`` with the kernel it had before it was made CPU-independent: BLAS drift, numpy's ``exp``.
+
+    Only to measure what the CPU independence costs; same Eq. 21-23, other last bits.
+    """
+
+    def _tell(self, X: np.ndarray, f: np.ndarray) -> None:
+        rank = H.social_rank(f)
+        W = H.influence_weights(rank, H.opinion_distances(X), self._neighbours)
+        with np.errstate(invalid="ignore"):
+            gap = np.abs(f[:, None] - f[None, :])
+        if not np.isfinite(f).all():
+            gap = np.where(np.isnan(gap), 0.0, gap)
+        sigma = float(self.strength) * np.where(self._neighbours, np.exp(-gap), 0.0).sum(axis=1)
+        z = self.rng.standard_normal(X.shape)
+        self.O = H.opinion_update(X, H.opinion_drift(X, W), sigma, z, H.moving_mask(f), self.lower, self.upper)
+
+
+def cpu_seconds(run: Any) -> float:
+    t = time.process_time()
+    run()
+    return time.process_time() - t
+
+
+def _first_and_second_run() -> tuple[float, float]:
+    """``Result.wall_time`` (the run's clock, which reports divide) of a fresh process's first and second ``hod`` run.
+
+    Set-up (where ``hod`` imports scipy.spatial and builds its exp table) is outside that clock.
+    """
+    code = (
+        "import json, numpy as np\n"
+        "from metaopt import FunctionProblem, minimize\n"
+        "p = FunctionProblem(lambda X: np.sum(X * X, axis=1), np.full(10, -5.0), np.full(10, 5.0))\n"
+        "out = []\n"
+        "for s in (0, 1):\n"
+        "    out.append(minimize(p, 'hod', budget=5000, seed=s).wall_time)\n"
+        "print(json.dumps(out))\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    first, second = json.loads(proc.stdout.strip().splitlines()[-1])
+    return first, second
+
+
+def _ratio_text(ratios: list[float]) -> str:
+    return f"{statistics.median(ratios):.2f}x (CPU; {min(ratios):.2f}-{max(ratios):.2f})"
+
+
+def rows(repeats: int = 7) -> list[dict[str, Any]]:
+    """The HOD rows: what / today (median ratio with its spread) / target / ratio (the median)."""
+    problem = FunctionProblem(sphere, np.full(DIM, LOWER), np.full(DIM, UPPER))
+    names = ("hod", "hod_adaptive")
+    optimizers: dict[str, Any] = {"hod": "hod", "hod_adaptive": "hod_adaptive", "before": MachineDependentHOD()}
+    for opt in optimizers.values():  # warm: imports and first-call costs are not what is compared
+        minimize(problem, opt, budget=2 * POP, seed=0)
+    bare_pso(0, budget=2 * POP)
+    ratios: dict[str, list[float]] = {n: [] for n in optimizers}
+    before: list[float] = []
+    for seed in range(repeats):
+        base = cpu_seconds(lambda s=seed: bare_pso(s))
+        secs = {}
+        for name in list(optimizers) if seed % 2 == 0 else list(optimizers)[::-1]:
+            opt = optimizers[name]
+            secs[name] = cpu_seconds(lambda o=opt, s=seed: minimize(problem, o, budget=BUDGET, seed=s))
+            ratios[name].append(secs[name] / base)
+        before.append(secs["hod"] / secs["before"])
+    out = [
+        {
+            "what": f"`{name}` per evaluation, 10-D sphere, pop 50, 50k evaluations, against a bare 20-line numpy PSO",
+            "today": _ratio_text(ratios[name]),
+            "target": f"<= {TARGET:.1f}x",
+            "ratio": statistics.median(ratios[name]),
+        }
+        for name in names
+    ]
+    out.append(
+        {
+            "what": "`hod`, CPU-independent kernel, against its kernel before (BLAS drift, numpy exp): the cost",
+            "today": _ratio_text(before),
+            "target": "small",
+            "ratio": statistics.median(before),
+        }
+    )
+    firsts = [_first_and_second_run() for _ in range(3)]
+    first_ratio = [a / b for a, b in firsts]
+    out.append(
+        {
+            "what": "`hod`'s first run in a fresh process against its second (5k evals, run clock): no import timed",
+            "today": f"{statistics.median(first_ratio):.2f}x (wall; {min(first_ratio):.2f}-{max(first_ratio):.2f})",
+            "target": "<= 1.2x",
+            "ratio": statistics.median(first_ratio),
+        }
+    )
+    return out
+
+
+def kernel_profile(number: int = 300) -> list[list[str]]:
+    """Where one ``hod`` generation's time goes: each step of ``HOD._tell`` on a mid-run state, us (best of 5)."""
+    import timeit
+
+    from metaopt.minimize import make_rng
+    from metaopt.optimizers import hod as H
+
+    opt = H.HOD(popsize=POP).setup(np.zeros(DIM), np.ones(DIM), make_rng(0), budget=BUDGET)
+    for _ in range(100):
+        X = opt.ask()
+        opt.tell(X, sphere(LOWER + X * (UPPER - LOWER)))
+    X = opt.ask()
+    f = sphere(LOWER + X * (UPPER - LOWER))
+    rank = H.social_rank(f)
+    d = H.opinion_distances(X)
+    W = H.influence_weights(rank, d, opt._neighbours)
+    sigma = H.noise_sigma(f, 0.1, opt._neighbours, opt._pairs)
+    z = opt.rng.standard_normal(X.shape)
+    drift = H.opinion_drift_fixed_order(X, W)
+    gap = -np.abs(f[opt._pairs.i] - f[opt._pairs.j])
+    steps = {
+        "social_rank (one sort)": lambda: H.social_rank(f),
+        "opinion_distances (cdist)": lambda: H.opinion_distances(X),
+        "influence_weights (Eq. 21)": lambda: H.influence_weights(rank, d, opt._neighbours),
+        "noise_sigma (Eq. 23), all": lambda: H.noise_sigma(f, 0.1, opt._neighbours, opt._pairs),
+        "  of which portable_exp, 1225 pairs": lambda: H.portable_exp(gap),
+        "  (np.exp on the same pairs, for comparison)": lambda: np.exp(gap),
+        "opinion_drift_fixed_order (Eq. 22)": lambda: H.opinion_drift_fixed_order(X, W),
+        "  (opinion_drift, BLAS, for comparison)": lambda: H.opinion_drift(X, W),
+        "standard_normal (n, d)": lambda: opt.rng.standard_normal(X.shape),
+        "moving_mask + opinion_update": lambda: H.opinion_update(
+            X, drift, sigma, z, H.moving_mask(f), opt.lower, opt.upper
+        ),
+        "whole tell()": lambda: opt.tell(X, f),
+        "bare PSO, one generation (for scale)": lambda: bare_pso(0, budget=2 * POP),
+    }
+    return [[k, f"{min(timeit.repeat(fn, number=number, repeat=5)) / number * 1e6:.1f}"] for k, fn in steps.items()]
+
+
+READING = """
+Reading. The 2.0x target is not met. A bare PSO generation is about 25 numpy calls on
+(50, 10) arrays; a `hod` generation is about 75 calls (ranks, distances, Eq. 21's weights,
+Eq. 22's (n, n) x (n, d) sum, Eq. 23's pairwise exponentials, the update), several on
+(50, 50) or (50, 10, 50) arrays, plus the run loop's books. The CPU independence adds
+about 25 of those calls: `portable_exp` builds `exp` from rounded adds and multiplies
+(np.exp is one call, but its bits depend on the CPU), and the drift's sum in index order
+costs a (50, 10, 50) product and reduction where BLAS did one call. On a shared 2-core
+machine the per-call overhead dominates, which is why the spread is wide; compare the
+ratios, not the microseconds.
+"""
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--out", help="also write the Markdown to this file")
+    args = parser.parse_args(argv)
+    result = rows(args.repeats)
+    parts = [
+        header("HOD per evaluation against a bare numpy PSO (issue 22)"),
+        f"Median of {args.repeats} interleaved repeats (min-max in brackets); CPU seconds of whole runs.\n",
+        table(["what", "today", "target"], [[r["what"], r["today"], r["target"]] for r in result]),
+        "\nWhere one `hod` generation goes (population 50, 10-D, a mid-run state; us, best of 5):\n",
+        table(["step", "us"], kernel_profile()),
+        READING,
+    ]
+    print("\n".join(parts))
+    write_output(parts, args.out)
+
+
+if __name__ == "__main__":
+    main()
