@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/bench_imu_coverage.py [--out benchmarks/results/imu_coverage.md] [--seeds 0 1 2]
+    python benchmarks/bench_imu_coverage.py [--out benchmarks/results/imu_coverage.md] [--seeds 0 1 2 ...]
 
 1. **Half the poses.** The accelerometer (tri9, LM on the moments cost) calibrated from half the
    static intervals of a recording (odd ones, even ones, first half, second half; the still
@@ -15,7 +15,7 @@ Usage::
    the ratio on the full recording (median and worst over 5 synthetic seeds, and on the shared
    recording), which decides the recommended minimum (``MIN_POSES``, docs/IMU.md section 11).
 3. **The main command's two stages.** ``python -m metaopt problem=imu_accel optimizer=hod`` as a
-   user runs it, seeds 0, 1, 2: HOD's own residual and ratio, and after the default LM polish.
+   user runs it, seeds 0-9: HOD's own residual and ratio, and after the default LM polish.
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ def main_command(seeds: list[int]) -> list[list[object]]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None)
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--seeds", type=int, nargs="+", default=list(range(10)))
     args = ap.parse_args()
     xs = _xsens()
     recordings: list[tuple[str, Dataset]] = []
