@@ -34,8 +34,10 @@ from metaopt.errors import MetaoptError, UnwritableError
 from metaopt.record import RESULT_FILE, RunRecord
 
 # what sweeps write into their directory besides their jobs' directories: Hydra's multirun.yaml, the report,
-# the optuna sweeper's optimization_results.yaml, the SLURM launcher's .submitit/, a Hydra log
-SWEEP_FILES = {"multirun.yaml", "report", "optimization_results.yaml", ".submitit", "metaopt.log", "cli.log"}
+# the tuning sweeper's optimization_results.yaml and study (study.db, sqlite's journal beside it while it writes),
+# the SLURM launcher's .submitit/, a Hydra log
+SWEEP_FILES = {"multirun.yaml", "report", "optimization_results.yaml", "study.db", "study.db-journal", ".submitit"}
+SWEEP_FILES |= {"metaopt.log", "cli.log"}
 _KEPT = re.compile(r"^multirun\.[0-9_-]+(\.[0-9]+)?\.yaml$")  # an earlier sweep's multirun.yaml, moved aside
 _HELD: dict[str, int] = {}  # resolved directory -> the file descriptor of its lock, held until the process ends
 

@@ -1,10 +1,11 @@
 """A tuning trial: one job scores an optimiser's hyperparameters over a set of problem instances.
 
-An optimizing sweeper of Hydra (hydra-optuna-sweeper, the nevergrad sweeper) tunes what a job
-returns, one job per trial. To tune over a *problem set*, a job whose config sets ``tune``
-runs the optimiser, as configured, on every instance of the set, in this process one after the
-other, and returns one number, :func:`score`. The ``tune`` setting (``conf/config.yaml``, null by
-default; ``conf/experiment/tune_*.yaml`` set it)::
+An optimizing sweeper of Hydra (metaopt's own on optuna, ``hydra/sweeper=metaopt_optuna`` in
+hydra_plugins/metaopt_optuna; or the nevergrad sweeper) tunes what a job returns, one job per
+trial. To tune over a *problem set*, a job whose config sets ``tune`` runs the optimiser, as
+configured, on every instance of the set, in this process one after the other, and returns one
+number, :func:`score`. The ``tune`` setting (``conf/config.yaml``, null by default;
+``conf/experiment/tune_*.yaml`` set it)::
 
     tune:
       problems: [sphere, rastrigin]    # names (registered, or a conf/problem YAML), or {name, **params}
@@ -18,7 +19,7 @@ Every problem x instance x seed is one instance run, a job as the command line r
 ``<trial dir>/<problem>_<params>_s<seed>/`` (``result.json``, ``history.csv``), so nothing is
 hidden and a re-run of the sweep skips the instances already done. The trial's own record is
 ``<trial dir>/tuning.json``: ``kind: tuning_trial``, the score, how it is defined, and one row
-per instance run. A trial with a failed instance run scores nan (Hydra's optuna sweeper then
+per instance run. A trial with a failed instance run scores nan (the sweeper then
 marks the trial failed and the sampler ignores it): a hyperparameter that crashes the optimiser
 is no candidate.
 """
@@ -246,6 +247,23 @@ def run_trial(config: dict[str, Any], outdir: Path, *, raise_user_errors: bool) 
     return value
 
 
+TUNE_INSTALL = 'pip install "metaopt[tune]"'
+MIN_OPTUNA = (4, 0)
+
+
+def require_optuna() -> Any:
+    """optuna (>= 4), which the tuning sweeper needs (``hydra/sweeper=metaopt_optuna``); without it a
+    :class:`MetaoptError` that says how to install it."""
+    try:
+        import optuna
+    except ImportError:
+        raise MetaoptError(f"tuning needs optuna (>= 4), which is not installed: {TUNE_INSTALL}") from None
+    found = tuple(int(p) for p in str(optuna.__version__).split(".")[:2] if p.isdigit())
+    if found < MIN_OPTUNA:
+        raise MetaoptError(f"tuning needs optuna >= 4, found optuna {optuna.__version__}: {TUNE_INSTALL}")
+    return optuna
+
+
 def read_trial(path: str | Path) -> dict[str, Any]:
     """A ``tuning.json`` (or the trial directory holding one); errors name the file."""
     p = Path(path)
@@ -268,6 +286,7 @@ __all__ = [
     "instance_error",
     "instances",
     "read_trial",
+    "require_optuna",
     "run_trial",
     "score",
 ]

@@ -101,5 +101,5 @@ def test_the_versions_checked_are_the_bounds_installed_and_documented() -> None:
     low, high = re.search(r'"hydra-core>=([\d.]+),<=([\d.]+)"', text).groups()  # type: ignore[union-attr]
     assert (low, high) == (hydra_door.CHECKED_WITH[0], hydra_door.CHECKED_WITH[-1])
     assert f"tested with hydra-core {low} to {high}" in " ".join((ROOT / "README.md").read_text().split())
-    for plugin in ("hydra-joblib-launcher", "hydra-submitit-launcher", "hydra-optuna-sweeper"):
+    for plugin in ("hydra-joblib-launcher", "hydra-submitit-launcher"):
         assert re.search(rf'"{plugin}>=[\d.]+,<=[\d.]+"', text), f"{plugin} has no upper bound"

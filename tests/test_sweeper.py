@@ -175,12 +175,18 @@ def test_what_only_hydras_composition_refuses_still_stops_the_sweep_before_any_j
 
 @pytest.mark.slow
 def test_an_experiment_that_chooses_another_sweeper_still_gets_it(tmp_path):
-    pytest.importorskip("hydra_plugins.hydra_optuna_sweeper")
+    from metaopt.errors import MetaoptError
+    from metaopt.tuning import require_optuna
+
+    try:
+        require_optuna()
+    except MetaoptError as exc:
+        pytest.skip(str(exc))  # CI's test extra holds optuna >= 4
     conf = tmp_path / "conf" / "experiment"
     conf.mkdir(parents=True)
     (conf / "tune.yaml").write_text(
         "# @package _global_\n"
-        "defaults:\n  - override /hydra/sweeper: optuna\n  - override /problem: sphere\n"
+        "defaults:\n  - override /hydra/sweeper: metaopt_optuna\n  - override /problem: sphere\n"
         "  - override /optimizer: random_search\n"
         "budget: 5\nprogress: false\n"
         "hydra:\n  mode: MULTIRUN\n  sweeper:\n    n_trials: 3\n    n_jobs: 1\n    direction: minimize\n"
@@ -194,5 +200,5 @@ def test_an_experiment_that_chooses_another_sweeper_still_gets_it(tmp_path):
     assert p.returncode == 0, p.stderr
     jobs = [r.parent for r in sweep.glob("*/result.json")]
     assert len(jobs) == 3
-    assert "optuna" in _hydra_yaml(jobs[0])["sweeper"]["_target_"]
+    assert "metaopt_optuna" in _hydra_yaml(jobs[0])["sweeper"]["_target_"]
     assert (sweep / "optimization_results.yaml").is_file()

@@ -1,6 +1,6 @@
 # @package _global_
 # Tune the paper's HOD: its strength S of the disintegrating force (optimizer.strength, Eq. 23; the
-# paper: "one of 1e-4 ... 100 as suitable") by Hydra's optuna sweeper, TPE sampler with a fixed seed.
+# paper: "one of 1e-4 ... 100 as suitable") by metaopt's optuna sweeper (a study in <sweep dir>/study.db), TPE sampler with a fixed seed.
 # One trial = one value of S run on every instance of the training set below (tune:, metaopt/tuning.py),
 # scored by the mean over the runs of log10(f - f_opt + 1e-8), lower is better.
 #   python -m metaopt experiment=tune_hod
@@ -10,8 +10,7 @@
 # against the default on held-out instances (other shifts, other functions, 20-D).
 defaults:
   - override /optimizer: hod
-  - override /hydra/sweeper: optuna
-  - override /hydra/sweeper/sampler: tpe
+  - override /hydra/sweeper: metaopt_optuna  # hydra_plugins/metaopt_optuna: pip install "metaopt[tune]"
 
 budget: 10000
 job_timeout: 1800
@@ -36,7 +35,8 @@ hydra:
     study_name: tune_hod
     n_trials: 24
     n_jobs: 2  # trials per batch, run in parallel by the launcher
-    sampler:
+    timeout: null  # seconds for the whole study (this run asks no new trial after it); n_trials is the study's total
+    sampler:  # optuna.samplers.TPESampler
       seed: 1
       n_startup_trials: 8
     params:

@@ -1,15 +1,14 @@
 # @package _global_
 # Tune the adaptive HOD variant (NOT the paper's, metaopt/optimizers/hod_adaptive.py): its start strength
 # (optimizer.strength), the width tau of its rank-gap kernel and the success rate its success rule aims
-# at (optimizer.target_success), by Hydra's optuna sweeper, TPE sampler with a fixed seed, on the training set of tune_hod.yaml.
+# at (optimizer.target_success), by metaopt's optuna sweeper (a study in <sweep dir>/study.db), TPE sampler with a fixed seed, on the training set of tune_hod.yaml.
 # One trial = one setting run on every training instance (tune:, metaopt/tuning.py), scored by the mean
 # over the runs of log10(f - f_opt + 1e-8), lower is better.
 #   python -m metaopt experiment=tune_hod_adaptive
 # The best setting: <sweep dir>/optimization_results.yaml; held-out evaluation: benchmarks/bench_tuning.py.
 defaults:
   - override /optimizer: hod_adaptive
-  - override /hydra/sweeper: optuna
-  - override /hydra/sweeper/sampler: tpe
+  - override /hydra/sweeper: metaopt_optuna  # hydra_plugins/metaopt_optuna: pip install "metaopt[tune]"
 
 budget: 10000
 job_timeout: 1800
@@ -34,7 +33,8 @@ hydra:
     study_name: tune_hod_adaptive
     n_trials: 30
     n_jobs: 2  # trials per batch, run in parallel by the launcher
-    sampler:
+    timeout: null  # seconds for the whole study (this run asks no new trial after it); n_trials is the study's total
+    sampler:  # optuna.samplers.TPESampler
       seed: 1
       n_startup_trials: 10
     params:

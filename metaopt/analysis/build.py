@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from metaopt.analysis import export, plots, ranking, tables
+from metaopt.analysis import export, plots, ranking, tables, tuning_summary
 from metaopt.analysis.load import Results, load_results
 from metaopt.analysis.markdown import format_columns
 from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS
@@ -96,6 +96,9 @@ def build_report(
     w = _Writer(out_dir, fmts, dpi)
     d = _compute(dir_list, results, targets, fractions, alpha, tie_floor)
     d.figure_formats, d.dpi = fmts, dpi
+    d.tuning = tuning_summary.tuning_summaries(dir_list)
+    for i, s in enumerate(d.tuning):  # what the study ranked, as the report's first section shows it
+        w.csv(s.table, "tuning_trials" if i == 0 else f"tuning_trials_{i + 1}")
     _write_tables(w, d)
     links = _draw_figures(w, d)
     if latex:

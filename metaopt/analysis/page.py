@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from metaopt.analysis import export, plots, ranking
+from metaopt.analysis import export, plots, ranking, tuning_summary
 from metaopt.analysis.load import Results
 from metaopt.analysis.markdown import column_format, markdown_table
 from metaopt.analysis.style import Style, style_table
@@ -44,6 +44,7 @@ class ReportData:
     data_files: list[str] = field(default_factory=list)
     figure_formats: tuple[str, ...] = ()
     dpi: int = DEFAULT_DPI
+    tuning: list[tuning_summary.TuningSummary] = field(default_factory=list)  # a tuning sweep's study, ranked
 
 
 @dataclass
@@ -103,6 +104,7 @@ def _ordinal(i: int) -> str:
 def markdown_page(d: ReportData, links: FigureLinks) -> str:
     sections = (
         _md_header(d),
+        *(tuning_summary.markdown(s) for s in d.tuning),
         _md_notes(d),
         _md_ranking(d),
         _md_statistics(d, links),

@@ -13,7 +13,7 @@ from metaopt.cli.hydra_door import available, parse_arguments
 from metaopt.cli.overrides import SWEEPER_TRIALS, check_batch_size, check_n_jobs, check_trials, hydra_error
 from metaopt.config_types import plugin_types
 from metaopt.errors import MetaoptError
-from metaopt.tuning import check_job, check_tune
+from metaopt.tuning import check_job, check_tune, require_optuna
 
 # a sweep's sweeper when its config keeps Hydra's default (basic): the same, composing each set of config-group
 # choices once (hydra_plugins/metaopt_sweeper); a command-line override, as an experiment's would be overruled
@@ -44,6 +44,8 @@ def check_composed(cfg: Any, multirun: bool) -> None:
         for key in SWEEPER_TRIALS:
             check_trials(key, OmegaConf.select(cfg, key, default=None))
         check_batch_size(OmegaConf.select(cfg, "hydra.sweeper.max_batch_size", default=None))
+        if OmegaConf.select(cfg, "hydra.runtime.choices", default={}).get("hydra/sweeper") == "metaopt_optuna":
+            require_optuna()  # a tuning study (conf/experiment/tune_*.yaml) needs the tune extra
 
 
 def check_tune_overrides(line: CommandLine) -> None:

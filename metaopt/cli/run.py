@@ -28,10 +28,12 @@ def main(argv: list[str] | None = None) -> None:
     os.environ[MAIN_PID] = str(os.getpid())  # a sweep's worker knows it is one (it ends with this process)
     try:
         _main(argv)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # a tuning study's says how many trials it saved (hydra_plugins/metaopt_optuna)
         undo_started_runs()
         print(
-            "interrupted (Ctrl-C): finished jobs are kept; the same command runs the rest", file=sys.stderr, flush=True
+            str(exc) or "interrupted (Ctrl-C): finished jobs are kept; the same command runs the rest",
+            file=sys.stderr,
+            flush=True,
         )
         raise SystemExit(INTERRUPTED_EXIT_CODE) from None
     except OSError as exc:
