@@ -299,11 +299,11 @@ def test_ctrl_c_ends_a_study_in_one_line_exit_130_and_the_same_command_resumes_i
 @needs_optuna
 def test_n_trials_is_the_study_total_and_timeout_stops_asking(tmp_path):
     sweep = tmp_path / "sweep"
-    common = (*TINY, "hydra/launcher=basic", f"hydra.sweep.dir={sweep}")
+    common = (*TINY, "hydra/launcher=basic", "hydra.sweeper.n_jobs=1", f"hydra.sweep.dir={sweep}")
     p = run_cli(*common, "hydra.sweeper.n_trials=3", "hydra.sweeper.timeout=0.001", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert "tuning: hydra.sweeper.timeout=0.001 s reached with 1 of 3 trials; the same command goes on" in p.stdout
-    assert len(_complete(sweep)) == 1  # the first trial is asked before the clock is read, then no other
+    assert len(_complete(sweep)) == 1  # the clock is read after each batch (of one trial here)
     p = run_cli(*common, "hydra.sweeper.n_trials=2", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert len(_complete(sweep)) == 2 and "this run: 1" in p.stdout
@@ -315,7 +315,7 @@ def test_n_trials_is_the_study_total_and_timeout_stops_asking(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["hydra.sweeper.timeout=-1"], "hydra.sweeper.timeout must be a positive number of seconds or null, got -1"),
+        (["hydra.sweeper.timeout=-1"], "hydra.sweeper.timeout must be a positive number of seconds or null, got -1.0"),
         (["hydra.sweeper.n_jobs=0"], "hydra.sweeper.n_jobs must be a positive integer, got 0"),
     ],
 )
@@ -324,6 +324,7 @@ def test_bad_study_limits_are_one_line_and_exit_2(tmp_path, args, message):
     p = run_cli(*TINY, "hydra/launcher=basic", *args, f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
     assert p.returncode == 2, (p.stdout, p.stderr)
     assert p.stderr.strip() == f"error: {message}"
+    assert not (tmp_path / "sweep").exists()  # refused before Hydra starts
 
 
 def test_without_optuna_a_tuning_experiment_says_how_to_install_it_in_one_line(tmp_path):

@@ -13,7 +13,8 @@ a run that is killed resumes with the same command:
   finished (same directory, :func:`metaopt.job.already_done`).
 
 ``n_trials`` is the study's total, over every run of the command; ``timeout`` (seconds) stops this
-run from asking for more trials (the batch running finishes). A TPE sampler's seed is offset by
+run from asking for more trials once a batch ends past it (as optuna's ``optimize(timeout=)``, read
+after each batch: a run runs one batch at least). A TPE sampler's seed is offset by
 the number of trials the study already holds, so a resumed study does not propose its first
 random trials again. The sweep directory is locked for the whole run (:func:`metaopt.run_dir.lock`):
 two runs never share a study.
@@ -55,14 +56,22 @@ def distribution(o: Override) -> Any:
     """The optuna distribution of a sweep override in the grammar of Hydra's optuna sweeper:
     ``interval(a, b)`` (float; ``int(interval(...))`` integer; ``tag(log, ...)`` log-uniform),
     ``range(a, b[, step])`` (its values' bounds and step), ``choice(...)`` (categorical)."""
-    from optuna.distributions import CategoricalDistribution, FloatDistribution, IntDistribution
-
-    value = o.value()
+    dists = require_optuna().distributions  # optuna >= 4's (an older optuna is refused, in one line)
+    CategoricalDistribution, FloatDistribution, IntDistribution = (
+        dists.CategoricalDistribution,
+        dists.FloatDistribution,
+        dists.IntDistribution,
+    )
+    value: Any = o.value()
     try:
         if o.is_choice_sweep() or (o.is_range_sweep() and value.shuffle):
-            return CategoricalDistribution(list(o.sweep_iterator(transformer=Transformer.encode)))
+            choices = list(o.sweep_iterator(transformer=Transformer.encode))
+            scalars = [c for c in choices if c is None or isinstance(c, str | int | float)]
+            if len(scalars) != len(choices):
+                raise ValueError("a choice for optuna holds numbers, strings, booleans or null, not lists or mappings")
+            return CategoricalDistribution(scalars)
         if o.is_range_sweep():
-            values = list(o.sweep_iterator())
+            values: list[Any] = list(o.sweep_iterator())
             if not values:
                 raise ValueError("the range holds no value")
             low, high, step = min(values), max(values), abs(value.step)
@@ -114,6 +123,24 @@ def redo_cut_trials(study: Any) -> int:
     return len(todo)
 
 
+def check_settings(n_trials: Any, n_jobs: Any, timeout: Any, direction: Any, study_name: Any) -> None:
+    """Refuse a bad study setting in one line (the command line's check calls it before Hydra starts)."""
+
+    def positive_int(key: str, v: Any) -> None:
+        if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+            raise MetaoptError(f"hydra.sweeper.{key} must be a positive integer, got {v!r}")
+
+    positive_int("n_trials", n_trials)
+    positive_int("n_jobs", n_jobs)
+    t = timeout
+    if t is not None and (isinstance(t, bool) or not isinstance(t, int | float) or not t > 0 or math.isinf(t)):
+        raise MetaoptError(f"hydra.sweeper.timeout must be a positive number of seconds or null, got {t!r}")
+    if direction not in DIRECTIONS:
+        raise MetaoptError(f"hydra.sweeper.direction must be minimize or maximize, got {direction!r}")
+    if not isinstance(study_name, str) or not study_name:
+        raise MetaoptError(f"hydra.sweeper.study_name must be a name, got {study_name!r}")
+
+
 def override_line(name: str, value: Any) -> str:
     return f"{name}={value!r}" if isinstance(value, float) else f"{name}={value}"
 
@@ -140,28 +167,15 @@ class OptunaSweeper(Sweeper):
         self.params = params
 
     def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:
-        self.config = config
-        self.hydra_context = hydra_context
-        self.launcher = Plugins.instance().instantiate_launcher(
+        self.config: Any = config
+        self.hydra_context: Any = hydra_context
+        self.launcher: Any = Plugins.instance().instantiate_launcher(
             config=config, hydra_context=hydra_context, task_function=task_function
         )
         self.sweep_dir = Path(str(config.hydra.sweep.dir))
 
-    # -- the settings, checked before the study is opened ----------------------------------------
     def _check(self) -> None:
-        def positive_int(key: str, v: Any) -> None:
-            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
-                raise MetaoptError(f"hydra.sweeper.{key} must be a positive integer, got {v!r}")
-
-        positive_int("n_trials", self.n_trials)
-        positive_int("n_jobs", self.n_jobs)
-        t = self.timeout
-        if t is not None and (isinstance(t, bool) or not isinstance(t, int | float) or not t > 0 or math.isinf(t)):
-            raise MetaoptError(f"hydra.sweeper.timeout must be a positive number of seconds or null, got {t!r}")
-        if self.direction not in DIRECTIONS:
-            raise MetaoptError(f"hydra.sweeper.direction must be minimize or maximize, got {self.direction!r}")
-        if not isinstance(self.study_name, str) or not self.study_name:
-            raise MetaoptError(f"hydra.sweeper.study_name must be a name, got {self.study_name!r}")
+        check_settings(self.n_trials, self.n_jobs, self.timeout, self.direction, self.study_name)
 
     def _sampler(self, n_before: int) -> Any:
         """The configured sampler; a seed offset by the trials the study holds (see the module's docstring)."""
@@ -180,6 +194,8 @@ class OptunaSweeper(Sweeper):
 
     def _open_study(self, optuna: Any) -> Any:
         self.sweep_dir.mkdir(parents=True, exist_ok=True)
+        # the sweep's config, as Hydra's basic sweeper saves it: what marks the directory as a sweep's
+        write_atomic(self.sweep_dir / "multirun.yaml", OmegaConf.to_yaml(self.config))
         self.storage = f"sqlite:///{(self.sweep_dir / STUDY_FILE).resolve()}"
         study = optuna.create_study(
             storage=self.storage, study_name=self.study_name, direction=self.direction, load_if_exists=True
@@ -197,8 +213,8 @@ class OptunaSweeper(Sweeper):
         try:
             optuna = require_optuna()
             self._check()
-            params = OmegaConf.to_container(self.params, resolve=False) if OmegaConf.is_config(self.params) else {}
-            space, fixed = search_space([*(f"{k}={v}" for k, v in (params or {}).items()), *arguments])
+            params: Any = OmegaConf.to_container(self.params) if OmegaConf.is_config(self.params) else self.params
+            space, fixed = search_space([*(f"{k!s}={v!s}" for k, v in (params or {}).items()), *arguments])
             if not space:
                 raise MetaoptError(
                     "nothing to tune: give hydra.sweeper.params a search space, e.g. "
@@ -223,13 +239,6 @@ class OptunaSweeper(Sweeper):
         job_idx = len(study.get_trials(deepcopy=False))
         try:
             while done < self.n_trials:
-                if self.timeout is not None and time.monotonic() - start >= self.timeout:
-                    print(
-                        f"tuning: hydra.sweeper.timeout={self.timeout:g} s reached with {done} of {self.n_trials} "
-                        "trials; the same command goes on",
-                        flush=True,
-                    )
-                    break
                 asked = [study.ask(fixed_distributions=space) for _ in range(min(self.n_jobs, self.n_trials - done))]
                 batch = [tuple([*(override_line(k, v) for k, v in t.params.items()), *fixed]) for t in asked]
                 self._claim(batch)
@@ -243,6 +252,14 @@ class OptunaSweeper(Sweeper):
                     self._told(study, trial, done, start)
                 returns.append(rets)
                 self._write_results(study)
+                # as optuna's optimize(timeout=): read after each batch, so a run runs one batch at least
+                if self.timeout is not None and done < self.n_trials and time.monotonic() - start >= self.timeout:
+                    print(
+                        f"tuning: hydra.sweeper.timeout={self.timeout:g} s reached with {done} of {self.n_trials} "
+                        "trials; the same command goes on",
+                        flush=True,
+                    )
+                    break
         except KeyboardInterrupt:
             redo_cut_trials(study)  # the trials running are cut: their parameters are asked first next time
             self._write_results(study)
@@ -340,4 +357,4 @@ class OptunaSweeper(Sweeper):
         )
 
 
-__all__ = ["OptunaSweeper", "StudyInterrupted", "distribution", "search_space"]
+__all__ = ["OptunaSweeper", "StudyInterrupted", "check_settings", "distribution", "search_space"]

@@ -20,10 +20,11 @@ def _tpe() -> Dict[str, Any]:  # noqa: UP006
 class OptunaSweeperConf:
     """A study of ``n_trials`` trials (in total, over every run of the same command into the same sweep
     directory), asked ``n_jobs`` at a time and launched as one batch by ``hydra/launcher``; ``timeout``:
-    seconds after which this run asks for no new trial (the batch running finishes). The study is kept
-    in ``<hydra.sweep.dir>/study.db`` under ``study_name``. ``params``: the search space, in the override
-    grammar of Hydra's optuna sweeper (``tag(log, interval(1e-4, 100))``, ``interval(0, 1)``, ``choice(a, b)``,
-    ``range(1, 10)``). ``sampler``: an optuna sampler to instantiate (TPE, seeded, by default)."""
+    seconds after which this run asks for no new trial (read after each batch: one batch at least). The
+    study is kept in ``<hydra.sweep.dir>/study.db`` under ``study_name``. ``params``: the search space, in
+    the override grammar of Hydra's optuna sweeper (``tag(log, interval(1e-4, 100))``, ``interval(0, 1)``,
+    ``choice(a, b)``, ``range(1, 10)``). ``sampler``: an optuna sampler to instantiate (TPE, seeded, by
+    default)."""
 
     _target_: str = "hydra_plugins.metaopt_optuna._sweeper.OptunaSweeper"
     _recursive_: bool = False  # the sampler is made by the sweeper, its seed offset on a resumed study

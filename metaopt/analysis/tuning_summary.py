@@ -77,15 +77,15 @@ def tuning_summary(sweep_dir: str | os.PathLike[str]) -> TuningSummary | None:
         row["runs"] = "-" if n_runs is None else f"{n_runs - (n_failed or 0)}/{n_runs} ok"
         row["dir"] = t.get("dir") or "-"
         rows.append(row)
-    table = pd.DataFrame(rows)
-    if len(table):
-        sign = -1.0 if direction == "maximize" else 1.0
+    sign = -1.0 if direction == "maximize" else 1.0
+
+    def rank_key(r: dict[str, Any]) -> tuple[bool, bool, float, int]:
         # the study's best first (optuna's study.best_trial), then by score, ties by trial number; failed last
-        key = [
-            (0 if r.trial == best else 1, 0 if r.score is not None else 1, sign * (r.score or 0.0), r.trial)
-            for r in table.itertuples()
-        ]
-        table = table.iloc[sorted(range(len(table)), key=key.__getitem__)].reset_index(drop=True)
+        value = r["score"]
+        return (r["trial"] != best, value is None, sign * float(value or 0.0), int(r["trial"]))
+
+    table = pd.DataFrame(sorted(rows, key=rank_key))
+    if len(table):
         table.insert(0, "rank", range(1, len(table) + 1))
     return TuningSummary(
         sweep_dir=sweep,

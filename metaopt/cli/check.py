@@ -46,6 +46,11 @@ def check_composed(cfg: Any, multirun: bool) -> None:
         check_batch_size(OmegaConf.select(cfg, "hydra.sweeper.max_batch_size", default=None))
         if OmegaConf.select(cfg, "hydra.runtime.choices", default={}).get("hydra/sweeper") == "metaopt_optuna":
             require_optuna()  # a tuning study (conf/experiment/tune_*.yaml) needs the tune extra
+            from hydra_plugins.metaopt_optuna._sweeper import check_settings
+
+            keys = ("n_trials", "n_jobs", "timeout", "direction", "study_name")
+            if not any("${" in str(OmegaConf.select(cfg, f"hydra.sweeper.{k}", default="")) for k in keys):
+                check_settings(*(OmegaConf.select(cfg, f"hydra.sweeper.{k}", default=None) for k in keys))
 
 
 def check_tune_overrides(line: CommandLine) -> None:
