@@ -1,7 +1,7 @@
-"""Tuning HOD and its variants by Hydra's optuna sweeper, evaluated on held-out instances.
+"""Tuning HOD and its variants by metaopt's optuna sweeper, evaluated on held-out instances.
 
 For each tuning experiment (``conf/experiment/tune_*.yaml``) this runs the command a user runs,
-``python -m metaopt experiment=NAME hydra.sweep.dir=DIR`` (a subprocess: the real optuna sweep,
+``python -m metaopt experiment=NAME hydra.sweep.dir=DIR`` (a subprocess: the real optuna study,
 TPE with the experiment's fixed sampler seed), reads the best parameters from
 ``DIR/optimization_results.yaml`` and the training set, budget and optimiser from a trial's
 ``tuning.json``, then runs the optimiser with its default and with its tuned parameters on
@@ -47,6 +47,12 @@ from problems.functions import STANDARD_FUNCTIONS
 EXPERIMENTS = ("tune_hod", "tune_hod_annealed", "tune_hod_adaptive")
 HELD_OUT_SHIFTS = (3, 4, 5)  # training uses other instances (checked below)
 HIGH_DIM = 20
+
+
+def optuna_version() -> str:
+    from importlib.metadata import version
+
+    return version("optuna")
 
 
 def run_experiment(name: str, sweep: Path, trials: int | None) -> tuple[str, float]:
@@ -163,7 +169,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", help="also write the Markdown to this file")
     args = parser.parse_args(argv)
     names = [n for n in args.experiments.split(",") if n]
-    parts = [header("Tuning HOD and its variants with Hydra's optuna sweeper, checked on held-out instances")]
+    parts = [header("Tuning HOD and its variants with metaopt's optuna sweeper, checked on held-out instances")]
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(args.sweep_root or tmp).resolve()
         root.mkdir(parents=True, exist_ok=True)
@@ -181,7 +187,7 @@ def main(argv: list[str] | None = None) -> None:
                 + table(["held-out set", "instance", "default", "tuned", "tuned better"], rows, "llrrr")
             )
     parts.append(
-        "Each experiment was run as `python -m metaopt experiment=NAME` (optuna sweeper, TPE sampler, "
+        f"Each experiment was run as `python -m metaopt experiment=NAME` (optuna {optuna_version()}, TPE sampler, "
         "fixed sampler seed); the tuned values are `best_params` of its `optimization_results.yaml`. "
         "*Score*: mean over runs of log10(f - f_opt + 1e-8) (metaopt/tuning.py; lower is better), on the "
         "training set (the default's computed here with the same runs) and on every held-out run below. "

@@ -29,7 +29,7 @@ blas_threads: 1       # BLAS threads per job (small products on many threads are
 job_timeout: auto     # seconds: the job runs in a child process cut after this long; null: in-process;
                       # auto: in-process for a single run, 3600 s for each job of a sweep
 tune: null            # a problem set: the job runs the optimizer on each and returns one score, for
-                      # hydra/sweeper=optuna to tune it (metaopt/tuning.py, conf/experiment/tune_hod.yaml)
+                      # hydra/sweeper=metaopt_optuna to tune it (metaopt/tuning.py, conf/experiment/tune_hod.yaml)
 
 hydra:
   run:

@@ -1,12 +1,14 @@
 # @package _global_
 # Tune the paper's HOD: its strength S of the disintegrating force (optimizer.strength, Eq. 23; the
-# paper: "one of 1e-4 ... 100 as suitable") by metaopt's optuna sweeper (a study in <sweep dir>/study.db), TPE sampler with a fixed seed.
+# paper: "one of 1e-4 ... 100 as suitable") by metaopt's optuna sweeper
+# (hydra_plugins/metaopt_optuna, pip install "metaopt[tune]"), TPE sampler with a fixed seed.
 # One trial = one value of S run on every instance of the training set below (tune:, metaopt/tuning.py),
 # scored by the mean over the runs of log10(f - f_opt + 1e-8), lower is better.
 #   python -m metaopt experiment=tune_hod
 #   python -m metaopt experiment=tune_hod hydra.sweeper.n_trials=12 budget=3000   # a quick look
-# The best S: <sweep dir>/optimization_results.yaml; a trial's score and runs: <sweep dir>/<trial>/tuning.json
-# and one directory per run beside it. benchmarks/bench_tuning.py runs this and evaluates the tuned S
+# The study: <sweep dir>/study.db (cut by Ctrl-C or a kill? the same command resumes it; optuna-dashboard
+# sqlite:///<sweep dir>/study.db shows it). The best S: <sweep dir>/optimization_results.yaml; a trial's
+# score and runs: <sweep dir>/<trial>/tuning.json and one directory per run beside it. benchmarks/bench_tuning.py runs this and evaluates the tuned S
 # against the default on held-out instances (other shifts, other functions, 20-D).
 defaults:
   - override /optimizer: hod

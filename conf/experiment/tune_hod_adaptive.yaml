@@ -1,11 +1,13 @@
 # @package _global_
 # Tune the adaptive HOD variant (NOT the paper's, metaopt/optimizers/hod_adaptive.py): its start strength
 # (optimizer.strength), the width tau of its rank-gap kernel and the success rate its success rule aims
-# at (optimizer.target_success), by metaopt's optuna sweeper (a study in <sweep dir>/study.db), TPE sampler with a fixed seed, on the training set of tune_hod.yaml.
+# at (optimizer.target_success), by metaopt's optuna sweeper
+# (hydra_plugins/metaopt_optuna, pip install "metaopt[tune]"), TPE sampler with a fixed seed, on the training set of tune_hod.yaml.
 # One trial = one setting run on every training instance (tune:, metaopt/tuning.py), scored by the mean
 # over the runs of log10(f - f_opt + 1e-8), lower is better.
 #   python -m metaopt experiment=tune_hod_adaptive
-# The best setting: <sweep dir>/optimization_results.yaml; held-out evaluation: benchmarks/bench_tuning.py.
+# The study: <sweep dir>/study.db (cut by Ctrl-C or a kill? the same command resumes it). The best setting:
+# <sweep dir>/optimization_results.yaml; held-out evaluation: benchmarks/bench_tuning.py.
 defaults:
   - override /optimizer: hod_adaptive
   - override /hydra/sweeper: metaopt_optuna  # hydra_plugins/metaopt_optuna: pip install "metaopt[tune]"

@@ -1,11 +1,13 @@
 # @package _global_
 # Tune the annealed HOD variant (NOT the paper's, metaopt/optimizers/hod_annealed.py): its start and end
 # strengths S_0, S_end (optimizer.strength, optimizer.strength_end) and the width tau of its rank-gap
-# kernel, by metaopt's optuna sweeper (a study in <sweep dir>/study.db), TPE sampler with a fixed seed, on the training set of tune_hod.yaml.
+# kernel, by metaopt's optuna sweeper
+# (hydra_plugins/metaopt_optuna, pip install "metaopt[tune]"), TPE sampler with a fixed seed, on the training set of tune_hod.yaml.
 # One trial = one setting run on every training instance (tune:, metaopt/tuning.py), scored by the mean
 # over the runs of log10(f - f_opt + 1e-8), lower is better.
 #   python -m metaopt experiment=tune_hod_annealed
-# The best setting: <sweep dir>/optimization_results.yaml; held-out evaluation: benchmarks/bench_tuning.py.
+# The study: <sweep dir>/study.db (cut by Ctrl-C or a kill? the same command resumes it). The best setting:
+# <sweep dir>/optimization_results.yaml; held-out evaluation: benchmarks/bench_tuning.py.
 defaults:
   - override /optimizer: hod_annealed
   - override /hydra/sweeper: metaopt_optuna  # hydra_plugins/metaopt_optuna: pip install "metaopt[tune]"
