@@ -160,15 +160,17 @@ def _complete(sweep) -> dict[int, tuple[dict, float]]:
     return {t.number: (t.params, t.value) for t in _study(sweep).get_trials(states=(TrialState.COMPLETE,))}
 
 
-def _complete_in_db(db) -> int:
-    """Complete trials in the study's sqlite file, read without optuna (the study is being written)."""
+def _in_db(db, state: str) -> int:
+    """Trials of ``state`` (with their parameters set) in the study's sqlite file, read without optuna (the
+    study is being written)."""
     import sqlite3
 
     if not db.is_file():
         return 0
+    query = "SELECT count(DISTINCT t.trial_id) FROM trials t JOIN trial_params p USING (trial_id) WHERE t.state = ?"
     try:
         with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1) as con:
-            return int(con.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0])
+            return int(con.execute(query, (state,)).fetchone()[0])
     except sqlite3.Error:  # the tables are not there yet
         return 0
 
@@ -233,9 +235,9 @@ def _popen(args, cwd):
     )
 
 
-def _wait_for_a_complete_trial(proc, db, timeout=120.0):
+def _wait_for_a_complete_and_a_running_trial(proc, db, timeout=120.0):
     deadline = time.monotonic() + timeout
-    while _complete_in_db(db) < 1:
+    while _in_db(db, "COMPLETE") < 1 or _in_db(db, "RUNNING") < 1:
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "no trial completed"
         time.sleep(0.05)
@@ -251,7 +253,7 @@ def test_a_study_killed_with_kill_9_resumes_with_the_same_command(tmp_path):
     args = (*SLOW, f"hydra.sweep.dir={tmp_path / 'sweep'}")
     sweep, db = tmp_path / "sweep", tmp_path / "sweep" / "study.db"
     proc = _popen(args, tmp_path)
-    _wait_for_a_complete_trial(proc, db)
+    _wait_for_a_complete_and_a_running_trial(proc, db)
     proc.kill()  # kill -9: the trial running stays "running" in the study
     proc.communicate()
     before = _complete(sweep)
@@ -259,7 +261,8 @@ def test_a_study_killed_with_kill_9_resumes_with_the_same_command(tmp_path):
     stamps = {d: (sweep / d / TRIAL_FILE).stat().st_mtime_ns for d in _trial_dirs(sweep)}
     p = run_cli(*args, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
-    assert f"tuning: resuming study tune_hod ({db}): {len(before)} of 4 trials done" in p.stdout
+    resumed = f"resuming study tune_hod ({db}): {len(before)} of 4 trials done; 1 cut trial(s) asked again first"
+    assert resumed in p.stdout
     after = _complete(sweep)
     assert len(after) == 4 and all(after[n] == before[n] for n in before)  # kept as they were
     assert f"this run: {4 - len(before)}" in p.stdout  # only the missing trials ran
@@ -279,7 +282,7 @@ def test_ctrl_c_ends_a_study_in_one_line_exit_130_and_the_same_command_resumes_i
     args = (*SLOW, f"hydra.sweep.dir={tmp_path / 'sweep'}")
     sweep, db = tmp_path / "sweep", tmp_path / "sweep" / "study.db"
     proc = _popen(args, tmp_path)
-    _wait_for_a_complete_trial(proc, db)
+    _wait_for_a_complete_and_a_running_trial(proc, db)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -294,6 +297,9 @@ def test_ctrl_c_ends_a_study_in_one_line_exit_130_and_the_same_command_resumes_i
     p = run_cli(*args, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert len(_complete(sweep)) == 4 and f"this run: {4 - kept}" in p.stdout
+    assert f"{kept} of 4 trials done; 1 cut trial(s) asked again first" in p.stdout  # its parameters, again
+    redone = [t for t in _study(sweep).trials if "redo_of" in t.user_attrs]
+    assert len(redone) == 1 and redone[0].params == _study(sweep).trials[redone[0].user_attrs["redo_of"]].params
 
 
 @needs_optuna

@@ -109,7 +109,7 @@ def counted(trial: Any) -> bool:
 
 def redo_cut_trials(study: Any) -> int:
     """Mark the trials left running (by a kill) failed, and enqueue the parameters of every cut trial
-    not yet redone; returns how many were enqueued."""
+    not yet redone (a trial cut before it had its parameters is only marked); returns how many were enqueued."""
     from optuna.trial import TrialState
 
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
@@ -117,7 +117,7 @@ def redo_cut_trials(study: Any) -> int:
     trials = study.get_trials(deepcopy=False)
     redone = {t.user_attrs[REDO_OF] for t in trials if REDO_OF in t.user_attrs}
     cut = [t for t in trials if t.state == TrialState.FAIL and FAILURE not in t.user_attrs]
-    todo = [t for t in cut if t.number not in redone]
+    todo = [t for t in cut if t.number not in redone and t.params]  # one cut while it was asked ran nothing
     for t in todo:
         study.enqueue_trial(dict(t.params), user_attrs={REDO_OF: t.number})
     return len(todo)
@@ -224,13 +224,14 @@ class OptunaSweeper(Sweeper):
             study = self._open_study(optuna)
         except MetaoptError as exc:
             fail(str(exc))
-        redo = redo_cut_trials(study)
+        redo_cut_trials(study)
         done = sum(counted(t) for t in study.get_trials(deepcopy=False))
+        redo = len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.WAITING,)))
         db = self.sweep_dir / STUDY_FILE
         if done or redo:
             print(
                 f"tuning: resuming study {self.study_name} ({db}): {done} of {self.n_trials} trials done"
-                + (f", {redo} cut trial(s) redone" if redo else ""),
+                + (f"; {redo} cut trial(s) asked again first" if redo else ""),
                 flush=True,
             )
         returns: list[Any] = []
@@ -247,9 +248,9 @@ class OptunaSweeper(Sweeper):
                 for trial, ret in zip(asked, rets, strict=True):
                     self._tell(study, trial, ret)
                 self.ran += len(asked)  # the time to go is per batch: its trials ran side by side
-                for trial in asked:
-                    done += 1
-                    self._told(study, trial, done, start)
+                for i, trial in enumerate(asked, start=done + 1):
+                    self._told(study, trial, i, done + len(asked), start)
+                done += len(asked)
                 returns.append(rets)
                 self._write_results(study)
                 # as optuna's optimize(timeout=): read after each batch, so a run runs one batch at least
@@ -298,7 +299,8 @@ class OptunaSweeper(Sweeper):
         trial.set_user_attr(FAILURE, why)
         study.tell(trial, state=TrialState.FAIL)
 
-    def _told(self, study: Any, trial: Any, done: int, start: float) -> None:
+    def _told(self, study: Any, trial: Any, k: int, done: int, start: float) -> None:
+        """The line of the ``k``-th trial of the study; ``done``: how many the study holds after its batch."""
         t = study.get_trials(deepcopy=False)[trial.number]
         shown = "failed" if t.value is None else f"score {t.value:.6g}"
         try:
@@ -308,7 +310,7 @@ class OptunaSweeper(Sweeper):
         elapsed = time.monotonic() - start
         left = (self.n_trials - done) * elapsed / self.ran
         print(
-            f"tuning: trial {done}/{self.n_trials} (#{trial.number}): {shown}; {best}; "
+            f"tuning: trial {k}/{self.n_trials} (#{trial.number}): {shown}; {best}; "
             f"{elapsed:.0f} s, about {left:.0f} s to go",
             flush=True,
         )
