@@ -44,13 +44,21 @@ def check_composed(cfg: Any, multirun: bool) -> None:
         for key in SWEEPER_TRIALS:
             check_trials(key, OmegaConf.select(cfg, key, default=None))
         check_batch_size(OmegaConf.select(cfg, "hydra.sweeper.max_batch_size", default=None))
-        if OmegaConf.select(cfg, "hydra.runtime.choices", default={}).get("hydra/sweeper") == "metaopt_optuna":
-            require_optuna()  # a tuning study (conf/experiment/tune_*.yaml) needs the tune extra
-            from hydra_plugins.metaopt_optuna._sweeper import check_settings
 
-            keys = ("n_trials", "n_jobs", "timeout", "direction", "study_name")
-            if not any("${" in str(OmegaConf.select(cfg, f"hydra.sweeper.{k}", default="")) for k in keys):
-                check_settings(*(OmegaConf.select(cfg, f"hydra.sweeper.{k}", default=None) for k in keys))
+
+def check_study(cfg: Any) -> None:
+    """A tuning study's (``hydra/sweeper=metaopt_optuna``): its settings, and optuna installed (the tune extra),
+    checked after everything else a user wrote."""
+    from omegaconf import OmegaConf
+
+    if OmegaConf.select(cfg, "hydra.runtime.choices", default={}).get("hydra/sweeper") != "metaopt_optuna":
+        return
+    from hydra_plugins.metaopt_optuna._sweeper import check_settings
+
+    keys = ("n_trials", "n_jobs", "timeout", "direction", "study_name")
+    if not any("${" in str(OmegaConf.select(cfg, f"hydra.sweeper.{k}", default="")) for k in keys):
+        check_settings(*(OmegaConf.select(cfg, f"hydra.sweeper.{k}", default=None) for k in keys))
+    require_optuna()
 
 
 def check_tune_overrides(line: CommandLine) -> None:
@@ -170,6 +178,8 @@ def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
         default_sweeper = chosen == "basic" and all(o.key_or_group != "hydra/sweeper" for o in line.overrides.values())
         if not fast:  # a plain run was composed with every override: tune was checked with it
             check_tune_overrides(line)
+        if line.multirun:
+            check_study(cfg)
     argv = [f"+{a}" if a in appended else a for a in argv]
     mode_name = None if mode is None else str(mode.name)
     return CheckedCommand(argv, line.multirun, mode_name, line.multirun and default_sweeper)
