@@ -147,6 +147,13 @@ CATALOGUE = [
         "hydra.sweeper.n_trials must be a positive integer (the trials the sweeper runs), got 0",
     ),
     Case("optuna-trials-text", "cli", ("experiment=tune_hod", "hydra.sweeper.n_trials=x"), "got 'x'"),
+    # issue 18: a study without end; the limit is hydra.sweeper.timeout (and n_trials), checked before any trial
+    Case(
+        "optuna-timeout-negative",
+        "cli",
+        ("experiment=tune_hod", "hydra.sweeper.timeout=-5"),
+        "hydra.sweeper.timeout must be a positive number of seconds or null, got -5",
+    ),
     Case(
         "experiment-params-wrong-problem",
         "cli",

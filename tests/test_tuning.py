@@ -321,7 +321,7 @@ def test_n_trials_is_the_study_total_and_timeout_stops_asking(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["hydra.sweeper.timeout=-1"], "hydra.sweeper.timeout must be a positive number of seconds or null, got -1.0"),
+        (["hydra.sweeper.timeout=-1"], "hydra.sweeper.timeout must be a positive number of seconds or null, got -1"),
         (["hydra.sweeper.n_jobs=0"], "hydra.sweeper.n_jobs must be a positive integer, got 0"),
     ],
 )

@@ -46,9 +46,9 @@ def check_composed(cfg: Any, multirun: bool) -> None:
         check_batch_size(OmegaConf.select(cfg, "hydra.sweeper.max_batch_size", default=None))
 
 
-def check_study(cfg: Any) -> None:
-    """A tuning study's (``hydra/sweeper=metaopt_optuna``): its settings, and optuna installed (the tune extra),
-    checked after everything else a user wrote."""
+def check_study(cfg: Any, line: CommandLine) -> None:
+    """A tuning study's (``hydra/sweeper=metaopt_optuna``): its settings, as the config sets them and the command
+    line overrides them, and optuna installed (the tune extra), checked after everything else a user wrote."""
     from omegaconf import OmegaConf
 
     if OmegaConf.select(cfg, "hydra.runtime.choices", default={}).get("hydra/sweeper") != "metaopt_optuna":
@@ -56,8 +56,13 @@ def check_study(cfg: Any) -> None:
     from hydra_plugins.metaopt_optuna._sweeper import check_settings
 
     keys = ("n_trials", "n_jobs", "timeout", "direction", "study_name")
-    if not any("${" in str(OmegaConf.select(cfg, f"hydra.sweeper.{k}", default="")) for k in keys):
-        check_settings(*(OmegaConf.select(cfg, f"hydra.sweeper.{k}", default=None) for k in keys))
+    values = {k: OmegaConf.select(cfg, f"hydra.sweeper.{k}", default=None) for k in keys}
+    for k in keys:
+        o = line.overrides.get(f"hydra.sweeper.{k}")
+        if o is not None and not o.is_sweep_override() and not o.is_delete():
+            values[k] = o.value()
+    if not any(isinstance(v, str) and "${" in v for v in values.values()):
+        check_settings(*values.values())
     require_optuna()
 
 
@@ -179,7 +184,7 @@ def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
         if not fast:  # a plain run was composed with every override: tune was checked with it
             check_tune_overrides(line)
         if line.multirun:
-            check_study(cfg)
+            check_study(cfg, line)
     argv = [f"+{a}" if a in appended else a for a in argv]
     mode_name = None if mode is None else str(mode.name)
     return CheckedCommand(argv, line.multirun, mode_name, line.multirun and default_sweeper)
