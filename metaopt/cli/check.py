@@ -13,7 +13,7 @@ from metaopt.cli.hydra_door import available, parse_arguments
 from metaopt.cli.overrides import SWEEPER_TRIALS, check_batch_size, check_n_jobs, check_trials, hydra_error
 from metaopt.config_types import plugin_types
 from metaopt.errors import MetaoptError
-from metaopt.tuning import check_job, check_tune
+from metaopt.tuning import check_job, check_tune, require_optuna
 
 # a sweep's sweeper when its config keeps Hydra's default (basic): the same, composing each set of config-group
 # choices once (hydra_plugins/metaopt_sweeper); a command-line override, as an experiment's would be overruled
@@ -44,6 +44,26 @@ def check_composed(cfg: Any, multirun: bool) -> None:
         for key in SWEEPER_TRIALS:
             check_trials(key, OmegaConf.select(cfg, key, default=None))
         check_batch_size(OmegaConf.select(cfg, "hydra.sweeper.max_batch_size", default=None))
+
+
+def check_study(cfg: Any, line: CommandLine) -> None:
+    """A tuning study's (``hydra/sweeper=metaopt_optuna``): its settings, as the config sets them and the command
+    line overrides them, and optuna installed (the tune extra), checked after everything else a user wrote."""
+    from omegaconf import OmegaConf
+
+    if OmegaConf.select(cfg, "hydra.runtime.choices", default={}).get("hydra/sweeper") != "metaopt_optuna":
+        return
+    from hydra_plugins.metaopt_optuna._sweeper import check_settings
+
+    keys = ("n_trials", "n_jobs", "timeout", "direction", "study_name")
+    values = {k: OmegaConf.select(cfg, f"hydra.sweeper.{k}", default=None) for k in keys}
+    for k in keys:
+        o = line.overrides.get(f"hydra.sweeper.{k}")
+        if o is not None and not o.is_sweep_override() and not o.is_delete():
+            values[k] = o.value()
+    if not any(isinstance(v, str) and "${" in v for v in values.values()):
+        check_settings(*values.values())
+    require_optuna()
 
 
 def check_tune_overrides(line: CommandLine) -> None:
@@ -163,6 +183,8 @@ def check_command(argv: list[str], app: Any = None) -> CheckedCommand:
         default_sweeper = chosen == "basic" and all(o.key_or_group != "hydra/sweeper" for o in line.overrides.values())
         if not fast:  # a plain run was composed with every override: tune was checked with it
             check_tune_overrides(line)
+        if line.multirun:
+            check_study(cfg, line)
     argv = [f"+{a}" if a in appended else a for a in argv]
     mode_name = None if mode is None else str(mode.name)
     return CheckedCommand(argv, line.multirun, mode_name, line.multirun and default_sweeper)
