@@ -371,7 +371,14 @@ class ImuGyro(Problem):
 
     # -- its own judge and file ------------------------------------------------------------------
     def evidence(self) -> judge.GyroEvidence:
-        """What the gyroscope judge reads of this problem (:mod:`problems.imu.judge.gyro`)."""
+        """What the gyroscope judge reads of this problem (:mod:`problems.imu.judge.gyro`), built once: it keeps
+        the judge's fit per solution, which the verdict and the uncertainty share."""
+        got: judge.GyroEvidence | None = self.__dict__.get("_evidence")
+        if got is None:
+            got = self._evidence = self._new_evidence()
+        return got
+
+    def _new_evidence(self) -> judge.GyroEvidence:
         ds = self.dataset
         return judge.GyroEvidence(
             recording=ds.recording,

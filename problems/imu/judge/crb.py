@@ -207,6 +207,72 @@ def motion_rotations(
     return mot, quat_to_matrix(q)
 
 
+@dataclass(frozen=True)
+class TransitionCovariance:
+    """The covariance (3P, 3P) of the stacked transition residuals, kept in its structure: block
+    tridiagonal (each transition's own noise; neighbours share a static mean) plus a low-rank part
+    (a bias error common to all), ``C = T + L L^T``. Its products, trace and Frobenius norm cost
+    O(P), where the dense matrix costs O(P^2) memory and O(P^3) products (20 s at 1M samples).
+
+    Attributes
+    ----------
+    diag : (P, 3, 3) array
+        The diagonal blocks of ``T``.
+    upper : (P - 1, 3, 3) array
+        The blocks ``(p, p + 1)`` of ``T`` (the blocks ``(p + 1, p)`` are their transposes).
+    low : (3P, r) array
+        ``L`` (``r = 0``: none).
+    """
+
+    diag: FloatArray
+    upper: FloatArray
+    low: FloatArray
+
+    @property
+    def n(self) -> int:
+        """Rows (and columns): 3P."""
+        return 3 * self.diag.shape[0]
+
+    def with_low_rank(self, L: FloatArray) -> TransitionCovariance:
+        """``C + L L^T`` (``L`` (3P, r))."""
+        return TransitionCovariance(self.diag, self.upper, np.hstack([self.low, np.asarray(L, dtype=float)]))
+
+    def matmul(self, X: FloatArray) -> FloatArray:
+        """``C X`` (3P, k) for ``X`` (3P, k)."""
+        X = np.asarray(X, dtype=float)
+        P = self.diag.shape[0]
+        Xb = X.reshape(P, 3, -1)
+        out = self.diag @ Xb
+        out[:-1] += self.upper @ Xb[1:]
+        out[1:] += np.transpose(self.upper, (0, 2, 1)) @ Xb[:-1]
+        out = out.reshape(X.shape)
+        if self.low.shape[1]:
+            out += self.low @ (self.low.T @ X)
+        return np.asarray(out)
+
+    def trace(self) -> float:
+        return float(np.trace(self.diag, axis1=1, axis2=2).sum() + np.sum(self.low**2))
+
+    def frobenius2(self) -> float:
+        """``||C||_F^2``, the sum of its squared eigenvalues."""
+        t2 = float(np.sum(self.diag**2) + 2.0 * np.sum(self.upper**2))
+        if not self.low.shape[1]:
+            return t2
+        T = TransitionCovariance(self.diag, self.upper, self.low[:, :0])
+        return t2 + 2.0 * float(np.sum(self.low * T.matmul(self.low))) + float(np.sum((self.low.T @ self.low) ** 2))
+
+    def dense(self) -> FloatArray:
+        """The (3P, 3P) matrix."""
+        P = self.diag.shape[0]
+        cov = np.zeros((3 * P, 3 * P))
+        for p in range(P):  # P small blocks
+            cov[3 * p : 3 * p + 3, 3 * p : 3 * p + 3] = self.diag[p]
+        for p in range(P - 1):
+            cov[3 * p : 3 * p + 3, 3 * p + 3 : 3 * p + 6] = self.upper[p]
+            cov[3 * p + 3 : 3 * p + 6, 3 * p : 3 * p + 3] = self.upper[p].T
+        return cov + self.low @ self.low.T
+
+
 def gyro_residual_covariance(
     t: FloatArray,
     gyro: FloatArray,
@@ -222,13 +288,37 @@ def gyro_residual_covariance(
     gravity: float | None = None,
     quantized: bool = True,
 ) -> FloatArray:
-    """Covariance (3P, 3P) of the stacked transition residuals ``e_k = R_k^T u_k - u_k+1``.
+    """Covariance (3P, 3P) of the stacked transition residuals ``e_k = R_k^T u_k - u_k+1``, dense
+    (:func:`transition_covariance`, whose arguments these are, keeps its structure)."""
+    return transition_covariance(
+        t, gyro, starts, stops, K, b, u, gyro_noise,
+        acc_K=acc_K, acc_noise=acc_noise, gravity=gravity, quantized=quantized,
+    ).dense()  # fmt: skip
+
+
+def transition_covariance(
+    t: FloatArray,
+    gyro: FloatArray,
+    starts: ArrayLike,
+    stops: ArrayLike,
+    K: FloatArray,
+    b: FloatArray,
+    u: FloatArray,
+    gyro_noise: float,
+    *,
+    acc_K: FloatArray | None = None,
+    acc_noise: float = 0.0,
+    gravity: float | None = None,
+    quantized: bool = True,
+) -> TransitionCovariance:
+    """Covariance of the stacked transition residuals ``e_k = R_k^T u_k - u_k+1`` (3P, 3P), by blocks.
 
     Gyro noise: ``gyro_noise`` counts per axis and sample (plus 1/12 when ``quantized``),
     propagated through the integration (module docstring); ``K`` (3, 3), ``b`` (3,) the
     gyro calibration, ``u`` (P+1, 3) the unit gravity directions of the static intervals.
     With ``acc_K`` (3, 3) and ``acc_noise`` (counts), the noise of the static means behind
-    ``u`` is added (it couples neighbouring transitions); ``gravity`` (m/s^2, the local value the
+    ``u`` is added (it couples neighbouring transitions: ``de = A du`` with blocks ``R_k^T`` and
+    ``-I``, so ``A U A^T`` is block tridiagonal); ``gravity`` (m/s^2, the local value the
     accelerometer was calibrated against) is then required.
     """
     if acc_K is not None and gravity is None:
@@ -249,25 +339,18 @@ def gyro_residual_covariance(
     S = (gyro_noise**2 + q2) * np.einsum("pc,pcik,pcjk->pij", wts**2, CK, CK)  # cov of dphi (P, 3, 3)
     w = np.einsum("pji,pj->pi", R_end, u[:-1])  # predicted end direction R^T u
     Wx = _skew(w)
-    cov = np.zeros((3 * P, 3 * P))
-    blocks = Wx @ S @ np.transpose(Wx, (0, 2, 1))
-    for p in range(P):  # P small blocks
-        cov[3 * p : 3 * p + 3, 3 * p : 3 * p + 3] = blocks[p]
+    diag = Wx @ S @ np.transpose(Wx, (0, 2, 1))
+    upper = np.zeros((max(P - 1, 0), 3, 3))
     if acc_K is not None and acc_noise > 0:
         assert gravity is not None  # checked on entry
         n_k = stops - starts
         Ka = np.asarray(acc_K, dtype=float)
         proj = np.eye(3)[None] - np.einsum("ki,kj->kij", u, u)
         U = proj @ Ka @ Ka.T @ proj * ((acc_noise**2 + q2) / (n_k * gravity**2))[:, None, None]  # cov of u_k
-        A = np.zeros((3 * P, 3 * (P + 1)))  # de = A du
-        for p in range(P):
-            A[3 * p : 3 * p + 3, 3 * p : 3 * p + 3] = R_end[p].T
-            A[3 * p : 3 * p + 3, 3 * p + 3 : 3 * p + 6] = -np.eye(3)
-        Ublk = np.zeros((3 * (P + 1), 3 * (P + 1)))
-        for k in range(P + 1):
-            Ublk[3 * k : 3 * k + 3, 3 * k : 3 * k + 3] = U[k]
-        cov += A @ Ublk @ A.T
-    return cov
+        Rt = np.transpose(R_end, (0, 2, 1))
+        diag = diag + Rt @ U[:-1] @ R_end + U[1:]  # R_p^T U_p R_p + U_p+1
+        upper = -U[1:-1] @ R_end[1:]  # (p, p+1): -U_p+1 R_p+1
+    return TransitionCovariance(diag, upper, np.zeros((3 * P, 0)))
 
 
 def tangent_bases(w: FloatArray) -> FloatArray:
@@ -358,6 +441,7 @@ def _skew(v: FloatArray) -> FloatArray:
 __all__ = [
     "QUANTIZATION_VARIANCE",
     "CramerRao",
+    "TransitionCovariance",
     "accel_crb",
     "accel_norm_residuals",
     "crb_covariance",
@@ -366,4 +450,5 @@ __all__ = [
     "jacobian",
     "motion_rotations",
     "tangent_bases",
+    "transition_covariance",
 ]

@@ -34,7 +34,7 @@ Units: gyro residuals in degrees (direction angle per transition), parameters in
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -44,7 +44,7 @@ from metaopt.space import FloatArray
 from problems.imu.constants import EARTH_RATE
 from problems.imu.data.recording import ImuRecording
 from problems.imu.data.static import StaticIntervals
-from problems.imu.judge.crb import crb_covariance, gyro_residual_covariance, jacobian
+from problems.imu.judge.crb import TransitionCovariance, crb_covariance, jacobian, transition_covariance
 from problems.imu.judge.verdict import (
     AT_FLOOR,
     CLOSE,
@@ -113,6 +113,7 @@ class GyroEvidence:
     residuals_deg: Callable[[FloatArray], FloatArray]
     baseline_x: FloatArray
     specific_force: FloatArray | None = None
+    fits: dict[bytes, _GyroFit] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def corrected_gyro(self, x: FloatArray) -> FloatArray:
         """The raw gyro (N, 3) less ``G (a(t) - a0)`` of the solution ``x`` (d,) (the raw gyro without ``G``)."""
@@ -124,16 +125,33 @@ class GyroEvidence:
 
 @dataclass(frozen=True, eq=False)
 class _GyroFit:
+    """What the verdict and the uncertainty share at one solution, computed once (:func:`_fit`). ``M = I - J A``
+    is never formed (3P x 3P): its products with ``C`` come from ``C J`` (:meth:`expected`, :meth:`residual_of`)."""
+
     e: FloatArray  # stacked residuals (3P,)
     J: FloatArray  # de/dx (3P, d)
-    C: FloatArray  # noise covariance of e (3P, 3P)
-    M: FloatArray  # I - J (J^T J)^-1 J^T
-    A: FloatArray  # (J^T J)^-1 J^T
+    C: TransitionCovariance  # noise covariance of e (3P, 3P), by blocks
+    F: FloatArray  # (J^T J)^-1 (d, d)
+    A: FloatArray  # F J^T (d, 3P)
+    CJ: FloatArray  # C J (3P, d)
     P12: FloatArray
     sd_gyro: FloatArray
     sd_acc: FloatArray
     kernel: Kernel
     u: FloatArray
+
+    def sandwich(self) -> FloatArray:
+        """``A C A^T`` = ``A (C J) F`` (d, d)."""
+        return np.asarray(self.A @ self.CJ @ self.F)
+
+    def expected(self) -> float:
+        """``tr(M C M^T)`` = ``tr C - 2 tr(A C J) + tr(A C A^T J^T J)``: the residual a perfect fit reaches."""
+        JtJ = self.J.T @ self.J
+        return self.C.trace() - 2.0 * float(np.trace(self.A @ self.CJ)) + float(np.sum(self.sandwich() * JtJ))
+
+    def residual_of(self, d: FloatArray) -> FloatArray:
+        """``M d`` (3P,): what a fit leaves of a residual change ``d``."""
+        return np.asarray(d - self.J @ (self.A @ d))
 
 
 def _kernel(ev: GyroEvidence) -> tuple[Kernel, FloatArray]:
@@ -153,6 +171,15 @@ def _kernel(ev: GyroEvidence) -> tuple[Kernel, FloatArray]:
 
 
 def _fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:
+    """The fit at ``x``, once per evidence and solution (the verdict and the uncertainty both read it)."""
+    key = np.asarray(x, dtype=float).tobytes()
+    fit = ev.fits.get(key)
+    if fit is None:
+        fit = ev.fits[key] = _new_fit(ev, x)
+    return fit
+
+
+def _new_fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:
     if ev.degenerate:
         raise MetaoptError("method='paper' has a degenerate fitness (docs/IMU.md section 3); use method='gravity'")
     rec, st = ev.recording, ev.static
@@ -176,7 +203,7 @@ def _fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:
         )
     K, b = paper_K(P12[None])
     # per-axis noise: scaling the raw axes by their sd makes the noise isotropic of unit sd
-    C = gyro_residual_covariance(
+    C = transition_covariance(
         np.asarray(rec.t, dtype=float), gyro / sd_gyro, st.starts, st.stops, K[0] * sd_gyro[None, :],
         b[0] / sd_gyro, u, 1.0, acc_K=ev.acc_K * sd_acc[None, :], acc_noise=1.0,
         gravity=ev.gravity, quantized=False,
@@ -187,11 +214,10 @@ def _fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:
             P12[:3],
             1e-3 * np.maximum(sd_gyro, 1e-12),
         )
-        C = C + bias_J @ np.diag(sd_gyro**2 / n_init) @ bias_J.T
+        C = C.with_low_rank(bias_J * (sd_gyro / np.sqrt(n_init))[None, :])  # + bias_J diag(sd^2 / n) bias_J^T
     JtJ_inv = crb_covariance(J)
     A = JtJ_inv @ J.T
-    M = np.eye(J.shape[0]) - J @ A
-    return _GyroFit(e, J, C, M, A, P12, sd_gyro, sd_acc, kernel, u)
+    return _GyroFit(e, J, C, JtJ_inv, A, C.matmul(J), P12, sd_gyro, sd_acc, kernel, u)
 
 
 def uncertainty(ev: GyroEvidence, x: ArrayLike, errors: str = "robust") -> Uncertainty:
@@ -202,9 +228,9 @@ def uncertainty(ev: GyroEvidence, x: ArrayLike, errors: str = "robust") -> Uncer
     """
     check_choice("errors", errors, ("robust", "white"))
     fit = _fit(ev, x)
-    expected = float(np.trace(fit.M @ fit.C @ fit.M.T))
+    expected = fit.expected()
     phi = float(fit.e @ fit.e) / expected if errors == "robust" else 1.0
-    cov = phi * fit.A @ fit.C @ fit.A.T
+    cov = phi * fit.sandwich()
     sd, corr = correlation(cov)
     P = fit.e.size // 3
     scale = (
@@ -380,16 +406,14 @@ def verdict(ev: GyroEvidence, x: ArrayLike) -> Verdict:
     if ev.degenerate:
         return _degenerate(ev, residual, baseline, P)
     fit = _fit(ev, xx)
-    MCM = fit.M @ fit.C @ fit.M.T
-    white = float(np.trace(MCM)) / P
+    white = fit.expected() / P
     d, gtest = (None, None) if ev.specific_force is not None else _g_sensitivity(ev, fit)
-    gs = 0.0 if d is None else float(np.sum((fit.M @ d) ** 2)) / P
+    gs = 0.0 if d is None else float(np.sum(fit.residual_of(d) ** 2)) / P
     floor = _angle(white + gs)
     # the threshold is a perfect calibration's 99.9 % point: its residual has all of C (tr C, not tr M C M^T,
     # what the fit reaches), so it lies above the floor by sqrt(tr C / tr M C M^T) on average (about 1.08)
-    lam = np.linalg.eigvalsh(fit.C)
-    dof = float(lam.sum() ** 2 / np.sum(lam**2))
-    perfect = float(np.trace(fit.C)) / P
+    dof = fit.C.trace() ** 2 / fit.C.frobenius2()  # (sum of eigenvalues)^2 / sum of their squares
+    perfect = fit.C.trace() / P
     threshold = floor_threshold(dof) * float(np.sqrt((perfect + gs) / (white + gs)))
     said = word(residual, floor, baseline, threshold)
     if said == AT_FLOOR:
