@@ -138,12 +138,19 @@ def direction_name(v: FloatArray | list[float], *, signed: bool = True) -> str:
 def distinct_poses(u: FloatArray, tol_deg: float = POSE_MERGE_DEG) -> int:
     """Number of distinct directions among the unit rows of ``u`` (greedy: within ``tol_deg`` of one kept is
     the same)."""
-    kept: list[FloatArray] = []
+    rows = np.asarray(u, dtype=float)
     c = np.cos(np.radians(tol_deg))
-    for row in np.asarray(u, dtype=float):
-        if all(float(row @ k) < c for k in kept):
-            kept.append(row)
-    return len(kept)
+    kept = np.empty_like(rows)
+    n = 0
+    for row in rows:
+        dots = kept[:n] @ row  # one product against all kept (a Python loop over them was quadratic)
+        near = dots >= c - 1e-12
+        if near.any() and not (dots > c + 1e-12).any():  # within rounding of the boundary: as before, one by one
+            near = np.array([float(row @ k) >= c for k in kept[:n]])
+        if not near.any():
+            kept[n] = row
+            n += 1
+    return n
 
 
 def interval_means(Y: FloatArray, lengths: ArrayLike) -> FloatArray:

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -42,13 +43,14 @@ from metaopt.errors import MetaoptError
 from metaopt.space import FloatArray
 from problems.imu.model.kinematics import (
     Motions,
+    _quat_multiply_into,
     gravity_residuals,
-    quat_multiply,
     quat_to_matrix,
     rk4_step_propagators,
 )
 from problems.imu.model.triad import TRI9, paper_K, param_names, params_to_Kb, squared_norms
 
+NORM_JACOBIAN_CHUNK = 16384  # samples per batch of norm_jacobian: its arrays stay in the cache
 QUANTIZATION_VARIANCE = 1.0 / 12.0  # count^2: rounding to integer counts (uniform error of width 1)
 
 
@@ -72,12 +74,18 @@ def norm_jacobian(x9: FloatArray, Y: FloatArray, gravity: float, span: FloatArra
     differences with steps relative to ``span`` (the readings' range per axis) and to the scales."""
     step = np.concatenate([1e-6 * np.maximum(span, 1e-12), 1e-6 * np.abs(x9[3:6]), np.full(3, 1e-6)])
 
-    def resid(X: FloatArray) -> FloatArray:
+    def resid(X: FloatArray, Ys: FloatArray) -> FloatArray:
         K, b = TRI9.Kb(X)
-        a = np.einsum("nij,sj->nsi", K, Y) - np.einsum("nij,nj->ni", K, b)[:, None, :]
+        a = np.einsum("nij,sj->nsi", K, Ys) - np.einsum("nij,nj->ni", K, b)[:, None, :]
         return np.asarray(np.linalg.norm(a, axis=2) - gravity)
 
-    return jacobian(resid, x9, step)
+    # by chunks of samples: the 18 stencil points times N samples would otherwise be one (18, N, 3)
+    # array and its temporaries (gigabytes at millions of samples); the rows do not depend on each other
+    J = np.empty((Y.shape[0], x9.size))
+    for s in range(0, Y.shape[0], NORM_JACOBIAN_CHUNK):
+        Ys = Y[s : s + NORM_JACOBIAN_CHUNK]
+        J[s : s + Ys.shape[0]] = jacobian(partial(resid, Ys=Ys), x9, step)
+    return J
 
 
 def crb_covariance(
@@ -196,15 +204,17 @@ def motion_rotations(
     mot = Motions(t, np.asarray(starts), np.asarray(stops))
     w = (np.asarray(gyro, dtype=float) - b) @ np.asarray(K, dtype=float).T  # rad/s (N, 3)
     phi = rk4_step_propagators(w[mot.start].T, w[mot.end].T, mot.dt)  # (4, M)
-    padded = np.zeros((4, mot.n, mot.length))
-    padded[0] = 1.0
-    padded[:, mot.row, mot.col] = phi
-    q = np.zeros((4, mot.n, mot.length + 1))
-    q[0, :, 0] = 1.0
-    for c in range(mot.length):  # sequential in time, vectorised over transitions
-        nxt = quat_multiply(q[:, :, c], padded[:, :, c])
-        q[:, :, c + 1] = nxt / np.sqrt(np.sum(nxt * nxt, axis=0))
-    return mot, quat_to_matrix(q)
+    padded = np.zeros((mot.length, 4, mot.n))  # time first: each step below reads and writes contiguous rows
+    padded[:, 0] = 1.0
+    padded[mot.col, :, mot.row] = phi.T
+    q = np.zeros((mot.length + 1, 4, mot.n))
+    q[0, 0] = 1.0
+    tmp = np.empty(mot.n)
+    for c in range(mot.length):  # sequential in time, vectorised over transitions, into preallocated rows
+        nxt = q[c + 1]
+        _quat_multiply_into(q[c], padded[c], nxt, tmp)
+        np.divide(nxt, np.sqrt(np.sum(nxt * nxt, axis=0)), out=nxt)
+    return mot, quat_to_matrix(np.transpose(q, (1, 2, 0)))
 
 
 @dataclass(frozen=True)

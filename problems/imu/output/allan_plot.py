@@ -1,6 +1,8 @@
 """The log-log Allan plot of a noise model (``allan.png`` beside ``calibration.yaml``).
 
-matplotlib (Agg) is imported when a plot is drawn, not with the module.
+matplotlib (Agg) is imported when a plot is drawn, not with the module. Its text is plain Unicode
+(``m/s²``, ``√s``, ``τ``, tick labels ``10⁻²``), not mathtext: parsing ``$...$`` was a third of the
+plot's time, and the plot a quarter of the complete calibration command's.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ def save_allan_plot(model: NoiseModel, path: str | PathLike[str], *, dpi: int = 
     out = Path(path)
     fig = allan_figure(model)
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=dpi, format="png")
+    fig.savefig(buf, dpi=dpi, format="png", pil_kwargs={"compress_level": 1})  # zlib level 6 took 7 % more
     write_atomic(out, buf.getvalue())  # synced and renamed into place, as every file metaopt writes
     return out
 
@@ -92,9 +94,11 @@ def allan_figure(model: NoiseModel) -> Any:
                         color=c, ms=9, mew=2)  # fmt: skip
                 drawn.add("periodic")
         _label_slopes(ax, s, t_line)
-        ax.set_xlabel(r"averaging time $\tau$ [s]")
-        ax.set_ylabel(rf"Allan deviation $\sigma(\tau)$ [{_tex_unit(s.units)}]")
-        ax.set_title(f"{s.sensor}: {s.n_samples} still samples, {s.duration:.4g} s at {s.rate:.4g} Hz", fontsize=10)
+        ax.set_xlabel("averaging time τ [s]")
+        ax.set_ylabel(f"Allan deviation σ(τ) [{_tex_unit(s.units)}]")
+        title = f"{s.sensor}: {s.n_samples} still samples, {s.duration:.4g} s at {s.rate:.4g} Hz"
+        ax.set_title(title, fontsize=10, y=1.0)  # placed, not fitted above the tick labels: 20 % of the draw
+        ax.xaxis.set_major_formatter(FuncFormatter(_power_of_ten))
         ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
@@ -148,8 +152,21 @@ def _label_slopes(ax: Any, s: SensorNoise, t_line: FloatArray) -> None:
 
 
 def _tex_unit(unit: str) -> str:
-    """``m/s^2`` as mathtext (``m/s$^2$``), ``sqrt(s)`` as a root sign, for the plot's labels."""
-    return unit.replace("^2", "$^2$").replace("sqrt(s)", r"$\sqrt{\mathrm{s}}$")
+    """``m/s^2`` as ``m/s²``, ``sqrt(s)`` as ``√s``, for the plot's labels (Unicode, no mathtext)."""
+    return unit.replace("^2", "²").replace("sqrt(s)", "√s")
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def _power_of_ten(value: float, _pos: int | None = None) -> str:
+    """``10⁻²`` for a decade tick of a log axis (what matplotlib writes in mathtext), else nothing."""
+    if not value > 0:
+        return ""
+    k = round(math.log10(value))
+    if not math.isclose(value, 10.0**k, rel_tol=1e-9):
+        return ""
+    return "10" + str(k).translate(_SUPERSCRIPT)
 
 
 __all__ = ["AXIS_COLOURS", "allan_figure", "save_allan_plot"]
