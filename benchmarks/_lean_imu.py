@@ -150,6 +150,7 @@ def rows(
     long_lines: int = 5_000_000,
     cache: Path | None = None,
     notes: list[str] | None = None,
+    lengths: tuple[int, ...] = LENGTHS,
 ) -> list[dict[str, str]]:
     """The four rows (``what``, ``today``, ``target``, ``ratio``), measured now; ``notes`` gets the details."""
     notes = notes if notes is not None else []
@@ -197,11 +198,11 @@ def rows(
         )
         notes.append(f"Shared Xsens recording, verdicts {verdicts}; IMU-TK {binary}.")
     per_million: dict[int, float] = {}
-    for n in (*LENGTHS, long_lines):
+    for n in (*lengths, long_lines):
         if n <= 0:
             continue
         acc_n, gyro_n, samples = _synthetic(n, cache)
-        runs = [_calibrate_child(acc_n, gyro_n, SYNTHETIC_GRAVITY) for _ in range(1 if n > 1_000_000 else 2)]
+        runs = [_calibrate_child(acc_n, gyro_n, SYNTHETIC_GRAVITY)]  # one: each costs seconds to minutes
         c = statistics.median(r["cpu"] for r in runs)
         rss = max(r["rss_mb"] for r in runs)
         per_million[n] = c / samples * 1e6
@@ -244,10 +245,12 @@ def main() -> None:
     ap.add_argument("--imutk-bin", help="IMU-TK's test_imu_calib (or its build folder); default: built once")
     ap.add_argument("--long", type=int, default=5_000_000, help="lines of the long recording; 0 to skip")
     ap.add_argument("--cache", type=Path, help="folder of the synthetic recordings (default: a temp folder)")
+    ap.add_argument("--lengths", default="250000,1000000", help="synthetic lengths of row 3 (1000000 gives the row)")
     ap.add_argument("--out", help="write the Markdown here too")
     args = ap.parse_args()
     notes: list[str] = []
-    found = rows(args.repeats, args.imutk_bin, args.long, args.cache, notes)
+    lengths = tuple(int(v) for v in args.lengths.split(",") if v.strip())
+    found = rows(args.repeats, args.imutk_bin, args.long, args.cache, notes, lengths)
     text = "\n".join(
         [
             header("Issue 22, the IMU rows: metaopt against IMU-TK, in-process and at length"),
