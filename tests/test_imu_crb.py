@@ -140,3 +140,22 @@ def test_gyro_bound_and_lm_estimate_of_the_gravity_method():
         acc_noise=truth.acc_noise, gravity=prob.gravity,
     )  # fmt: skip
     assert np.all(free.sd >= bound.sd * (1 - 1e-9))  # information about the bias can only tighten the bound
+
+
+def test_transition_covariance_by_blocks_is_the_dense_matrix():
+    """Its products, trace and Frobenius norm (what the gyro judge reads, O(P)) are the dense matrix's."""
+    from problems.imu.judge.crb import TransitionCovariance
+
+    rng = np.random.default_rng(3)
+    P = 7
+    diag = rng.standard_normal((P, 3, 3))
+    diag = diag @ np.transpose(diag, (0, 2, 1)) + 3.0 * np.eye(3)
+    C = TransitionCovariance(diag, 0.3 * rng.standard_normal((P - 1, 3, 3)), np.zeros((3 * P, 0)))
+    C = C.with_low_rank(0.1 * rng.standard_normal((3 * P, 2)))
+    D = C.dense()
+    assert np.allclose(D, D.T) and not np.allclose(D[:3, 3:6], 0.0)  # the neighbours' blocks are there
+    X = rng.standard_normal((3 * P, 4))
+    assert np.allclose(C.matmul(X), D @ X, rtol=1e-13, atol=1e-13)
+    assert C.trace() == pytest.approx(np.trace(D), rel=1e-13)
+    lam = np.linalg.eigvalsh(D)
+    assert C.frobenius2() == pytest.approx(np.sum(lam**2), rel=1e-12)

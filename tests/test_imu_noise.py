@@ -239,3 +239,30 @@ def test_the_allan_deviation_equals_allantools_oadev():
     ours = overlapping_adev(y - y.mean(), 100.0, np.rint(taus * 100.0).astype(np.int64))
     np.testing.assert_allclose(tau, taus)
     np.testing.assert_allclose(ours, ref, rtol=1e-12)
+
+
+def test_periodic_prefilter_keeps_every_component_a_median_per_peak_finds():
+    """The counting pre-filter only skips peaks that cannot pass: the same components as a median at every peak."""
+    import math
+
+    from problems.imu.model.periodic import PERIODIC_MAX, PERIODIC_THRESHOLD, periodic_components
+
+    rng = np.random.default_rng(5)
+    rate, n = 100.0, 3000
+    t = np.arange(n) / rate
+    y = rng.standard_normal(n) + 0.4 * np.sin(2 * np.pi * 7.3 * t) + 0.2 * np.sin(2 * np.pi * 1.7 * t)
+    d = y - np.polyval(np.polyfit(np.arange(n), y, 1), np.arange(n))
+    w = np.hanning(n)
+    P = np.abs(np.fft.rfft(d * w)) ** 2
+    brute = []
+    for k in range(3, P.size - 2):  # the definition, bin by bin
+        if not (P[k] >= P[k - 1] and P[k] > P[k + 1]):
+            continue
+        lo, hi = max(1, min(k // 2, k - 12)), min(P.size, max(2 * k + 1, k + 16))
+        near = np.r_[P[lo : max(lo, k - 3)], P[min(hi, k + 4) : hi]]
+        if near.size >= 8 and P[k] / np.median(near) >= PERIODIC_THRESHOLD:
+            brute.append((2.0 * math.sqrt(float(np.sum(P[k - 2 : k + 3])) / (n * float(np.sum(w**2)))), k))
+    brute.sort(key=lambda c: -c[0])
+    found = periodic_components(y, rate)
+    assert len(found) == min(len(brute), PERIODIC_MAX) >= 2
+    assert [c.frequency_hz for c in found] == [float(np.fft.rfftfreq(n, 1 / rate)[k]) for _, k in brute[:PERIODIC_MAX]]
