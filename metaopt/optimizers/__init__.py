@@ -1,5 +1,5 @@
 """Built-in optimisers; importing this package registers them."""
 
-from metaopt.optimizers import hod, hod_adaptive, hod_annealed, lm, pso, random_search
+from metaopt.optimizers import hod, hod_adaptive, hod_annealed, hod_scaled, lm, pso, random_search
 
-__all__ = ["hod", "hod_adaptive", "hod_annealed", "lm", "pso", "random_search"]
+__all__ = ["hod", "hod_adaptive", "hod_annealed", "hod_scaled", "lm", "pso", "random_search"]

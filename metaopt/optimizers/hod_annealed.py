@@ -106,7 +106,10 @@ class HODAnnealed(Optimizer):
             )
         if not self.tau > 0:
             raise MetaoptError(f"hod_annealed: tau must be positive, got {self.tau!r}")
-        n = int(n)
+        self._start_society(int(n))
+
+    def _start_society(self, n: int) -> None:
+        """The initial society of ``n`` individuals and the schedule's length (shared with ``hod_scaled``)."""
         self._neighbours = ~np.eye(n, dtype=bool)
         self._width = self.upper - self.lower
         self.generations = iterations_for_budget(self.budget, n)
