@@ -183,7 +183,8 @@ def bbob_part(
     dims: Sequence[int], instances: Sequence[int], per_dim: int, functions: Sequence[int], workers: int
 ) -> str:
     text = (
-        f"## COCO bbob: functions {functions[0]}-{functions[-1]}, instances {list(instances)}, budget {per_dim} x dim\n\n"
+        f"## COCO bbob: functions {functions[0]}-{functions[-1]}, instances {list(instances)}, "
+        f"budget {per_dim} x dim\n\n"
         f"Error max(f - f_opt, {COCO_TARGET:g}); cells: median [min, max] over the instances (run i uses seed i).\n"
     )
     for d in dims:
@@ -202,12 +203,19 @@ def bbob_part(
     return text
 
 
+def _dims(text: str) -> tuple[int, ...]:
+    return tuple(int(t) for t in text.split(","))
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--part", choices=("sphere", "suite", "bbob", "all"), default="all")
     ap.add_argument("--seeds", type=int, default=5, help="seeds per setting (sphere, suite)")
     ap.add_argument("--per-dim", type=int, default=1000, help="budget per dimension")
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--suite-dims", default="10,30", help="comma-separated dimensions of the suite part")
+    ap.add_argument("--bbob-dims", default="5,10,20", help="comma-separated dimensions of the bbob part")
+    ap.add_argument("--bbob-instances", type=int, default=5, help="bbob instances 1 ... N")
     ap.add_argument("--quick", action="store_true", help="a short run of every part")
     ap.add_argument("--out", help="write the Markdown here")
     args = ap.parse_args(argv)
@@ -220,13 +228,19 @@ def main(argv: list[str] | None = None) -> None:
     if args.part in ("suite", "all"):
         fns = ("sphere", "ackley") if quick else STANDARD_FUNCTIONS
         parts.append(
-            suite_part(2 if quick else args.seeds, (10,) if quick else (10, 30), args.per_dim, fns, args.workers)
+            suite_part(
+                2 if quick else args.seeds, (10,) if quick else _dims(args.suite_dims), args.per_dim, fns, args.workers
+            )
         )
     if args.part in ("bbob", "all"):
         funcs = tuple(range(1, 4)) if quick else tuple(range(1, 25))
         parts.append(
             bbob_part(
-                (5,) if quick else (5, 10, 20), (1, 2) if quick else (1, 2, 3, 4, 5), args.per_dim, funcs, args.workers
+                (5,) if quick else _dims(args.bbob_dims),
+                tuple(range(1, 3 if quick else args.bbob_instances + 1)),
+                args.per_dim,
+                funcs,
+                args.workers,
             )
         )
     text = "\n".join(parts)

@@ -82,6 +82,7 @@ KNOWN: dict[str, tuple[str, int, int, int]] = {
     # the convergent HOD variants: HOD's colour, their own markers and line styles
     "hod_adaptive": ("HOD, adaptive (not the paper's)", 0, 8, 1),
     "hod_annealed": ("HOD, annealed (not the paper's)", 0, 6, 3),
+    "hod_scaled": ("HOD, scaled (not the paper's)", 0, 9, 2),
     # the others
     "lm": ("Levenberg-Marquardt", 2, 3, 0),
     "nelder_mead": ("Nelder-Mead (SciPy)", 3, 4, 1),

@@ -99,6 +99,7 @@ class HODScaled(HODAnnealed):
             raise MetaoptError(
                 f"hod_scaled: min_popsize must be an integer from 2 to {MAX_POPSIZE}, got {self.min_popsize!r}"
             )
+        self.n: int
         if self.popsize is None:
             self.n = scaled_popsize(self.budget, int(self.min_generations), int(self.min_popsize))
         elif _is_int(self.popsize) and self.popsize >= 2:
