@@ -250,31 +250,43 @@ def _run(prob: Problem, opt: Optimizer, to_native: Callable[[FloatArray], FloatA
     inside = _box_test(opt.lower, opt.upper)
     # U and f are checked here already; an optimiser that overrides the public tell() still gets it
     tell = opt.tell if type(opt).tell is not Optimizer.tell else opt._tell_checked
+    ask, perf_counter, residuals = opt.ask, time.perf_counter, opt.wants_residuals
+    evaluate, evaluate_residuals = prob.evaluate, prob.evaluate_residuals
+    # the optimiser's own stop rule, unless it keeps the base class's (never stops)
+    optimizer_stop = opt.stop if type(opt).stop is not Optimizer.stop else None
+    max_iterations, stagnation, time_limit = s.max_iterations, s.stagnation, s.time_limit
+    rules = callbacks or target is not None or max_iterations is not None or stagnation is not None
+    rules = rules or time_limit is not None
     R = None
     history = np.empty(min(budget, _INITIAL_HISTORY))
     n_evals = iteration = since_improvement = 0
     best_f, best_x = np.inf, None
     eval_time = 0.0
-    t0 = time.perf_counter()
+    t0 = perf_counter()
     reason = "budget"
     while True:
         if n_evals >= budget:
             reason = "budget"
             break
-        U = opt.ask()
+        U = ask()
         if not inside(U):
             raise _outside_box(opt, U)
         k = min(U.shape[0], budget - n_evals)
-        X = to_native(U[:k])
-        te = time.perf_counter()
-        if opt.wants_residuals:
-            f, R = prob.evaluate_residuals(X)
+        X = to_native(U if k == U.shape[0] else U[:k])
+        te = perf_counter()
+        if residuals:
+            f, R = evaluate_residuals(X)
         else:
-            f = prob.evaluate(X)
-        eval_time += time.perf_counter() - te
-        finite = np.where(np.isfinite(f), f, np.inf)
-        i_min = int(finite.argmin())
-        f_min = float(finite[i_min])
+            f = evaluate(X)
+        eval_time += perf_counter() - te
+        # argmin stops at the first NaN and finds -inf: when its pick is finite or +inf, no value is
+        # NaN or -inf and f already reads as told (non-finite as +inf); else the values are mapped
+        i_min = int(f.argmin())
+        f_min = float(f[i_min])
+        if f_min != f_min or f_min == -np.inf:
+            f = np.where(np.isfinite(f), f, np.inf)
+            i_min = int(f.argmin())
+            f_min = float(f[i_min])
         improved = f_min < best_f - stagnation_tol
         if n_evals + k > history.size:  # grow geometrically: amortised O(1) per evaluation
             grown = np.empty(min(budget, max(2 * history.size, n_evals + k)))
@@ -282,38 +294,45 @@ def _run(prob: Problem, opt: Optimizer, to_native: Callable[[FloatArray], FloatA
             history = grown
         # best-so-far per evaluation: the running minimum of this batch, floored by the old best
         h = history[n_evals : n_evals + k]
-        np.minimum.accumulate(finite, out=h)
-        np.minimum(h, best_f, out=h)
+        if f_min > best_f:  # no value reaches the old best: it is the floor throughout
+            h.fill(best_f)
+        else:
+            np.minimum.accumulate(f, out=h)
+            np.minimum(h, best_f, out=h)
         if f_min < best_f:
             best_f, best_x = f_min, X[i_min].copy()
         n_evals += k
         if k < U.shape[0]:
             reason = "budget"
             break
-        tell(U, finite, R)
+        tell(U, f, R)
         iteration += 1
         since_improvement = 0 if improved else since_improvement + 1
-        elapsed = time.perf_counter() - t0
-        stop_by_callback = False
-        if callbacks:
-            state = RunState(iteration, n_evals, budget, best_f, best_x, elapsed)
-            stop_by_callback = any([bool(cb(state)) for cb in callbacks])
-        if target is not None and best_f <= target:
-            reason = "target"
-        elif s.max_iterations is not None and iteration >= s.max_iterations:
-            reason = "max_iterations"
-        elif s.stagnation is not None and since_improvement >= s.stagnation:
-            reason = "stagnation"
-        elif s.time_limit is not None and elapsed >= s.time_limit:
-            reason = "time_limit"
-        elif stop_by_callback:
-            reason = "callback"
-        elif opt.stop() is not None:
+        if rules:  # the run's stop rules, in their order of precedence
+            elapsed = perf_counter() - t0
+            stop_by_callback = False
+            if callbacks:
+                state = RunState(iteration, n_evals, budget, best_f, best_x, elapsed)
+                stop_by_callback = any([bool(cb(state)) for cb in callbacks])
+            if target is not None and best_f <= target:
+                reason = "target"
+                break
+            if max_iterations is not None and iteration >= max_iterations:
+                reason = "max_iterations"
+                break
+            if stagnation is not None and since_improvement >= stagnation:
+                reason = "stagnation"
+                break
+            if time_limit is not None and elapsed >= time_limit:
+                reason = "time_limit"
+                break
+            if stop_by_callback:
+                reason = "callback"
+                break
+        if optimizer_stop is not None and optimizer_stop() is not None:
             reason = "optimizer"
-        else:
-            continue
-        break
-    wall = time.perf_counter() - t0
+            break
+    wall = perf_counter() - t0
     if best_x is None:  # every value was NaN/inf: report the first point asked
         best_x = to_native(U[:1])[0].copy()
     return Result(

@@ -56,11 +56,12 @@ class UnitCubeMap:
         object.__setattr__(self, "width", self.upper - self.lower)
 
     def to_native(self, U: FloatArray) -> FloatArray:
+        """The points of ``U`` ``(k, d)``, each inside ``[0, 1]`` (the run loop checks it), in the box."""
         X = U * self.width
         X += self.lower
-        # Clip guards against round-off putting a point a few ulps outside the box
-        # (two ufuncs: np.clip's Python wrapper costs more than the work on small batches).
-        np.maximum(X, self.lower, out=X)
+        # Round-off can put lower + u * width a few ulps above upper (never below lower: u * width >= 0
+        # and rounding is monotone), so only the upper side is clipped: one ufunc, np.clip's Python
+        # wrapper costs more than the work on small batches.
         return np.minimum(X, self.upper, out=X)
 
     def to_unit(self, X: FloatArray) -> FloatArray:

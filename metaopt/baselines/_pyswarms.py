@@ -92,6 +92,7 @@ class _PySwarmsBase(Optimizer):
             from pyswarms.backend.generators import create_swarm
             from pyswarms.backend.handlers import BoundaryHandler
             from pyswarms.backend.handlers import VelocityHandler as PsVelocityHandler
+            from pyswarms.backend.operators import compute_pbest
             from pyswarms.backend.topology import Ring, Star
 
         check_popsize(self, minimum=2)
@@ -127,6 +128,7 @@ class _PySwarmsBase(Optimizer):
             self._top = Star() if self._topology == "star" else Ring(static=False)
             self._bh = BoundaryHandler(strategy=self.bound_handler)
             self._vh = PsVelocityHandler(strategy=self.velocity_handler)
+        self._compute_pbest = compute_pbest  # looked up once, not on every tell
         self._bh.memory = swarm.position
         self._vh.memory = swarm.position
 
@@ -134,11 +136,9 @@ class _PySwarmsBase(Optimizer):
         return self._swarm.position.copy()
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
-        from pyswarms.backend.operators import compute_pbest
-
         s = self._swarm
         s.current_cost = f
-        s.pbest_pos, s.pbest_cost = compute_pbest(s)
+        s.pbest_pos, s.pbest_cost = self._compute_pbest(s)
         with self._sandbox:
             best_pos, best_cost = self._top.compute_gbest(s, **self._topology_kwargs())
             if np.size(best_pos):  # Star keeps its old (possibly unset) best when nothing improved

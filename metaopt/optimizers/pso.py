@@ -90,14 +90,32 @@ def velocity_update(
     ``v, x, lbest, r1, r2`` are ``(n, d)``; ``gbest`` is ``(d,)``; returns the new ``(n, d)``
     velocity (coordinates per unit step, ``dt = 1``).
     """
-    return w * v + c1 * r1 * (lbest - x) + c2 * r2 * (gbest - x)
+    return swarm_velocity(v, x, lbest, gbest, w, c1, c2, np.stack((r1, r2)))
+
+
+def swarm_velocity(
+    v: FloatArray, x: FloatArray, lbest: FloatArray, gbest: FloatArray, w: float, c1: float, c2: float, r: FloatArray
+) -> FloatArray:
+    """:func:`velocity_update` with ``r1, r2`` stacked as ``r`` ``(2, n, d)`` (one draw of the generator).
+
+    The values of ``w v + c1 r1 (lbest - x) + c2 r2 (gbest - x)``, operation by operation in that
+    order, with the two attraction terms computed as one array: fewer numpy calls per generation.
+    """
+    pull = r * c1 if c1 == c2 else r * np.array([c1, c2])[:, None, None]  # c1 r1 and c2 r2
+    pull[0] *= lbest - x
+    pull[1] *= gbest - x
+    out = w * v
+    out += pull[0]
+    out += pull[1]
+    return out
 
 
 def clamp_velocity(v: FloatArray, vmax: FloatArray | None) -> FloatArray:
     """Limit each component to ``[-vmax_d, vmax_d]`` (``vmax`` ``(d,)`` absolute); ``None`` leaves ``v``."""
     if vmax is None:
         return v
-    return np.clip(v, -vmax, vmax)
+    out = np.maximum(v, -vmax)  # np.clip's result by two ufuncs, without its Python wrapper's cost
+    return np.minimum(out, vmax, out=out)
 
 
 def apply_bounds(
@@ -110,11 +128,14 @@ def apply_bounds(
     overshoot lands inside); their velocity changes sign once per reflection.
     Coordinates already inside are untouched. Returns new arrays ``(x, v)``.
     """
+    if rule == "clip":  # np.clip's values by two ufuncs; a coordinate it moved was outside
+        clipped = np.maximum(x, lower)
+        np.minimum(clipped, upper, out=clipped)
+        outside = clipped != x
+        return clipped, np.where(outside, 0.0, v)
     outside = (x < lower) | (x > upper)
     if not outside.any():
         return x, v
-    if rule == "clip":
-        return np.clip(x, lower, upper), np.where(outside, 0.0, v)
     width = upper - lower
     rel = x - lower
     k = np.floor(rel / width)  # number of box widths crossed (signed)
@@ -189,6 +210,7 @@ class PSO(Optimizer):
         n = int(self.popsize)
         self.max_iterations = iterations_for_budget(self.budget, n)
         self._vmax_abs = None if self.vmax is None else float(self.vmax) * (self.upper - self.lower)
+        self._vmin_abs = None if self._vmax_abs is None else -self._vmax_abs
         self.x = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # x_i(0)
         if self.x0 is not None:
             self.x[0] = self.x0
@@ -204,13 +226,14 @@ class PSO(Optimizer):
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
         self.lbest, self.lbest_f = update_personal_best(self.lbest, self.lbest_f, X, f)
-        g = int(np.argmin(self.lbest_f))
+        g = int(self.lbest_f.argmin())
         self.gbest, self.gbest_f = self.lbest[g], float(self.lbest_f[g])
         # max_iterations generations allow max_iterations - 1 updates: w_max at the first, w_min at the last
         w = self.w = inertia_weight(self.n_updates, max(self.max_iterations - 2, 1), self.w_max, self.w_min)
-        r1 = self.rng.random(X.shape)
-        r2 = self.rng.random(X.shape)
-        v = velocity_update(self.v, X, self.lbest, self.gbest, w, self.c1, self.c2, r1, r2)
-        v = clamp_velocity(v, self._vmax_abs)
+        r = self.rng.random((2, *X.shape))  # r1 then r2: the numbers of two draws of X's shape, in one
+        v = swarm_velocity(self.v, X, self.lbest, self.gbest, w, self.c1, self.c2, r)
+        if self._vmax_abs is not None:  # clamp_velocity, in place on the new velocity, with -vmax kept
+            np.maximum(v, self._vmin_abs, out=v)
+            np.minimum(v, self._vmax_abs, out=v)
         self.x, self.v = apply_bounds(X + v, v, self.lower, self.upper, self.bound)
         self.n_updates += 1
