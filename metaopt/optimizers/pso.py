@@ -210,7 +210,7 @@ class PSO(Optimizer):
         n = int(self.popsize)
         self.max_iterations = iterations_for_budget(self.budget, n)
         self._vmax_abs = None if self.vmax is None else float(self.vmax) * (self.upper - self.lower)
-        self._vmin_abs = None if self._vmax_abs is None else -self._vmax_abs
+        self._vclamp = None if self._vmax_abs is None else (-self._vmax_abs, self._vmax_abs)
         self.x = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # x_i(0)
         if self.x0 is not None:
             self.x[0] = self.x0
@@ -232,8 +232,8 @@ class PSO(Optimizer):
         w = self.w = inertia_weight(self.n_updates, max(self.max_iterations - 2, 1), self.w_max, self.w_min)
         r = self.rng.random((2, *X.shape))  # r1 then r2: the numbers of two draws of X's shape, in one
         v = swarm_velocity(self.v, X, self.lbest, self.gbest, w, self.c1, self.c2, r)
-        if self._vmax_abs is not None:  # clamp_velocity, in place on the new velocity, with -vmax kept
-            np.maximum(v, self._vmin_abs, out=v)
-            np.minimum(v, self._vmax_abs, out=v)
+        if self._vclamp is not None:  # clamp_velocity, in place on the new velocity, with -vmax kept
+            np.maximum(v, self._vclamp[0], out=v)
+            np.minimum(v, self._vclamp[1], out=v)
         self.x, self.v = apply_bounds(X + v, v, self.lower, self.upper, self.bound)
         self.n_updates += 1
