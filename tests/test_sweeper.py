@@ -144,7 +144,8 @@ def test_a_sweep_through_the_command_line_writes_every_job_and_resumes(tmp_path,
     assert {(json.loads((j / "result.json").read_text())["problem"]) for j in jobs} == {"sphere", "rastrigin"}
     assert (sweep / "report" / "report.md").is_file()  # the report callback at the sweep's end
     (jobs[0] / "result.json").unlink()
-    p = run_cli(*args, cwd=tmp_path)  # resumed into the same directory: only the missing job runs
+    # resumed into the same directory: only the missing job runs (its report, checked above, left out: a rebuild)
+    p = run_cli(*args, "~hydra/callbacks", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert p.stdout.count("skipped:") == 5 and p.stdout.count("done:") == 1
 
