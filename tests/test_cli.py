@@ -102,6 +102,7 @@ def test_multirun_sweep_writes_every_job_and_resumes(tmp_path):
         "budget=300",
         "problem.dim=3",
         f"hydra.sweep.dir={sweep}",
+        "~hydra/callbacks",  # the report is tested in test_sweeper.py; here the jobs and the resume
     ]
     p = run_cli(*args, cwd=tmp_path)
     assert p.returncode == 0, p.stderr
