@@ -38,6 +38,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):  # a
 
 import argparse  # noqa: E402
 import importlib  # noqa: E402
+import re  # noqa: E402
 import resource  # noqa: E402
 import shutil  # noqa: E402
 import statistics  # noqa: E402
@@ -229,7 +230,41 @@ def module_rows(module: str) -> tuple[list[dict[str, Any]], str | None]:
     """``rows()`` of ``benchmarks/<module>.py``, or a note why they are left out."""
     if not (Path(__file__).parent / f"{module}.py").is_file():
         return [], f"rows of benchmarks/{module}.py left out: the file is not here yet"
-    return list(importlib.import_module(module).rows()), None
+    return [_from_module(row) for row in importlib.import_module(module).rows()], None
+
+
+# the issue's figures before this work, for the rows measured by the other modules (keyed by how their "what" starts)
+ISSUE_TODAY = {
+    "`hod` per": "4.44x",
+    "`hod_adaptive` per": "5.07x",
+    "complete calibration": "4.0x",
+    "the README's `calibrate()`": "0.82x CPU",
+    "`calibrate()` on a 1M": "about 36 s CPU",
+    "peak memory": "4.1 GB (60 s)",
+}
+
+
+def _from_module(row: dict[str, Any]) -> dict[str, Any]:
+    """A ``{what, today, target, ratio}`` row of ``_lean_hod`` / ``_lean_imu`` (their ``today`` is what they
+    measured now) as a row of this table: the issue's figure as *today*, their measurement as *measured*."""
+    if "ratio" not in row:
+        return row
+    ratio, target = row["ratio"], str(row["target"])
+    limit = re.fullmatch(r"<= ([\d.]+)x", target.strip())
+    if isinstance(ratio, (int, float)) and limit:
+        met: bool | None = float(ratio) <= float(limit.group(1))
+    else:
+        times = re.match(r"([\d.]+)x the target", str(ratio))
+        spread = re.match(r"([\d.]+)x", str(ratio))
+        if times:
+            met = float(times.group(1)) <= 1.0
+        elif spread and limit:
+            met = float(spread.group(1)) <= float(limit.group(1))
+        else:
+            met = None
+    today = next((v for k, v in ISSUE_TODAY.items() if row["what"].startswith(k)), "-")
+    shown = f"{ratio:.2f}x" if isinstance(ratio, (int, float)) else str(ratio)
+    return {"what": row["what"], "today": today, "target": target, "measured": f"{row['today']}; {shown}", "met": met}
 
 
 def summarise(row: dict[str, Any], ratios: list[float]) -> tuple[str, bool | None]:
