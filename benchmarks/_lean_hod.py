@@ -25,40 +25,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _bare_pso import BUDGET, DIM, LOWER, POPSIZE, UPPER, bare_pso, sphere
 from _imu_common import header, table, write_output
 
 from metaopt import FunctionProblem, minimize
 from metaopt.optimizers import hod as H
 from metaopt.optimizers.hod import HOD
 
-DIM, POP, BUDGET = 10, 50, 50_000
-LOWER, UPPER = -5.0, 5.0
+POP = POPSIZE
 TARGET = 2.0
 REPO = Path(__file__).resolve().parents[1]
-
-
-def sphere(X: np.ndarray) -> np.ndarray:
-    return np.sum(X * X, axis=1)
-
-
-def bare_pso(seed: int, budget: int = BUDGET) -> float:
-    """A bare global-best PSO in numpy (inertia 0.9 -> 0.4, c1 = c2 = 2, velocity clamp 0.2 of the box)."""
-    rng = np.random.default_rng(seed)
-    x = rng.uniform(LOWER, UPPER, (POP, DIM))
-    v = np.zeros((POP, DIM))
-    p, pf = x.copy(), sphere(x)
-    g = p[pf.argmin()].copy()
-    vmax, T = 0.2 * (UPPER - LOWER), budget // POP
-    for t in range(1, T):
-        w = 0.9 - 0.5 * t / T
-        r1, r2 = rng.random((POP, DIM)), rng.random((POP, DIM))
-        v = np.clip(w * v + 2.0 * r1 * (p - x) + 2.0 * r2 * (g - x), -vmax, vmax)
-        x = np.clip(x + v, LOWER, UPPER)
-        f = sphere(x)
-        better = f <= pf
-        p[better], pf[better] = x[better], f[better]
-        g = p[pf.argmin()].copy()
-    return float(pf.min())
 
 
 class MachineDependentHOD(HOD):
@@ -111,16 +87,16 @@ def _ratio_text(ratios: list[float]) -> str:
 
 def rows(repeats: int = 7) -> list[dict[str, Any]]:
     """The HOD rows: what / today (median ratio with its spread) / target / ratio (the median)."""
-    problem = FunctionProblem(sphere, np.full(DIM, LOWER), np.full(DIM, UPPER))
+    problem = FunctionProblem(sphere, LOWER, UPPER)
     names = ("hod", "hod_adaptive")
     optimizers: dict[str, Any] = {"hod": "hod", "hod_adaptive": "hod_adaptive", "before": MachineDependentHOD()}
     for opt in optimizers.values():  # warm: imports and first-call costs are not what is compared
         minimize(problem, opt, budget=2 * POP, seed=0)
-    bare_pso(0, budget=2 * POP)
+    bare_pso(budget=2 * POP)
     ratios: dict[str, list[float]] = {n: [] for n in optimizers}
     before: list[float] = []
     for seed in range(repeats):
-        base = cpu_seconds(lambda s=seed: bare_pso(s))
+        base = cpu_seconds(lambda s=seed: bare_pso(seed=s))
         secs = {}
         for name in list(optimizers) if seed % 2 == 0 else list(optimizers)[::-1]:
             opt = optimizers[name]
@@ -191,7 +167,7 @@ def kernel_profile(number: int = 300) -> list[list[str]]:
             X, drift, sigma, z, H.moving_mask(f), opt.lower, opt.upper
         ),
         "whole tell()": lambda: opt.tell(X, f),
-        "bare PSO, one generation (for scale)": lambda: bare_pso(0, budget=2 * POP),
+        "bare PSO, one generation (for scale)": lambda: bare_pso(budget=2 * POP),
     }
     return [[k, f"{min(timeit.repeat(fn, number=number, repeat=5)) / number * 1e6:.1f}"] for k, fn in steps.items()]
 
