@@ -64,7 +64,10 @@ def _opfunu_cec2013() -> ModuleType:
     """``opfunu.cec_based.cec2013``, imported once with its warnings and prints silenced."""
     with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
         warnings.simplefilter("ignore")  # pkg_resources deprecation warnings on newer setuptools
-        from opfunu.cec_based import cec2013
+        try:
+            from opfunu.cec_based import cec2013
+        except ImportError:
+            raise MetaoptError("problem=cec2013 needs opfunu: pip install 'metaopt[cec2013]'") from None
 
     return cec2013
 

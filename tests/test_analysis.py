@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from omegaconf import OmegaConf
+from scipy import stats
 
 from metaopt import FunctionProblem, minimize
 from metaopt.analysis import load_results, metrics, ranking, tables
@@ -103,6 +104,21 @@ def test_friedman_nemenyi_find_a_clear_winner() -> None:
     # Demšar (2006) Table 5(a): q_0.05 = 2.343 (k = 3), 2.569 (k = 4)
     assert ranking.critical_difference(3, 12) == pytest.approx(2.343 * math.sqrt(3 * 4 / (6 * 12)), rel=1e-3)
     assert ranking.critical_difference(4, 10) == pytest.approx(2.569 * math.sqrt(4 * 5 / (6 * 10)), rel=1e-3)
+
+
+def test_nemenyi_p_values_match_scikit_posthocs_and_demsars_table() -> None:
+    # scikit-posthocs 0.11's posthoc_nemenyi_friedman on its own docstring example (the value it printed while
+    # it was a dependency), and a mean-rank gap of exactly CD (Demšar's table) has p = alpha
+    x = np.array([[31, 27, 24], [31, 28, 31], [45, 29, 46], [21, 18, 48], [42, 36, 46], [32, 17, 40]], dtype=float)
+    ranks = pd.DataFrame(stats.rankdata(x, axis=1), columns=["a", "b", "c"])
+    p = ranking.nemenyi_p(ranks)
+    assert p.to_numpy() == pytest.approx(
+        np.array([[1.0, 0.14553486869064602, 0.8322292181161419], [0.14553486869064602, 1.0, 0.03760991481961706],
+         [0.8322292181161419, 0.03760991481961706, 1.0]]), rel=1e-9)  # fmt: skip
+    n, k = 10, 4
+    gap = pd.DataFrame(np.tile([1.0, 2.0, 3.0, 4.0], (n, 1)))
+    gap.iloc[:, 3] = 1.0 + ranking.critical_difference(k, n)  # mean rank 1 + CD against mean rank 1
+    assert ranking.nemenyi_p(gap).iloc[0, 3] == pytest.approx(0.05, rel=1e-6)
 
 
 def test_rank_tests_say_why_they_are_skipped() -> None:

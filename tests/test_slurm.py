@@ -230,7 +230,7 @@ def test_cancelled_job_is_recorded_failed_and_a_rerun_submits_only_it(slurm, tmp
     p = _sweep(env, sweep, *args)
     out = p.stdout + p.stderr
     assert p.returncode == 0, out
-    assert "1 already done there" in out and "submitted 1 jobs" in out, out
+    assert "1 already done there" in out and "submitted 1 job as" in out, out
     assert re.search(r"#1 : .*problem=fault_hold", out) and not re.search(r"#0 : ", out), out
     assert all(r["status"] == "ok" for r in _records(sweep).values()), _records(sweep)
     assert "2/2 done" in out and "(2 ok, 0 failed)" in (sweep / "report" / "report.md").read_text()

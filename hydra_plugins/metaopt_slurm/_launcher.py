@@ -162,6 +162,8 @@ class _Planned:
 class MetaoptSlurmLauncher(SlurmLauncher):
     """``hydra/launcher=slurm``: see the module docstring."""
 
+    prints_progress = True  # its own k/N done lines (metaopt's sweeper adds none)
+
     def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
         try:
             return self._launch(job_overrides, initial_job_idx)
@@ -186,7 +188,7 @@ class MetaoptSlurmLauncher(SlurmLauncher):
         planned = [self._plan(initial_job_idx + i, list(o)) for i, o in enumerate(job_overrides)]
         todo = [p for p in planned if not p.done]
         n_done = len(planned) - len(todo)
-        log.info(f"metaopt slurm: sweep of {len(planned)} jobs in {sweep_dir}")
+        log.info(f"metaopt slurm: sweep of {_jobs(len(planned))} in {sweep_dir}")
         if n_done:
             log.info(f"metaopt slurm: {n_done} already done there (result.json), not submitted")
         if not todo:
@@ -228,7 +230,7 @@ class MetaoptSlurmLauncher(SlurmLauncher):
             p.job = job
         array_id = str(jobs[0].job_id).split("_")[0]
         log.info(
-            f"metaopt slurm: submitted {len(todo)} jobs as SLURM job {array_id} "
+            f"metaopt slurm: submitted {_jobs(len(todo))} as SLURM job {array_id} "
             f"(name {params.get('name')}, time limit {timeout_min} min); keep this process running until the "
             f"sweep ends (tmux, screen or nohup): it collects the results and builds the report"
         )
@@ -412,6 +414,10 @@ def _last_error_line(text: str) -> str:
     lines = [line.strip() for line in text.splitlines() if line.strip() and not set(line.strip()) <= {"-"}]
     errors = [line for line in lines if "Error" in line or "error" in line]
     return (errors[-1] if errors else lines[0] if lines else "no output")[:300]
+
+
+def _jobs(n: int) -> str:
+    return f"{n} job" if n == 1 else f"{n} jobs"
 
 
 def _duration(seconds: float) -> str:

@@ -10,7 +10,13 @@ from dataclasses import dataclass
 from typing import Optional
 
 from hydra.core.config_store import ConfigStore
-from hydra_plugins.hydra_submitit_launcher.config import SlurmQueueConf
+
+try:
+    from hydra_plugins.hydra_submitit_launcher.config import SlurmQueueConf
+except ImportError:  # without the slurm extra: hydra/launcher=slurm composes, and the command check names the extra
+    SlurmQueueConf = object
+
+SLURM_EXTRA_MISSING = "hydra/launcher=slurm needs the slurm extra: pip install 'metaopt[slurm]'"
 
 
 @dataclass
@@ -35,4 +41,11 @@ class MetaoptSlurmConf(SlurmQueueConf):
     poll_s: float = 30.0
 
 
-ConfigStore.instance().store(group="hydra/launcher", name="metaopt_slurm", node=MetaoptSlurmConf(), provider="metaopt")
+if SlurmQueueConf is object:  # submitit's settings unknown: any key, the launcher refused before it starts
+    ConfigStore.instance().store(
+        group="hydra/launcher", name="metaopt_slurm", node={"_target_": MetaoptSlurmConf._target_}, provider="metaopt"
+    )
+else:
+    ConfigStore.instance().store(
+        group="hydra/launcher", name="metaopt_slurm", node=MetaoptSlurmConf(), provider="metaopt"
+    )

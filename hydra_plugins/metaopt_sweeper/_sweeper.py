@@ -27,6 +27,7 @@ import logging
 import sys
 import uuid
 from collections import OrderedDict
+from pathlib import Path
 from typing import Any
 
 from hydra.core.config_loader import ConfigLoader
@@ -129,20 +130,24 @@ class ReusingConfigLoader(ConfigLoader):
         return cfg
 
 
-def claim_job_dirs(loader: ConfigLoader, master_config: DictConfig, batch: Any) -> None:
+def claim_job_dirs(loader: ConfigLoader, master_config: DictConfig, batch: Any) -> list[Path]:
     """Refuse (one line, exit 2) a batch in which a job's directory holds what that job did not write
-    (:func:`metaopt.run_dir.check_job_dir`), before any of its jobs runs."""
-    from pathlib import Path
-
+    (:func:`metaopt.run_dir.check_job_dir`), before any of its jobs runs; return the jobs' directories
+    (those known before the launch). Composing a large batch takes a while: ``composing jobs: k/N`` lines."""
     from metaopt.errors import MetaoptError, fail
+    from metaopt.progress import Progress
     from metaopt.run_dir import check_job_dir
 
+    dirs: list[Path] = []
+    progress = Progress("composing jobs", len(batch))
     for overrides in batch:
         cfg = loader.load_sweep_config(master_config, list(overrides))
+        progress.step()
         try:
             job_dir = Path(str(cfg.hydra.sweep.dir)) / str(cfg.hydra.sweep.subdir)
         except Exception:  # a directory only the launcher resolves
             continue
+        dirs.append(job_dir)
         job = {k: v for k, v in cfg.items() if k != "hydra"}
         raw: Any = None
         config: Any = None
@@ -160,6 +165,8 @@ def claim_job_dirs(loader: ConfigLoader, master_config: DictConfig, batch: Any) 
             )
         except MetaoptError as exc:
             fail(str(exc))
+    progress.close()
+    return dirs
 
 
 class MetaoptSweeper(Sweeper):
@@ -179,13 +186,26 @@ class MetaoptSweeper(Sweeper):
             hydra_context = HydraContext(config_loader=ReusingConfigLoader(loader), callbacks=hydra_context.callbacks)
         self.basic.setup(hydra_context=hydra_context, task_function=task_function, config=config)
         context = hydra_context
+        batch_dirs: list[Path] = []
 
         def validate_and_claim(batch: Any) -> None:
             # Hydra's validation (each job's config composed, as Sweeper.validate_batch_is_legal does), and
             # with the config it composed, each job's directory checked before any job of the batch runs
-            claim_job_dirs(context.config_loader, config, batch)
+            batch_dirs[:] = claim_job_dirs(context.config_loader, config, batch)
 
         self.basic.validate_batch_is_legal = validate_and_claim
+        launcher = self.basic.launcher
+        if not getattr(launcher, "prints_progress", False):  # metaopt's SLURM launcher prints its own k/N
+            launch = launcher.launch
+
+            def launch_and_watch(job_overrides: Any, initial_job_idx: int) -> Any:
+                from metaopt.progress import watch_files
+                from metaopt.record import RESULT_FILE
+
+                with watch_files("jobs done", [d / RESULT_FILE for d in batch_dirs]):
+                    return launch(job_overrides, initial_job_idx)
+
+            launcher.launch = launch_and_watch
 
     def sweep(self, arguments: list[str]) -> Any:
         try:

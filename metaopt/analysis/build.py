@@ -41,6 +41,7 @@ from metaopt.analysis.page import (
 from metaopt.analysis.ranking import TIE_FLOOR
 from metaopt.analysis.style import Style, style_table, styles
 from metaopt.errors import MetaoptError
+from metaopt.progress import Progress
 from metaopt.result import write_atomic
 
 DEFAULT_FORMATS = ("png", "pdf")
@@ -89,7 +90,10 @@ def build_report(
     fmts = _check_formats(formats)
     if latex:
         _require_jinja2()
+    loading = Progress("report: loading results", 1)
     results = load_results(dir_list)
+    loading.step()
+    loading.close()
     out_dir = Path(out) if out is not None else Path(dir_list[0]) / "report"
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "figures").mkdir(exist_ok=True)
@@ -97,7 +101,9 @@ def build_report(
     d = _compute(dir_list, results, targets, fractions, alpha, tie_floor)
     d.figure_formats, d.dpi = fmts, dpi
     _write_tables(w, d)
+    w.progress = Progress("report: figures", _planned_figures(d))
     links = _draw_figures(w, d)
+    w.progress.close()
     if latex:
         _write_latex(w, d)
     if tidy:
@@ -157,7 +163,10 @@ def _compute(
     rate, decided = ranking.win_rate_matrix(mean)
     unknown_opt = sorted(runs.loc[runs["f_opt"].isna() & (runs["status"] == "ok"), "setting"].unique())
     if unknown_opt:
-        notes.append(f"f_opt unknown for {', '.join(unknown_opt)}: 'error' there is the raw objective value f")
+        notes.append(
+            f"f_opt unknown for {', '.join(unknown_opt)}: 'error' there is the raw objective value f, "
+            "so the runtime ECDFs leave them out (their targets would be on f, not on a distance to the optimum)"
+        )
     return ReportData(
         dirs=dirs,
         results=results,
@@ -197,13 +206,27 @@ def _write_tables(w: _Writer, d: ReportData) -> None:
         w.csv(d.tests.nemenyi_p, "nemenyi_p", index=True)
 
 
+def _longest(g: pd.DataFrame) -> int:
+    """The evaluations the convergence plots of a setting's runs span: their budget, else their longest history."""
+    budget = pd.to_numeric(g["budget"], errors="coerce").max()
+    return int(budget) if pd.notna(budget) else max(len(h) for h in g["history"])
+
+
+def _planned_figures(d: ReportData) -> int:
+    """How many figures :func:`_draw_figures` draws (its ``k/N`` progress lines)."""
+    n = sum(2 for _, g in d.results.ok.groupby("setting") if _longest(g) > 0)
+    if len(d.ft):
+        n += sum(bool(np.isfinite(g["ert"].to_numpy(dtype=float)).any()) for _, g in d.ft.groupby("setting"))
+    n += len(_ecdf_plan(d))
+    return n + (d.tests.nemenyi_p is not None) + (len(d.rate) >= 2)
+
+
 def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
     links = FigureLinks()
     ok = d.results.ok
     for setting, g in ok.groupby("setting", sort=True):
         s, title = str(setting), setting_title(d, setting)
-        budget = pd.to_numeric(g["budget"], errors="coerce").max()
-        n = int(budget) if pd.notna(budget) else max(len(h) for h in g["history"])
+        n = _longest(g)
         if n > 0:
             links.conv[s] = w.fig(plots.convergence(g, title, n, d.styles), f"figures/convergence_{_slug(s)}")
             links.fb_ecdf[s] = w.fig(
@@ -224,9 +247,13 @@ def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
     return links
 
 
-def _draw_ecdfs(w: _Writer, d: ReportData) -> list[tuple[str, str]]:
-    """COCO's runtime ECDFs: one per dimension, and one per function group where a dimension has several."""
+def _ecdf_plan(d: ReportData) -> list[tuple[str, pd.DataFrame, str]]:
+    """COCO's runtime ECDFs to draw, as (caption, runs, figure name): one per dimension, and one per function
+    group where a dimension has several. Settings without a known optimum are left out: their errors are the
+    raw f (an IMU problem's residual, whose floor is the noise), so fixed targets on them would mislead."""
     runs = d.results.runs
+    unknown = runs.loc[runs["f_opt"].isna() & (runs["status"] == "ok"), "setting"].unique()
+    runs = runs[~runs["setting"].isin(unknown)]
     if not len(runs):
         return []
     out = []
@@ -236,16 +263,17 @@ def _draw_ecdfs(w: _Writer, d: ReportData) -> list[tuple[str, str]]:
         sel = dims.isna().to_numpy() if dim is None else (dims == dim).to_numpy()
         tag = "dNA" if dim is None else f"d{int(dim)}"
         label = "dimension unknown" if dim is None else f"{int(dim)}-D"
-        cap = f"{label}, all functions"
-        out.append(
-            (cap, w.fig(plots.runtime_ecdf(runs[sel], d.targets, cap, d.styles), f"figures/ecdf_runtimes_{tag}"))
-        )
+        out.append((f"{label}, all functions", runs[sel], f"figures/ecdf_runtimes_{tag}"))
         present = sorted({str(x) for x in groups[sel] if x is not None and not pd.isna(x)})
         for grp in present if len(present) > 1 else []:
-            cap = f"{label}, {grp} functions"
-            fig = plots.runtime_ecdf(runs[sel & (groups == grp)], d.targets, cap, d.styles)
-            out.append((cap, w.fig(fig, f"figures/ecdf_runtimes_{tag}_{_slug(grp)}")))
+            out.append(
+                (f"{label}, {grp} functions", runs[sel & (groups == grp)], f"figures/ecdf_runtimes_{tag}_{_slug(grp)}")
+            )
     return out
+
+
+def _draw_ecdfs(w: _Writer, d: ReportData) -> list[tuple[str, str]]:
+    return [(cap, w.fig(plots.runtime_ecdf(runs, d.targets, cap, d.styles), name)) for cap, runs, name in _ecdf_plan(d)]
 
 
 def _write_latex(w: _Writer, d: ReportData) -> None:
@@ -274,6 +302,7 @@ class _Writer:
         self.dpi = dpi
         self.files: list[Path] = []
         self.figures: dict[str, list[Path]] = {}
+        self.progress: Progress | None = None  # k/N figures drawn
 
     def csv(self, df: pd.DataFrame | pd.Series, name: str, index: bool = False) -> None:
         path = self.out / f"{name}.csv"
@@ -285,6 +314,8 @@ class _Writer:
         paths = plots.save(fig, self.out / name, dpi=self.dpi, tight=tight, formats=self.formats)
         self.files += paths
         self.figures[name] = paths
+        if self.progress is not None:
+            self.progress.step()
         link = next(f for f in ("png", "svg", "pdf") if f in self.formats)
         return f"{name}.{link}"
 
@@ -304,7 +335,7 @@ def _require_jinja2() -> None:
     try:
         import jinja2  # noqa: F401  # pandas' LaTeX writer needs it
     except ImportError:
-        raise MetaoptError("--latex needs the jinja2 package: pip install jinja2 (or leave out --latex)") from None
+        raise MetaoptError("--latex needs jinja2: pip install 'metaopt[latex]' (or leave out --latex)") from None
 
 
 def _tex_escape(s: str) -> str:

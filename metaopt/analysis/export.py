@@ -138,7 +138,7 @@ def write_tidy(runs: pd.DataFrame, out: str | os.PathLike[str]) -> tuple[list[Pa
     try:
         import pyarrow  # noqa: F401
     except ImportError:
-        return paths, "pyarrow is not installed: the tidy table is written as CSV only (pip install pyarrow)"
+        return paths, "pyarrow is not installed: the tidy table is written as CSV only (pip install 'metaopt[parquet]')"
     pq = out_dir / "results_tidy.parquet"
     buf = io.BytesIO()
     table.to_parquet(buf, index=False)

@@ -119,6 +119,17 @@ def critical_difference(k: int, n: int, alpha: float = 0.05) -> float:
     return float(q * math.sqrt(k * (k + 1) / (6.0 * n)))
 
 
+def nemenyi_p(ranks: pd.DataFrame) -> pd.DataFrame:
+    """Nemenyi post-hoc p-values of a settings x optimisers matrix of ranks (Demšar 2006): the mean ranks'
+    difference over its standard error, times sqrt(2), is a studentized range of k groups with infinite df."""
+    n, k = ranks.shape
+    mean = ranks.to_numpy(dtype=float).mean(axis=0)
+    q = np.abs(mean[:, None] - mean[None, :]) / math.sqrt(k * (k + 1) / (6.0 * n))
+    p = stats.studentized_range.sf(q * math.sqrt(2.0), k, np.inf)
+    np.fill_diagonal(p, 1.0)
+    return pd.DataFrame(p, index=ranks.columns, columns=ranks.columns)
+
+
 @dataclass
 class RankingTests:
     """Outcome of :func:`rank_tests`; ``skipped`` says why a test was not run (else ``None``)."""
@@ -172,15 +183,7 @@ def rank_tests(matrix: pd.DataFrame, alpha: float = 0.05) -> RankingTests:
     fr = stats.friedmanchisquare(*ranks.T)
     res.friedman_statistic, res.friedman_p = float(fr.statistic), float(fr.pvalue)
     res.iman_davenport_statistic, res.iman_davenport_p = iman_davenport(res.friedman_statistic, n, k)
-    try:
-        import scikit_posthocs as sp  # imported here: slow, and only needed with >= 3 optimisers
-    except ImportError:
-        res.notes.append(
-            "scikit-posthocs is not installed: Nemenyi test and CD diagram skipped (pip install scikit-posthocs)"
-        )
-        return res
-    nem = sp.posthoc_nemenyi_friedman(pd.DataFrame(ranks, index=matrix.index, columns=matrix.columns))
-    res.nemenyi_p = nem.loc[matrix.columns, matrix.columns]
+    res.nemenyi_p = nemenyi_p(pd.DataFrame(ranks, index=matrix.index, columns=matrix.columns))
     res.cd = critical_difference(k, n, alpha)
     if n < 10:
         res.notes.append(
@@ -197,6 +200,7 @@ __all__ = [
     "friedman_chi2",
     "iman_davenport",
     "mean_ranks",
+    "nemenyi_p",
     "rank_matrix",
     "rank_tests",
     "seed_ranks",

@@ -21,6 +21,18 @@ from metaopt.tuning import check_job, check_tune
 METAOPT_SWEEPER = "hydra/sweeper=metaopt"
 
 
+def check_launcher_installed(target: object) -> None:
+    """A sweep on the SLURM launcher has the ``slurm`` extra (hydra-submitit-launcher) installed."""
+    from hydra_plugins.metaopt_slurm.config import SLURM_EXTRA_MISSING, MetaoptSlurmConf
+
+    if target != MetaoptSlurmConf._target_:
+        return
+    try:
+        import hydra_plugins.hydra_submitit_launcher  # noqa: F401
+    except ImportError:
+        raise MetaoptError(SLURM_EXTRA_MISSING) from None
+
+
 def check_composed(cfg: Any, multirun: bool) -> None:
     """The first job's config as composed (YAML defaults, experiment values) has the right types,
     and a sweep's launcher settings make sense."""
@@ -38,6 +50,7 @@ def check_composed(cfg: Any, multirun: bool) -> None:
             return
     check_job(config)
     if multirun:
+        check_launcher_installed(OmegaConf.select(cfg, "hydra.launcher._target_", default=None))
         n_jobs = OmegaConf.select(cfg, "hydra.launcher.n_jobs", default=None)
         if n_jobs is not None:
             check_n_jobs(n_jobs)

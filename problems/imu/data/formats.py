@@ -486,8 +486,8 @@ def read_xlsx(
 
     try:
         frame = pd.read_excel(path, sheet_name=sheet, header=0, engine="openpyxl")
-    except ImportError:  # pragma: no cover - openpyxl is a declared dependency of the xlsx path
-        raise MetaoptError(f"{path}: reading Excel files needs openpyxl: pip install openpyxl") from None
+    except ImportError:
+        raise MetaoptError(f"{path}: reading Excel files needs openpyxl: pip install 'metaopt[xlsx]'") from None
     except (ValueError, KeyError) as exc:
         raise MetaoptError(f"{path}: cannot read worksheet {sheet!r} ({exc})") from None
     except Exception as exc:  # openpyxl raises zipfile/XML errors on a corrupt file
