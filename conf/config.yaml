@@ -33,7 +33,8 @@ tune: null            # a problem set: the job runs the optimizer on each and re
 
 hydra:
   run:
-    dir: outputs/${now:%Y-%m-%d_%H-%M-%S}_${problem.name}_${optimizer.name}_s${seed}
+    # named by the configs chosen (problem=imu_gyro_gravity: ..._imu_gyro_gravity_lm_s0), not the plugins they set
+    dir: outputs/${now:%Y-%m-%d_%H-%M-%S}_${hydra.runtime.choices.problem}_${hydra.runtime.choices.optimizer}_s${seed}
   sweep:
     dir: multirun/${now:%Y-%m-%d_%H-%M-%S}
     # one directory per job, named by its overrides: re-running a sweep into the same

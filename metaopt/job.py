@@ -425,6 +425,8 @@ def summary(record: RunRecord) -> str:
     if head is not None:
         lines.append(f"verdict    {stage_label(None, before.get('polish')) + ': ' if lines else ''}{head}")
     if isinstance(record.solution, SolutionReport):
+        lines += [f"verdict    {h}" for h in record.solution.more_headlines()]
+    if isinstance(record.solution, SolutionReport):
         lines += [f"warning    {w}" for w in record.solution.warnings()]
     lines += [
         f"problem    {result.problem} (dim {info.get('dim', result.x.size)})",

@@ -50,6 +50,10 @@ class SolutionReport:
         """One line a user must read first (a calibration's verdict); None when there is nothing to say."""
         return None
 
+    def more_headlines(self) -> tuple[str, ...]:
+        """Further verdict lines printed under the headline (another sensor's: the gyroscope run's accelerometer)."""
+        return ()
+
     def acceptable(self) -> bool | None:
         """Whether the solution is good enough by the problem's own standard; None when it has none."""
         return None

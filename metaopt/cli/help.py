@@ -18,14 +18,41 @@ from metaopt.configs import config_dir
 
 
 def list_plugins() -> str:
+    """``list``: every registered problem and optimizer, the config variants of them (``problem=imu_accel_tri9``,
+    a plugin with parameters set) and the experiments, each with its first line of description."""
     lines = []
     for group, registry in GROUPS.items():
         lines.append(f"{group}s:")
+        names = set(registry.names())
         for name in registry.names():
             cls = registry.get(name)
             doc = (getattr(cls, "description", "") or (cls.__doc__ or "")).strip().split("\n")[0]
-            lines.append(f"  {name:<18} {doc}")
+            lines.append(f"  {name:<22} {doc}")
+        variants = {f.stem: f for f in sorted((config_dir() / group).glob("*.yaml")) if f.stem not in names}
+        if variants:
+            lines.append(f"{group} configs (a {group} with its parameters set, {group}=NAME):")
+            lines += [f"  {name:<22} {_first_comment(f)}" for name, f in variants.items()]
+    lines.append("experiments (prepared sweeps, experiment=NAME):")
+    lines += [f"  {f.stem:<22} {_first_comment(f)}" for f in sorted((config_dir() / "experiment").glob("*.yaml"))]
     return "\n".join(lines)
+
+
+def _first_comment(path: Path, width: int = 100) -> str:
+    """The first line of a config file's leading comment (not ``# @package``), shortened to ``width``."""
+    for text in path.read_text().splitlines():
+        if not text.startswith("#"):
+            break
+        line = text.lstrip("#").strip()
+        if line and not line.startswith("@package"):
+            return line if len(line) <= width else line[: width - 3].rsplit(" ", 1)[0] + " ..."
+    return ""
+
+
+def fix_hydra_help(text: str) -> str:
+    """Hydra's ``--hydra-help`` as it holds for metaopt: ``--version`` shows metaopt's version (Hydra's is the
+    help's first line), and completion is installed for the command the user typed, not ``python .../__main__.py``."""
+    text = text.replace("--version : Show Hydra's version and exit", "--version : Show metaopt's version and exit")
+    return re.sub(r"python \S*metaopt/__main__\.py", _program(), text)
 
 
 def _program() -> str:
@@ -76,7 +103,7 @@ usage:
   {prog} problem=NAME optimizer=NAME [seed=N] [budget=N] [KEY=VALUE ...]   one job
   {prog} -m problem=A,B optimizer=C,D 'seed=range(5)'                      a sweep: a job per combination
   {prog} experiment=NAME [KEY=VALUE ...]                                   a prepared sweep (conf/experiment)
-  {prog} list                                                              problems and optimizers, described
+  {prog} list                                                 problems, optimizers, their configs, experiments
 
 example:
   {prog} problem=imu_accel optimizer=hod seed=1 budget=20000

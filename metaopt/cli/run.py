@@ -3,6 +3,8 @@ or a sweep to Hydra (Hydra's other commands and flags go through ``hydra.main`` 
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import sys
 from pathlib import Path
@@ -13,7 +15,7 @@ from metaopt.cli import hydra_door
 from metaopt.cli.app import hydra_app, run_hydra
 from metaopt.cli.check import check_command, with_metaopt_sweeper
 from metaopt.cli.completion import shell_completion
-from metaopt.cli.help import help_text, list_plugins
+from metaopt.cli.help import fix_hydra_help, help_text, list_plugins
 from metaopt.cli.overrides import quote_units
 from metaopt.cli.task import MAIN_PID, task, undo_started_runs
 from metaopt.configs import config_dir
@@ -54,6 +56,12 @@ def _main(argv: list[str] | None = None) -> None:
         if not hydra_door.available("arguments"):
             return _hydra_main(args, shell_completion_of=None, multirun=bool({"-m", "--multirun"} & set(args)))
         parsed = hydra_door.parse_arguments(args)
+        if parsed.multirun and (parsed.cfg or parsed.info):
+            flag = "--cfg" if parsed.cfg else "--info"
+            raise MetaoptError(
+                f"{flag} shows one job, not a sweep: leave out -m and give each swept key one value "
+                f"(e.g. problem=sphere optimizer=pso {flag} {parsed.cfg or parsed.info})"
+            )
         if parsed.help:
             print(help_text(parsed), end="")
             return
@@ -85,6 +93,14 @@ def _hydra_main(argv: list[str], shell_completion_of: list[str] | None, multirun
     run = hydra.main(config_path=str(config_dir()), config_name="config", version_base="1.3")(task)
     if shell_completion_of is not None:
         shell_completion(run, shell_completion_of)
+        return
+    if "--hydra-help" in argv:
+        out = io.StringIO()
+        try:
+            with contextlib.redirect_stdout(out):
+                run()  # Hydra prints its help and exits
+        finally:
+            print(fix_hydra_help(out.getvalue()), end="")
         return
     run()
     failed = [o for o in OUTCOMES if o.failed]

@@ -399,8 +399,13 @@ class ImuGyro(Problem):
         return judge.uncertainty(self.evidence(), x, errors)
 
     def accelerometer_report(self) -> AccelSolution:
-        """The accelerometer step judged as an ``imu_accel`` problem on the same (already loaded) data."""
-        return ImuAccel.from_dataset(self.dataset, model=self.acc_model.name).solution_report(self.acc_params)
+        """The accelerometer step judged as an ``imu_accel`` problem on the same (already loaded) data (once:
+        the run's summary and its calibration file both show it)."""
+        report = self.__dict__.get("_accelerometer_report")
+        if report is None:
+            report = ImuAccel.from_dataset(self.dataset, model=self.acc_model.name).solution_report(self.acc_params)
+            self.__dict__["_accelerometer_report"] = report
+        return report
 
     def calibration(self, record: RunRecord) -> Calibration:
         """The calibration file's sections: the gyroscope and, for the gravity methods, the accelerometer it used."""
@@ -456,6 +461,7 @@ class ImuGyro(Problem):
             gyro_bias_still_period=self.gyro_bias0.tolist(),
             nominal_scale=self.nominal_scale,
             acc_params=self.acc_params.tolist(),
+            accelerometer_verdict=None if self._method.earth_rate else self.accelerometer_report().verdict,
             **paper,
             **truth_fields,
             verdict=verdict,

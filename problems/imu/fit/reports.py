@@ -42,6 +42,7 @@ class _Judged(SolutionReport):
         d = self.to_dict()
         d.pop("verdict", None)
         d.pop("uncertainty", None)
+        d.pop("accelerometer_verdict", None)  # a headline of its own (more_headlines)
         unc = self.uncertainty
         if unc is not None:
             d["uncertainty (1 sd)"] = {
@@ -60,6 +61,8 @@ class _Judged(SolutionReport):
             typed["verdict"] = Verdict.from_dict(typed["verdict"])
         if typed.get("uncertainty") is not None:
             typed["uncertainty"] = Uncertainty.from_dict(typed["uncertainty"])
+        if typed.get("accelerometer_verdict") is not None:
+            typed["accelerometer_verdict"] = Verdict.from_dict(typed["accelerometer_verdict"])
         return super().from_dict(typed)
 
 
@@ -126,6 +129,16 @@ class GyroSolution(_Judged):
     truth_direction_residual_rms_deg: float | None = None
     verdict: Verdict | NoVerdict | None = None
     uncertainty: Uncertainty | None = None
+    # the gravity methods: the verdict on the accelerometer step the gyroscope's directions come from
+    accelerometer_verdict: Verdict | NoVerdict | None = None
+
+    def headline(self) -> str | None:
+        head = super().headline()
+        return f"gyroscope: {head}" if head is not None and self.accelerometer_verdict is not None else head
+
+    def more_headlines(self) -> tuple[str, ...]:
+        v = self.accelerometer_verdict
+        return () if v is None else (f"accelerometer: {v.headline()}",)
 
 
 __all__ = ["AccelSolution", "GyroSolution"]
