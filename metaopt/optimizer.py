@@ -32,8 +32,13 @@ from metaopt.space import FloatArray, validate_bounds
 class Optimizer:
     """Base class. Subclasses implement ``_setup``, ``_ask`` and ``_tell``.
 
+    ``__init__(self, popsize: int = 20, step: float = 0.5)``: typed keyword arguments with defaults, each
+    stored under its own name (``self.popsize = popsize``) and nothing else; there is no need to call
+    ``super().__init__()`` (this base class has no constructor). The run state belongs in ``_setup``.
     After :meth:`setup` the attributes ``lower``, ``upper``, ``dim``, ``rng`` and
     ``budget`` (the number of evaluations the run will allow, or None) are set.
+    ``python -m metaopt new-optimizer NAME`` writes a template; ``python -m metaopt check module:Class``
+    runs the conformance checks (:mod:`metaopt.testing`) on it.
     """
 
     name: ClassVar[str] = ""  # set by ``register_optimizer``
@@ -142,15 +147,27 @@ class Optimizer:
 
     # -- hooks ---------------------------------------------------------------------------
     def _setup(self) -> None:
+        """``_setup(self) -> None``: start a run. ``self.lower``, ``self.upper`` (``(d,)`` arrays), ``self.dim``,
+        ``self.rng`` (a ``numpy.random.Generator``: the only source of randomness), ``self.budget`` (int or
+        None) and ``self.x0`` (a start point or None) are set; reset every piece of run state here, so that
+        one instance runs again from scratch. Refuse bad hyperparameters here (``MetaoptError``)."""
         raise NotImplementedError
 
     def _ask(self) -> FloatArray:
+        """``_ask(self) -> numpy.ndarray``: the next points to evaluate, shape ``(k, d)`` with ``k >= 1``, every
+        point inside ``[self.lower, self.upper]`` (the run loop refuses one outside). ``k`` may change from one
+        ask to the next; a batch that would overshoot the budget is evaluated in part and the run ends."""
         raise NotImplementedError
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
+        """``_tell(self, X: numpy.ndarray, f: numpy.ndarray) -> None``: the values ``f`` ``(k,)`` of the points
+        ``X`` ``(k, d)``: exactly the points of the last ask; a NaN or infinite value arrives as ``+inf``.
+        Update the run state; the best-so-far is the run loop's to keep."""
         raise NotImplementedError
 
     def _tell_residuals(self, X: FloatArray, f: FloatArray, R: FloatArray) -> None:
+        """``_tell_residuals(self, X, f, R) -> None``: :meth:`_tell` with the residual vectors ``R`` ``(k, m)``
+        of the points; called instead of it for an optimiser with ``wants_residuals = True``."""
         raise NotImplementedError
 
     def __repr__(self) -> str:

@@ -17,6 +17,7 @@ optimiser and problem in this project's test suite.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -170,10 +171,27 @@ OPTIMIZER_CHECKS: tuple[Callable[[Optimizer], None], ...] = (
 )
 
 
-def check_optimizer(opt: Optimizer) -> None:
-    """Run every conformance check on ``opt``."""
-    for check in OPTIMIZER_CHECKS:
-        check(opt)
+def check_line(check: Callable[[Any], None]) -> str:
+    """``check_exact_budget: <the first line of its docstring>``."""
+    return f"{check.__name__}: {(check.__doc__ or '').strip().splitlines()[0]}"
+
+
+def _passed(checks: tuple[Callable[[Any], None], ...], plugin: Any, verbose: bool) -> list[str]:
+    passed = []
+    for check in checks:
+        check(plugin)  # an AssertionError names the rule broken
+        line = f"passed  {check_line(check)}"
+        if verbose:
+            print(line, flush=True)
+        passed.append(line)
+    return passed
+
+
+def check_optimizer(opt: Optimizer, verbose: bool = False) -> list[str]:
+    """Run every conformance check on ``opt`` (:data:`OPTIMIZER_CHECKS`); the first that fails raises
+    ``AssertionError``. Returns a line per check passed (``passed  check_exact_budget: ...``), printed
+    as it passes with ``verbose``."""
+    return _passed(OPTIMIZER_CHECKS, opt, verbose)
 
 
 # -- problems ------------------------------------------------------------------------------------
@@ -242,7 +260,7 @@ PROBLEM_CHECKS: tuple[Callable[[Problem], None], ...] = (
 )
 
 
-def check_problem(problem: Problem) -> None:
-    """Run every problem conformance check on ``problem``."""
-    for check in PROBLEM_CHECKS:
-        check(problem)
+def check_problem(problem: Problem, verbose: bool = False) -> list[str]:
+    """Run every problem conformance check on ``problem`` (:data:`PROBLEM_CHECKS`); the first that fails
+    raises ``AssertionError``. Returns a line per check passed, printed as it passes with ``verbose``."""
+    return _passed(PROBLEM_CHECKS, problem, verbose)

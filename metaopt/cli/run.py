@@ -50,6 +50,8 @@ def _main(argv: list[str] | None = None) -> None:
         if args[:1] in (["list"], ["--list"]):
             print(list_plugins())
             return
+        if args[:1] in (["check"], ["new-optimizer"]):
+            return _plugin_command(args)
         if "--version" in args:
             print(f"metaopt {__version__}")
             return
@@ -78,6 +80,28 @@ def _main(argv: list[str] | None = None) -> None:
     completion = parsed.overrides if parsed.shell_completion else None
     sweep = checked.multirun and run_or_sweep(parsed, config_path=False)
     _hydra_main(checked.argv, shell_completion_of=completion, multirun=sweep)
+
+
+def _plugin_command(args: list[str]) -> None:
+    """``check TARGET`` (exit 1 when a check fails) and ``new-optimizer NAME [DIR]``."""
+    from metaopt.cli import plugin
+
+    if args[0] == "check":
+        if len(args) != 2:
+            raise MetaoptError("usage: check module:Class (or a registered name), e.g. check my_opt:MyOpt")
+        code = plugin.check(args[1])
+        if code:
+            raise SystemExit(code)
+        return
+    if len(args) not in (2, 3):
+        raise MetaoptError("usage: new-optimizer NAME [DIR], e.g. new-optimizer my_search")
+    out = plugin.new_optimizer(args[1], args[2] if len(args) == 3 else ".")
+    name, cls = args[1], plugin.class_name(args[1])
+    print(
+        f"wrote {out / (name + '.py')} and {out / 'pyproject.toml'}\n"
+        f"next:  cd {out} && python -m metaopt check {name}:{cls}\n"
+        f"then:  pip install -e {out} && python -m metaopt problem=sphere optimizer={name}"
+    )
 
 
 def _hydra_main(argv: list[str], shell_completion_of: list[str] | None, multirun: bool) -> None:

@@ -1,0 +1,1 @@
+"""Files ``python -m metaopt new-optimizer NAME`` copies for a plugin author (:mod:`metaopt.cli.plugin`)."""
