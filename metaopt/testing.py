@@ -171,7 +171,7 @@ OPTIMIZER_CHECKS: tuple[Callable[[Optimizer], None], ...] = (
 )
 
 
-def check_line(check: Callable[[Any], None]) -> str:
+def check_line(check: Callable[..., None]) -> str:
     """``check_exact_budget: <the first line of its docstring>``."""
     return f"{check.__name__}: {(check.__doc__ or '').strip().splitlines()[0]}"
 

@@ -7,6 +7,7 @@ import importlib
 import re
 import sys
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -68,9 +69,10 @@ def check(target: str) -> int:
     cls = resolve(target)
     if not (isinstance(cls, type) and issubclass(cls, Optimizer | Problem)):
         raise MetaoptError(f"check {target}: {cls!r} is not a metaopt.Optimizer or metaopt.Problem subclass")
-    kind, checks = ("optimizer", OPTIMIZER_CHECKS) if issubclass(cls, Optimizer) else ("problem", PROBLEM_CHECKS)
+    kind = "optimizer" if issubclass(cls, Optimizer) else "problem"
+    checks: tuple[Callable[..., None], ...] = OPTIMIZER_CHECKS if kind == "optimizer" else PROBLEM_CHECKS
     try:
-        plugin = cls()
+        plugin = cls()  # type: ignore[call-arg]  # a Problem subclass with defaults for its own parameters
     except Exception as exc:
         raise MetaoptError(
             f"check {target}: {cls.__name__}() failed ({type(exc).__name__}: {exc}); every parameter needs a default"
