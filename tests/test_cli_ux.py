@@ -38,7 +38,8 @@ def cli(capsys, monkeypatch, *args, program=MAIN, comp_line=None):
 
 
 # -- tab completion -------------------------------------------------------------------------
-def test_shell_completion_is_hydras_for_the_console_script(capsys, monkeypatch):
+def test_shell_completion_is_hydras_for_the_console_script(capsys, monkeypatch, tmp_path):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))  # install fills the completion cache
     script = cli(capsys, monkeypatch, "-sc", "install=bash", program="/usr/local/bin/metaopt")
     assert "hydra_bash_completion()" in script
     assert script.rstrip().endswith("-F hydra_bash_completion metaopt")
@@ -56,7 +57,7 @@ def test_shell_completion_is_hydras_for_the_console_script(capsys, monkeypatch):
 def test_shell_completion_completes_python_dash_m_metaopt_in_bash(tmp_path):
     """The installed bash function, run by bash: ``python -m metaopt optimizer=ng_<TAB>``."""
     script = tmp_path / "completion.sh"
-    p = run_cli("-sc", "install=bash", cwd=tmp_path)
+    p = run_cli("-sc", "install=bash", cwd=tmp_path, env={**os.environ, "XDG_CACHE_HOME": str(tmp_path)})
     assert p.returncode == 0, p.stderr
     script.write_text(p.stdout)
     assert p.stdout.rstrip().endswith("-F hydra_bash_completion python")
@@ -66,7 +67,7 @@ def test_shell_completion_completes_python_dash_m_metaopt_in_bash(tmp_path):
         'read -ra COMP_WORDS <<< "$COMP_LINE"; COMP_CWORD=$(( ${#COMP_WORDS[@]} - 1 ))\n'
         'hydra_bash_completion\nprintf "%s\\n" "${COMPREPLY[@]}"\n'
     )
-    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"} | {"XDG_CACHE_HOME": str(tmp_path)}
     done = subprocess.run(["bash", "-c", driver], cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120)
     assert done.stdout.split() == [f"optimizer=ng_{s}" for s in ("cma", "de", "ngopt", "oneplusone", "pso")], done
 

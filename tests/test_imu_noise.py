@@ -124,7 +124,7 @@ def test_synthetic_still_period_densities_match_truth(preset_seed):
 
 
 # (4) the shared Xsens recording
-def test_xsens_figures_are_finite_and_plausible(capsys):
+def test_xsens_figures_are_finite_and_plausible():
     d = xsens_dir()
     if not (d / "xsens_acc.mat").is_file():
         pytest.skip(f"shared Xsens recording not found at {d} (set METAOPT_XSENS_DIR to its folder)")
@@ -138,15 +138,13 @@ def test_xsens_figures_are_finite_and_plausible(capsys):
     acc, gyro = model.accelerometer, model.gyroscope
     assert acc is not None and gyro is not None
     assert acc.tau[-1] <= 50.0 / 9
-    with capsys.disabled():
-        print()
-        for s in (acc, gyro):
-            for a in s.axes:
-                rrw = "None" if a.rate_random_walk is None else f"{a.rate_random_walk:.3g}"
-                print(
-                    f"xsens {s.sensor} {a.axis}: N={a.white_density:.4g} B={a.bias_instability:.4g} "
-                    f"at {a.bias_instability_tau:.3g} s{' (bound)' if a.bias_instability_is_bound else ''} K={rrw}"
-                )
+    for s in (acc, gyro):  # captured: pytest shows these lines when an assertion below fails (or with -s)
+        for a in s.axes:
+            rrw = "None" if a.rate_random_walk is None else f"{a.rate_random_walk:.3g}"
+            print(
+                f"xsens {s.sensor} {a.axis}: N={a.white_density:.4g} B={a.bias_instability:.4g} "
+                f"at {a.bias_instability_tau:.3g} s{' (bound)' if a.bias_instability_is_bound else ''} K={rrw}"
+            )
     for s, n_range, b_max in ((acc, (1e-4, 1e-2), 1e-2), (gyro, (1e-5, 5e-3), 5e-3)):
         for a in s.axes:
             assert np.all(np.isfinite(a.adev)) and np.all(a.adev > 0)

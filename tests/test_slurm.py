@@ -90,10 +90,16 @@ def test_squeue_parsing():
 
 
 # -- the cluster ------------------------------------------------------------------------------
+RUN_LOCALLY = (
+    "to run them here: sudo apt-get install slurmctld slurmd slurm-client munge, then python -m pytest "
+    "tests/test_slurm.py (it starts a one-node cluster itself, with .ci/slurm.sh, and stops it)"
+)
+
+
 def _no_slurm(reason: str) -> None:
     if os.environ.get("CI", "").lower() == "true":
         pytest.fail(f"CI must test SLURM, but: {reason} (.ci/run starts the cluster with .ci/slurm.sh)")
-    pytest.skip(reason)
+    pytest.skip(f"{reason}; {RUN_LOCALLY}")
 
 
 def _reachable(env: dict[str, str]) -> bool:
@@ -112,7 +118,7 @@ def slurm(tmp_path_factory):
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), str(FAULT_PLUGIN), *filter(None, [env.get("PYTHONPATH")])])
     env["MPLBACKEND"] = "Agg"
     if shutil.which("sbatch") is None:
-        _no_slurm("SLURM is not installed (no sbatch): apt-get install slurmctld slurmd slurm-client munge")
+        _no_slurm("SLURM is not installed (no sbatch)")
     started = None
     if not _reachable(env):
         if not all(shutil.which(d) for d in ("slurmctld", "slurmd", "munged")):
