@@ -323,9 +323,9 @@ def test_ioh_export_from_the_command_line(sweep: Path, tmp_path: Path) -> None:
     assert report_main([str(sweep), "--out", str(tmp_path / "rep"), "--formats", "png", "--ioh", str(out)]) == 0
     metas = sorted(p.relative_to(out).as_posix() for p in out.rglob("*.json"))
     assert metas == [
-        f"{o}/IOHprofiler_f{i}_{f}.json" for o in sorted(OPTIMIZERS) for i, f in ((1, "rastrigin"), (2, "sphere"))
-    ]
-    dat = (out / "pso" / "data_f2_sphere" / "IOHprofiler_f2_DIM3.dat").read_text().splitlines()
+        f"{o}/IOHprofiler_f{i}_{f}.json" for o in sorted(OPTIMIZERS) for i, f in ((1, "sphere"), (5, "rastrigin"))
+    ]  # the functions' own ids (export.function_id), whatever else the export holds
+    dat = (out / "pso" / "data_f1_sphere" / "IOHprofiler_f1_DIM3.dat").read_text().splitlines()
     assert dat[0] == "evaluations raw_y" and dat[1].startswith("1 ")
 
 

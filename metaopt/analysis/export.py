@@ -38,8 +38,8 @@ logger, which IOHanalyzer reads (upload the folder zipped) and so do ``iohinspec
 Each ``.dat`` file holds the runs of one function and dimension, each run starting with the
 header line ``evaluations raw_y`` and then one line per recorded evaluation (as above), the
 first at evaluation 1. ``raw_y`` is the best-so-far *error* ``f - f_opt`` (the raw ``f`` where
-``f_opt`` is unknown), minimised (``maximization: false``). Function ids are 1, 2, ... in the
-sorted order of the function names of the export; the instance is metaopt's problem instance
+``f_opt`` is unknown), minimised (``maximization: false``). A function's id is the same in every
+export (:func:`function_id`), so exports loaded together do not collide; the instance is metaopt's problem instance
 (1 where the problem has none); ``best.x`` is the best point from the job's ``result.json``. Failed jobs
 are left out (the return value counts them).
 """
@@ -50,6 +50,7 @@ import io
 import json
 import os
 import re
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -168,6 +169,38 @@ def _value(v: float) -> str:
     return "inf" if v == np.inf else f"{v:.10g}"
 
 
+# fixed ids of the built-in functions: never renumbered (a new function takes a new number)
+_FUNCTION_IDS = {
+    "sphere": 1,
+    "ellipsoid": 2,
+    "bent_cigar": 3,
+    "rosenbrock": 4,
+    "rastrigin": 5,
+    "ackley": 6,
+    "griewank": 7,
+    "schwefel": 8,
+    "styblinski_tang": 9,
+    "imu_accel": 50,
+    "imu_gyro": 51,
+}
+_VARIANT_OFFSETS = {"unshifted": 100, "rotated": 200}
+
+
+def function_id(function: str) -> int:
+    """IOHprofiler's function id of a function key (:func:`metaopt.analysis.names.function_key`), the same in
+    every export: a built-in's fixed number (+100 unshifted, +200 rotated), 1000 + F for CEC-2013's F, and for
+    any other function 10000 + a hash of its name (CRC-32, stable across runs and machines)."""
+    for name, number in _FUNCTION_IDS.items():
+        if function == name or function.startswith(name + "_"):
+            tags = function[len(name) :].strip("_").split("_") if function != name else []
+            if all(t in _VARIANT_OFFSETS for t in tags):
+                return number + sum(_VARIANT_OFFSETS[t] for t in tags)
+    m = re.fullmatch(r"cec2013_f(\d+)", function)
+    if m:
+        return 1000 + int(m.group(1))
+    return 10000 + zlib.crc32(function.encode()) % 90000
+
+
 def write_ioh(runs: pd.DataFrame, out: str | os.PathLike[str]) -> tuple[list[Path], int]:
     """Write the successful jobs of ``runs`` in IOHprofiler's format under ``out``.
 
@@ -177,7 +210,13 @@ def write_ioh(runs: pd.DataFrame, out: str | os.PathLike[str]) -> tuple[list[Pat
     ok = runs[runs["status"] == "ok"]
     info = setting_info(runs) if len(runs) else pd.DataFrame(columns=["function"])
     functions = sorted({str(info.loc[s, "function"]) for s in ok["setting"].unique()})
-    fid = {f: i for i, f in enumerate(functions, start=1)}
+    fid = {f: function_id(f) for f in functions}
+    if len(set(fid.values())) < len(fid):  # two hashed names on one id (odds 1 in 90000 a pair): keep them apart
+        taken: set[int] = set()
+        for f in functions:
+            while fid[f] in taken:
+                fid[f] += 1
+            taken.add(fid[f])
     files: list[Path] = []
     frame = ok.assign(
         _function=[str(info.loc[s, "function"]) for s in ok["setting"]],
