@@ -84,16 +84,25 @@ class Progress:
 
 
 @contextlib.contextmanager
-def watch_files(what: str, files: Sequence[Path], poll_s: float = 0.5) -> Iterator[Progress]:
+def watch_files(what: str, files: Sequence[Path] | tuple[Path, str, int], poll_s: float = 0.5) -> Iterator[Progress]:
     """:class:`Progress` of ``files`` written (created, or rewritten since the watch began: a skipped job's
-    ``result.json`` is touched), from a thread while the body runs. A line when the count changed and
-    ``every`` seconds passed; while it does not change, again after 5 s, then at doubling intervals."""
-    before = {p: _mtime(p) for p in files}
-    progress = Progress(what, len(files))
+    ``result.json`` is touched), from a thread while the body runs; ``files`` may be ``(root, name, total)``:
+    the files of that name anywhere below ``root``, ``total`` of them expected (job directories that only the
+    launcher can name). A line when the count changed and ``every`` seconds passed; while it does not
+    change, again after 5 s, then at doubling intervals."""
+
+    def current() -> Sequence[Path]:
+        if isinstance(files, tuple):
+            root, name, _ = files
+            return list(Path(root).rglob(name))
+        return files
+
+    before = {p: _mtime(p) for p in current()}
+    progress = Progress(what, files[2] if isinstance(files, tuple) else len(files))
     stop = threading.Event()
 
     def count() -> int:
-        return sum(1 for p in files if (m := _mtime(p)) is not None and m != before[p])
+        return sum(1 for p in current() if (m := _mtime(p)) is not None and m != before.get(p))
 
     def run() -> None:
         quiet = 5.0

@@ -71,3 +71,17 @@ def test_a_sweep_and_its_report_print_k_of_n(tmp_path: Path) -> None:
     figures = re.findall(r"report: figures: (\d+)/(\d+) \[", err)
     assert figures and figures[-1][0] == figures[-1][1] and int(figures[-1][1]) >= 4, err  # the count is exact
     assert [int(k) for k, _ in figures] == list(range(1, len(figures) + 1)), err
+
+
+def test_watch_files_below_a_root_when_the_job_dirs_are_unknown(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(EVERY_ENV, "0")
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "result.json").write_text("{}")  # from before: not counted until touched
+    with watch_files("jobs done", (tmp_path, "result.json", 2), poll_s=0.05) as progress:
+        (tmp_path / "a" / "b").mkdir(parents=True)
+        (tmp_path / "a" / "b" / "result.json").write_text("{}")
+        time.sleep(0.3)
+        assert progress.k == 1
+    assert progress.line().startswith("jobs done: 1/2")

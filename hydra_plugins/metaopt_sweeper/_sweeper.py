@@ -202,7 +202,10 @@ class MetaoptSweeper(Sweeper):
                 from metaopt.progress import watch_files
                 from metaopt.record import RESULT_FILE
 
-                with watch_files("jobs done", [d / RESULT_FILE for d in batch_dirs]):
+                files: Any = [d / RESULT_FILE for d in batch_dirs]
+                if len(batch_dirs) < len(job_overrides):  # a subdir only the launcher resolves (${hydra:...})
+                    files = (Path(str(config.hydra.sweep.dir)), RESULT_FILE, len(job_overrides))
+                with watch_files("jobs done", files):
                     return launch(job_overrides, initial_job_idx)
 
             launcher.launch = launch_and_watch
