@@ -11,7 +11,8 @@ not a traceback; the configs of ``--config-dir DIR`` and ``hydra.searchpath`` ar
 metaopt's own. ``experiment=NAME`` needs no ``+`` (a group the defaults list lacks is appended), a
 sweep experiment (``hydra.mode: MULTIRUN``) no ``-m``. ``--help`` and ``--version`` are metaopt's
 (Hydra's help: ``--hydra-help``); Hydra's shell completion works for ``python -m metaopt`` too.
-``python -m metaopt list`` lists every registered problem and optimiser.
+``python -m metaopt list`` lists every registered problem and optimiser, their config variants and the
+experiments; ``check module:Class`` runs the conformance checks on a plugin, ``new-optimizer NAME`` writes one.
 
 The package, by concern (each module imports only those above it in this list):
 
@@ -21,7 +22,9 @@ The package, by concern (each module imports only those above it in this list):
 * :mod:`.task`: Hydra's task function, one job;
 * :mod:`.app`: the Hydra app that composes, runs and sweeps;
 * :mod:`.command_line`, :mod:`.check`: the argument check;
-* :mod:`.help`, :mod:`.completion`: ``--help``, ``list``, shell completion;
+* :mod:`.help`, :mod:`.completion`: ``--help``, ``list``, shell completion (:mod:`.completion_cache`: its
+  fast path, standard library only);
+* :mod:`.plugin`: ``check`` and ``new-optimizer``, for plugin authors;
 * :mod:`.run`: the entry point, :func:`main`.
 """
 
