@@ -90,10 +90,16 @@ def test_squeue_parsing():
 
 
 # -- the cluster ------------------------------------------------------------------------------
+RUN_LOCALLY = (
+    "to run them here: sudo apt-get install slurmctld slurmd slurm-client munge, then python -m pytest "
+    "tests/test_slurm.py (it starts a one-node cluster itself, with .ci/slurm.sh, and stops it)"
+)
+
+
 def _no_slurm(reason: str) -> None:
     if os.environ.get("CI", "").lower() == "true":
         pytest.fail(f"CI must test SLURM, but: {reason} (.ci/run starts the cluster with .ci/slurm.sh)")
-    pytest.skip(reason)
+    pytest.skip(f"{reason}; {RUN_LOCALLY}")
 
 
 def _reachable(env: dict[str, str]) -> bool:
@@ -112,7 +118,7 @@ def slurm(tmp_path_factory):
     env["PYTHONPATH"] = os.pathsep.join([str(REPO), str(FAULT_PLUGIN), *filter(None, [env.get("PYTHONPATH")])])
     env["MPLBACKEND"] = "Agg"
     if shutil.which("sbatch") is None:
-        _no_slurm("SLURM is not installed (no sbatch): apt-get install slurmctld slurmd slurm-client munge")
+        _no_slurm("SLURM is not installed (no sbatch)")
     started = None
     if not _reachable(env):
         if not all(shutil.which(d) for d in ("slurmctld", "slurmd", "munged")):
@@ -230,7 +236,7 @@ def test_cancelled_job_is_recorded_failed_and_a_rerun_submits_only_it(slurm, tmp
     p = _sweep(env, sweep, *args)
     out = p.stdout + p.stderr
     assert p.returncode == 0, out
-    assert "1 already done there" in out and "submitted 1 jobs" in out, out
+    assert "1 already done there" in out and "submitted 1 job as" in out, out
     assert re.search(r"#1 : .*problem=fault_hold", out) and not re.search(r"#0 : ", out), out
     assert all(r["status"] == "ok" for r in _records(sweep).values()), _records(sweep)
     assert "2/2 done" in out and "(2 ok, 0 failed)" in (sweep / "report" / "report.md").read_text()
