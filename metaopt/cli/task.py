@@ -102,6 +102,8 @@ def _register_resolvers() -> None:
     from omegaconf import OmegaConf
 
     OmegaConf.register_new_resolver("metaopt_dirname", safe_dirname, replace=True)
+    # budget: ${metaopt_times:${budget_per_dim},${problem.dim}}: COCO's budget in evaluations per dimension
+    OmegaConf.register_new_resolver("metaopt_times", lambda a, b: int(a) * int(b), replace=True)
 
 
 _register_resolvers()  # at import: a launcher's worker process resolves the job directory too
