@@ -79,7 +79,8 @@ def build_report(
     """Load every ``result.json`` under ``dirs`` and write the report into ``out``.
 
     ``out`` defaults to ``<first dir>/report``. ``targets`` are target errors ``dF`` (fixed-target
-    view), ``fractions`` the budget fractions of the fixed-budget tables. ``formats``: figure
+    view; the runtime ECDFs of a bbob sweep use COCO's 51 targets, :func:`ecdf_targets`),
+    ``fractions`` the budget fractions of the fixed-budget tables. ``formats``: figure
     formats among ``png``, ``svg``, ``pdf``; ``dpi`` the PNG resolution. ``tie_floor``: final
     errors below it count as equal in rankings and tests (``None`` or 0: exact comparison).
     ``ioh``: also export the runs in IOHprofiler's format into that directory. ``tidy``:
@@ -96,6 +97,7 @@ def build_report(
     w = _Writer(out_dir, fmts, dpi)
     d = _compute(dir_list, results, targets, fractions, alpha, tie_floor)
     d.figure_formats, d.dpi = fmts, dpi
+    d.ecdf_targets = ecdf_targets(results.runs, targets)
     _write_tables(w, d)
     links = _draw_figures(w, d)
     if latex:
@@ -224,12 +226,22 @@ def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
     return links
 
 
+def ecdf_targets(runs: pd.DataFrame, targets: Sequence[float]) -> tuple[float, ...]:
+    """The runtime ECDFs' targets: COCO's 51 (1e2 ... 1e-8) when every run is of the bbob suite, else ``targets``."""
+    if len(runs) and (runs["problem"] == "bbob").all():
+        from metaopt.analysis.bbob import COCO_TARGETS
+
+        return COCO_TARGETS
+    return tuple(targets)
+
+
 def _draw_ecdfs(w: _Writer, d: ReportData) -> list[tuple[str, str]]:
     """COCO's runtime ECDFs: one per dimension, and one per function group where a dimension has several."""
     runs = d.results.runs
     if not len(runs):
         return []
     out = []
+    targets = d.ecdf_targets or d.targets
     groups = runs["setting"].map(d.info["group"]).to_numpy(dtype=object)
     dims = pd.to_numeric(runs["dim"], errors="coerce")
     for dim in [*sorted(dims.dropna().unique()), *([None] if dims.isna().any() else [])]:
@@ -237,13 +249,11 @@ def _draw_ecdfs(w: _Writer, d: ReportData) -> list[tuple[str, str]]:
         tag = "dNA" if dim is None else f"d{int(dim)}"
         label = "dimension unknown" if dim is None else f"{int(dim)}-D"
         cap = f"{label}, all functions"
-        out.append(
-            (cap, w.fig(plots.runtime_ecdf(runs[sel], d.targets, cap, d.styles), f"figures/ecdf_runtimes_{tag}"))
-        )
+        out.append((cap, w.fig(plots.runtime_ecdf(runs[sel], targets, cap, d.styles), f"figures/ecdf_runtimes_{tag}")))
         present = sorted({str(x) for x in groups[sel] if x is not None and not pd.isna(x)})
         for grp in present if len(present) > 1 else []:
             cap = f"{label}, {grp} functions"
-            fig = plots.runtime_ecdf(runs[sel & (groups == grp)], d.targets, cap, d.styles)
+            fig = plots.runtime_ecdf(runs[sel & (groups == grp)], targets, cap, d.styles)
             out.append((cap, w.fig(fig, f"figures/ecdf_runtimes_{tag}_{_slug(grp)}")))
     return out
 

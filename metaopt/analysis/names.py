@@ -6,7 +6,8 @@ the problem configuration (shift, rotation, CEC function number) is read from th
 falling back to the id's own fields when that file cannot be read.
 
 Function groups (for the per-group runtime ECDFs, as COCO groups BBOB functions): the CEC-2013
-suite's own groups (F1-F5 unimodal, F6-F20 multimodal, F21-F28 composition) and, for the
+suite's own groups (F1-F5 unimodal, F6-F20 multimodal, F21-F28 composition), COCO's five groups of
+the bbob suite (:data:`metaopt.analysis.bbob.BBOB_GROUPS`) and, for the
 standard functions of :mod:`problems.functions`, unimodal (sphere, ellipsoid, bent cigar,
 rosenbrock) and multimodal (the others). Problems outside these have no group.
 """
@@ -31,6 +32,7 @@ PROBLEM_NAMES = {
     "schwefel": "Schwefel",
     "styblinski_tang": "Styblinski-Tang",
     "cec2013": "CEC-2013",
+    "bbob": "BBOB",
     "imu_accel": "IMU accelerometer calibration",
     "imu_gyro": "IMU gyroscope calibration",
 }
@@ -85,6 +87,8 @@ def setting_title(problem: str, dim: object, instance: object, cfg: Mapping[str,
     parts = [problem_name(problem)]
     if problem == "cec2013" and cfg.get("function") is not None:
         parts = [f"CEC-2013 F{cfg['function']}"]
+    if problem == "bbob" and cfg.get("function") is not None:
+        parts = [f"BBOB f{cfg['function']}"]
     if _known(dim):
         parts.append(f"{int(str(dim))}-D")
     if problem in _SHIFTABLE:
@@ -99,6 +103,10 @@ def function_group(problem: str, cfg: Mapping[str, Any]) -> str | None:
     """The setting's function group, ``None`` when its suite has none."""
     if problem == "cec2013" and isinstance(cfg.get("function"), int):
         return cec2013_group(int(cfg["function"]))
+    if problem == "bbob" and isinstance(cfg.get("function"), int) and 1 <= cfg["function"] <= 24:
+        from metaopt.analysis.bbob import bbob_group
+
+        return bbob_group(int(cfg["function"]))
     return STANDARD_GROUPS.get(problem)
 
 
@@ -109,6 +117,8 @@ def function_key(problem: str, cfg: Mapping[str, Any]) -> str:
         return f"cec2013_f{extra.pop('function')}" + "".join(
             f"_{k}={v}" for k, v in sorted(extra.items()) if k not in ("vectorised",)
         )
+    if problem == "bbob" and "function" in extra:
+        return f"bbob_f{extra['function']}"
     if problem in _SHIFTABLE:
         tags = [] if extra.get("shift", True) else ["unshifted"]
         tags += ["rotated"] if extra.get("rotate", False) else []

@@ -44,6 +44,7 @@ class ReportData:
     data_files: list[str] = field(default_factory=list)
     figure_formats: tuple[str, ...] = ()
     dpi: int = DEFAULT_DPI
+    ecdf_targets: Sequence[float] = ()  # the runtime ECDFs' targets when not ``targets`` (COCO's 51 on bbob)
 
 
 @dataclass
@@ -230,7 +231,7 @@ def _md_ecdfs(d: ReportData, links: FigureLinks) -> list[str]:
         "### Runtime ECDFs",
         "",
         "As COCO: the fraction of (run, target) pairs solved against evaluations divided by the dimension, "
-        f"one figure per dimension and per function group; {plots.target_text(d.targets)}.",
+        f"one figure per dimension and per function group; {plots.target_text(d.ecdf_targets or d.targets)}.",
         "",
     ]
     for caption, link in links.ecdf:
