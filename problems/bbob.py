@@ -138,7 +138,9 @@ def write_coco_data(function: int, instance: int, dim: int, X: FloatArray, folde
     folder.parent.mkdir(parents=True, exist_ok=True)
     # COCO's option parser ends a value at a comma or a space, which job directories hold
     # (optimizer=pso,problem.dim=5): observe into a temporary folder of a plain name, then move it
-    with tempfile.TemporaryDirectory(prefix="metaopt-coco-") as tmp:
+    # (and drops a trailing "u" of outer_folder: the random name is not its last part)
+    with tempfile.TemporaryDirectory(prefix="metaopt-coco-") as tmp_dir:
+        tmp = str(Path(tmp_dir) / "exdata")
         suite = coco.Suite("bbob", f"instances: {instance}", f"dimensions: {dim} function_indices: {function}")
         options = {
             "outer_folder": tmp,

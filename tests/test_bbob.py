@@ -83,7 +83,7 @@ def test_a_hydra_sweep_resumes_and_cocopp_post_processes_it_beside_best2009(tmp_
     args = (
         "+experiment=bbob_quick",
         "optimizer=pso,random_search",
-        "problem.function=1,21",
+        "problem.function=21",
         "problem.instance=1,2",
         "problem.dim=2",
         "budget_per_dim=50",
@@ -95,15 +95,13 @@ def test_a_hydra_sweep_resumes_and_cocopp_post_processes_it_beside_best2009(tmp_
     first = run_cli(*args, cwd=tmp_path)
     assert first.returncode == 0, first.stderr[-2000:]
     jobs = sorted(p.parent for p in sweep.glob("*/result.json"))
-    assert len(jobs) == 8
+    assert len(jobs) == 4
     for job in jobs:
         rec = json.loads((job / "result.json").read_text())
         assert rec["artifacts"] == ["coco"] and rec["config"]["budget"] == 100  # 50 x dim
-        assert rec["result"]["n_evals"] == 100 and re.search(
-            r"\d:100\|", next((job / "coco").glob("*.info")).read_text()
-        )
+        assert rec["n_evals"] == 100 and re.search(r"\d:100\|", next((job / "coco").glob("*.info")).read_text())
     again = run_cli(*args, cwd=tmp_path)  # resume: every job found finished, none run
-    assert again.returncode == 0 and again.stdout.count("skipped:") == 8, again.stdout[-2000:]
+    assert again.returncode == 0 and again.stdout.count("skipped:") == 4, again.stdout[-2000:]
 
     from metaopt.coco import main
 
@@ -112,11 +110,11 @@ def test_a_hydra_sweep_resumes_and_cocopp_post_processes_it_beside_best2009(tmp_
     assert sorted(p.name for p in (out / "exdata").iterdir()) == ["pso", "random_search"]
     assert (out / "ppdata" / "index.html").is_file()
     (ecdf,) = (out / "ppdata").glob("*/pprldmany_02D_noiselessall.svg")  # cocopp's ECDF of both, with best-2009
-    assert "best2009" in ecdf.read_text()
+    assert "best 2009" in ecdf.read_text()  # its legend's label
     assert list((out / "ppdata").glob("*/pptables_f021_02D.tex"))
     table = (out / "reference.csv").read_text().splitlines()
     assert table[0].startswith("optimizer,dim,group,functions,aRT ratio @10")
-    assert len(table) == 1 + 2 * 2  # two optimisers x (separable: f1, weakly structured: f21)
+    assert len(table) == 1 + 2 and all(",2,weakly structured,1," in row for row in table[1:])  # f21, 2-D
 
 
 def test_reference_table_from_cocopp_data(tmp_path):

@@ -199,9 +199,20 @@ def _write_tables(w: _Writer, d: ReportData) -> None:
         w.csv(d.tests.nemenyi_p, "nemenyi_p", index=True)
 
 
+MAX_SETTING_FIGURES = 60
+"""Settings above which the per-setting figures are left out (a bbob sweep has hundreds: the tables hold them)."""
+
+
 def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
     links = FigureLinks()
     ok = d.results.ok
+    n_settings = ok["setting"].nunique()
+    if n_settings > MAX_SETTING_FIGURES:
+        d.notes.append(
+            f"{n_settings} settings: their convergence, fixed-budget ECDF and ERT figures are left out "
+            f"(more than {MAX_SETTING_FIGURES}); the tables and the runtime ECDFs per dimension and group cover them"
+        )
+        ok = ok.iloc[:0]
     for setting, g in ok.groupby("setting", sort=True):
         s, title = str(setting), setting_title(d, setting)
         budget = pd.to_numeric(g["budget"], errors="coerce").max()
@@ -212,7 +223,7 @@ def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
                 plots.fixed_budget_ecdf(g, d.fractions, title, d.styles, floor=d.tie_floor or 1e-8),
                 f"figures/fixed_budget_ecdf_{_slug(s)}",
             )
-    for setting, g in d.ft.groupby("setting", sort=True) if len(d.ft) else ():
+    for setting, g in d.ft.groupby("setting", sort=True) if len(d.ft) and len(ok) else ():
         s = str(setting)
         if np.isfinite(g["ert"].to_numpy(dtype=float)).any():
             links.ert[s] = w.fig(
