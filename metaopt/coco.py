@@ -10,7 +10,8 @@ per algorithm, so this command
 3. writes the comparison with best-2009 per function group and dimension
    (:func:`metaopt.analysis.bbob.reference_table`) to ``<out>/reference.md`` and ``reference.csv``.
 
-``<out>`` defaults to ``<first sweep dir>/coco``. ``--no-cocopp`` skips step 2 (the table only).
+``<out>`` defaults to ``<first sweep dir>/coco``. ``--no-cocopp`` skips step 2 (the table only);
+``--cocopp-option=OPT`` passes an option to cocopp (``--no-rld-single-fcts``: no ECDF per function).
 cocoex and cocopp come with ``pip install "metaopt[coco]"``.
 """
 
@@ -61,8 +62,8 @@ def gather(sweeps: Sequence[Path], exdata: Path) -> dict[str, Path]:
     return folders
 
 
-def run_cocopp(folders: Sequence[Path], out: Path) -> None:
-    """cocopp's own post-processing of ``folders`` (one per algorithm) into ``out``."""
+def run_cocopp(folders: Sequence[Path], out: Path, options: Sequence[str] = ()) -> None:
+    """cocopp's own post-processing of ``folders`` (one per algorithm) into ``out``, with cocopp's ``options``."""
     import warnings
 
     try:
@@ -74,7 +75,7 @@ def run_cocopp(folders: Sequence[Path], out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    cocopp.main(["-o", str(out), *(str(f) for f in folders)])
+    cocopp.main([*options, "-o", str(out), *(str(f) for f in folders)])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -82,6 +83,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("sweeps", nargs="+", type=Path, help="sweep directories of problem=bbob jobs")
     parser.add_argument("--out", type=Path, default=None, help="output directory (default <first sweep>/coco)")
     parser.add_argument("--no-cocopp", action="store_true", help="only the reference table, not cocopp's pages")
+    parser.add_argument(
+        "--cocopp-option",
+        action="append",
+        default=[],
+        metavar="OPT",
+        help="an option for cocopp, e.g. --cocopp-option=--no-rld-single-fcts (repeatable)",
+    )
     args = parser.parse_args(argv)
     try:
         for s in args.sweeps:
@@ -92,7 +100,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         folders = gather(args.sweeps, out / "exdata")
         print(f"COCO data of {', '.join(folders)} gathered in {out / 'exdata'}")
         if not args.no_cocopp:
-            run_cocopp(list(folders.values()), out / "ppdata")
+            run_cocopp(list(folders.values()), out / "ppdata", args.cocopp_option)
             print(f"cocopp's output: {out / 'ppdata' / 'index.html'}")
         from metaopt.analysis.bbob import reference_table, table_markdown
 

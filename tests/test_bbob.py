@@ -117,6 +117,18 @@ def test_a_hydra_sweep_resumes_and_cocopp_post_processes_it_beside_best2009(tmp_
     assert len(table) == 1 + 2 and all(",2,weakly structured,1," in row for row in table[1:])  # f21, 2-D
 
 
+def test_an_isolated_single_run_writes_its_coco_data(tmp_path):
+    """A single run whose output goes to a file or pipe runs in a forked child (metaopt.cli.task): the
+    child's problem saw the evaluations, so the child writes the COCO data."""
+    run = tmp_path / "run"
+    args = ("problem=bbob", "problem.function=3", "optimizer=pso", "budget=70", f"hydra.run.dir={run}")
+    p = run_cli(*args, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert json.loads((run / "result.json").read_text())["artifacts"] == ["coco"]
+    lines = _dat_lines(run / "coco")
+    assert lines[-1][0] == 70
+
+
 def test_reference_table_from_cocopp_data(tmp_path):
     prob = BBOB(function=1, instance=1, dim=2)
     result = metaopt.minimize(prob, "random_search", budget=40, seed=0)
