@@ -11,7 +11,8 @@ per algorithm, so this command
    (:func:`metaopt.analysis.bbob.reference_table`) to ``<out>/reference.md`` and ``reference.csv``.
 
 ``<out>`` defaults to ``<first sweep dir>/coco``. ``--no-cocopp`` skips step 2 (the table only);
-``--cocopp-option=OPT`` passes an option to cocopp (``--no-rld-single-fcts``: no ECDF per function).
+``--dim D`` (repeatable) keeps the jobs of those dimensions; ``--cocopp-option=OPT`` passes an option
+to cocopp (``--no-rld-single-fcts``: no ECDF per function).
 cocoex and cocopp come with ``pip install "metaopt[coco]"``.
 """
 
@@ -28,23 +29,27 @@ from metaopt.errors import MetaoptError
 from metaopt.result import write_atomic
 
 _ALG_ID = re.compile(r"algId\s*=\s*'([^']*)'")
+_DIM = re.compile(r"DIM\s*=\s*(\d+)")
 COCO_FOLDER = "coco"  # as problems.bbob.COCO_FOLDER; not imported: metaopt does not import the problems package
 
 
-def coco_folders(sweeps: Sequence[Path]) -> dict[str, list[Path]]:
-    """The jobs' COCO folders (``<job dir>/coco`` with an ``.info`` file) by algId, in path order."""
+def coco_folders(sweeps: Sequence[Path], dims: Sequence[int] = ()) -> dict[str, list[Path]]:
+    """The jobs' COCO folders (``<job dir>/coco`` with an ``.info`` file) by algId, in path order;
+    only those of the dimensions ``dims`` when given."""
     out: dict[str, list[Path]] = {}
     for sweep in sweeps:
         for info in sorted(sweep.glob(f"*/{COCO_FOLDER}/*.info")):
-            m = _ALG_ID.search(info.read_text(encoding="utf-8", errors="replace"))
-            if m:
+            text = info.read_text(encoding="utf-8", errors="replace")
+            m, dim = _ALG_ID.search(text), _DIM.search(text)
+            if m and (not dims or (dim is not None and int(dim.group(1)) in dims)):
                 out.setdefault(m.group(1), []).append(info.parent)
     return {k: sorted(set(v)) for k, v in sorted(out.items())}
 
 
-def gather(sweeps: Sequence[Path], exdata: Path) -> dict[str, Path]:
-    """Copy every job's COCO data into ``exdata/<algId>/<job dir name>``; return the folder per algId."""
-    found = coco_folders(sweeps)
+def gather(sweeps: Sequence[Path], exdata: Path, dims: Sequence[int] = ()) -> dict[str, Path]:
+    """Copy every job's COCO data (of ``dims`` when given) into ``exdata/<algId>/<job dir name>``;
+    return the folder per algId."""
+    found = coco_folders(sweeps, dims)
     if not found:
         raise MetaoptError(
             f"no COCO data under {', '.join(map(str, sweeps))} (<job dir>/{COCO_FOLDER}/*.info): "
@@ -83,6 +88,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("sweeps", nargs="+", type=Path, help="sweep directories of problem=bbob jobs")
     parser.add_argument("--out", type=Path, default=None, help="output directory (default <first sweep>/coco)")
     parser.add_argument("--no-cocopp", action="store_true", help="only the reference table, not cocopp's pages")
+    parser.add_argument("--dim", type=int, action="append", default=[], help="only this dimension (repeatable)")
     parser.add_argument(
         "--cocopp-option",
         action="append",
@@ -97,7 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise MetaoptError(f"{s} is not a directory (give sweep directories of problem=bbob jobs)")
         out: Path = args.out if args.out is not None else args.sweeps[0] / COCO_FOLDER
         out.mkdir(parents=True, exist_ok=True)
-        folders = gather(args.sweeps, out / "exdata")
+        folders = gather(args.sweeps, out / "exdata", args.dim)
         print(f"COCO data of {', '.join(folders)} gathered in {out / 'exdata'}")
         if not args.no_cocopp:
             run_cocopp(list(folders.values()), out / "ppdata", args.cocopp_option)

@@ -35,7 +35,8 @@ from metaopt.record import RESULT_FILE, RunRecord
 
 # what sweeps write into their directory besides their jobs' directories: Hydra's multirun.yaml, the report,
 # the optuna sweeper's optimization_results.yaml, the SLURM launcher's .submitit/, a Hydra log
-SWEEP_FILES = {"multirun.yaml", "report", "optimization_results.yaml", ".submitit", "metaopt.log", "cli.log"}
+SWEEP_FILES = {"multirun.yaml", "report", "optimization_results.yaml", ".submitit", "metaopt.log", "cli.log", "coco"}
+# coco: what python -m metaopt.coco writes into a bbob sweep (the gathered COCO data, cocopp's pages)
 _KEPT = re.compile(r"^multirun\.[0-9_-]+(\.[0-9]+)?\.yaml$")  # an earlier sweep's multirun.yaml, moved aside
 _HELD: dict[str, int] = {}  # resolved directory -> the file descriptor of its lock, held until the process ends
 

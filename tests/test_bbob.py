@@ -100,8 +100,6 @@ def test_a_hydra_sweep_resumes_and_cocopp_post_processes_it_beside_best2009(tmp_
         rec = json.loads((job / "result.json").read_text())
         assert rec["artifacts"] == ["coco"] and rec["config"]["budget"] == 100  # 50 x dim
         assert rec["n_evals"] == 100 and re.search(r"\d:100\|", next((job / "coco").glob("*.info")).read_text())
-    again = run_cli(*args, cwd=tmp_path)  # resume: every job found finished, none run
-    assert again.returncode == 0 and again.stdout.count("skipped:") == 4, again.stdout[-2000:]
 
     from metaopt.coco import main
 
@@ -112,6 +110,8 @@ def test_a_hydra_sweep_resumes_and_cocopp_post_processes_it_beside_best2009(tmp_
     (ecdf,) = (out / "ppdata").glob("*/pprldmany_02D_noiselessall.svg")  # cocopp's ECDF of both, with best-2009
     assert "best 2009" in ecdf.read_text()  # its legend's label
     assert list((out / "ppdata").glob("*/pptables_f021_02D.tex"))
+    again = run_cli(*args, cwd=tmp_path)  # resume, <sweep>/coco beside the jobs: every job found finished
+    assert again.returncode == 0 and again.stdout.count("skipped:") == 4, again.stdout[-2000:]
     table = (out / "reference.csv").read_text().splitlines()
     assert table[0].startswith("optimizer,dim,group,functions,aRT ratio @10")
     assert len(table) == 1 + 2 and all(",2,weakly structured,1," in row for row in table[1:])  # f21, 2-D
