@@ -151,8 +151,9 @@ def test_without_cocoex_problem_bbob_fails_in_one_line(tmp_path):
 
     p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert p.returncode != 0
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and 'pip install "metaopt[coco]"' in lines[0], p.stderr
+    errors = [line for line in p.stderr.splitlines() if line.startswith("error:")]  # other plugins may warn
+    assert len(errors) == 1 and errors[0].endswith('pip install "metaopt[coco]"'), p.stderr
+    assert "Traceback" not in p.stderr
     assert not list(tmp_path.rglob("result.json"))
     with pytest.MonkeyPatch.context() as mp:
         mp.setitem(sys.modules, "cocoex", None)
