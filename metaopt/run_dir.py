@@ -38,6 +38,7 @@ from metaopt.record import RESULT_FILE, RunRecord
 # the SLURM launcher's .submitit/, a Hydra log
 SWEEP_FILES = {"multirun.yaml", "report", "optimization_results.yaml", "study.db", "study.db-journal", ".submitit"}
 SWEEP_FILES |= {"metaopt.log", "cli.log"}
+SWEEP_FILES |= {"coco"}  # what python -m metaopt.coco writes into a bbob sweep (the gathered COCO data, cocopp's pages)
 _KEPT = re.compile(r"^multirun\.[0-9_-]+(\.[0-9]+)?\.yaml$")  # an earlier sweep's multirun.yaml, moved aside
 _HELD: dict[str, int] = {}  # resolved directory -> the file descriptor of its lock, held until the process ends
 

@@ -80,7 +80,8 @@ def build_report(
     """Load every ``result.json`` under ``dirs`` and write the report into ``out``.
 
     ``out`` defaults to ``<first dir>/report``. ``targets`` are target errors ``dF`` (fixed-target
-    view), ``fractions`` the budget fractions of the fixed-budget tables. ``formats``: figure
+    view; the runtime ECDFs of a bbob sweep use COCO's 51 targets, :func:`ecdf_targets`),
+    ``fractions`` the budget fractions of the fixed-budget tables. ``formats``: figure
     formats among ``png``, ``svg``, ``pdf``; ``dpi`` the PNG resolution. ``tie_floor``: final
     errors below it count as equal in rankings and tests (``None`` or 0: exact comparison).
     ``ioh``: also export the runs in IOHprofiler's format into that directory. ``tidy``:
@@ -103,6 +104,7 @@ def build_report(
     d.tuning = tuning_summary.tuning_summaries(dir_list)
     for i, s in enumerate(d.tuning):  # what the study ranked, as the report's first section shows it
         w.csv(s.table, "tuning_trials" if i == 0 else f"tuning_trials_{i + 1}")
+    d.ecdf_targets = ecdf_targets(results.runs, targets)
     _write_tables(w, d)
     w.progress = Progress("report: figures", _planned_figures(d))
     links = _draw_figures(w, d)
@@ -209,6 +211,10 @@ def _write_tables(w: _Writer, d: ReportData) -> None:
         w.csv(d.tests.nemenyi_p, "nemenyi_p", index=True)
 
 
+MAX_SETTING_FIGURES = 60
+"""Settings above which the per-setting figures are left out (a bbob sweep has hundreds: the tables hold them)."""
+
+
 def _longest(g: pd.DataFrame) -> int:
     """The evaluations the convergence plots of a setting's runs span: their budget, else their longest history."""
     budget = pd.to_numeric(g["budget"], errors="coerce").max()
@@ -217,8 +223,9 @@ def _longest(g: pd.DataFrame) -> int:
 
 def _planned_figures(d: ReportData) -> int:
     """How many figures :func:`_draw_figures` draws (its ``k/N`` progress lines)."""
-    n = sum(2 for _, g in d.results.ok.groupby("setting") if _longest(g) > 0)
-    if len(d.ft):
+    per_setting = d.results.ok["setting"].nunique() <= MAX_SETTING_FIGURES
+    n = sum(2 for _, g in d.results.ok.groupby("setting") if _longest(g) > 0) if per_setting else 0
+    if len(d.ft) and per_setting:
         n += sum(bool(np.isfinite(g["ert"].to_numpy(dtype=float)).any()) for _, g in d.ft.groupby("setting"))
     n += len(_ecdf_plan(d))
     return n + (d.tests.nemenyi_p is not None) + (len(d.rate) >= 2)
@@ -227,6 +234,13 @@ def _planned_figures(d: ReportData) -> int:
 def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
     links = FigureLinks()
     ok = d.results.ok
+    n_settings = ok["setting"].nunique()
+    if n_settings > MAX_SETTING_FIGURES:
+        d.notes.append(
+            f"{n_settings} settings: their convergence, fixed-budget ECDF and ERT figures are left out "
+            f"(more than {MAX_SETTING_FIGURES}); the tables and the runtime ECDFs per dimension and group cover them"
+        )
+        ok = ok.iloc[:0]
     for setting, g in ok.groupby("setting", sort=True):
         s, title = str(setting), setting_title(d, setting)
         n = _longest(g)
@@ -236,7 +250,7 @@ def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
                 plots.fixed_budget_ecdf(g, d.fractions, title, d.styles, floor=d.tie_floor or 1e-8),
                 f"figures/fixed_budget_ecdf_{_slug(s)}",
             )
-    for setting, g in d.ft.groupby("setting", sort=True) if len(d.ft) else ():
+    for setting, g in d.ft.groupby("setting", sort=True) if len(d.ft) and len(ok) else ():
         s = str(setting)
         if np.isfinite(g["ert"].to_numpy(dtype=float)).any():
             links.ert[s] = w.fig(
@@ -248,6 +262,15 @@ def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
     if len(d.rate) >= 2:
         links.heat = w.fig(plots.win_rate_heatmap(d.rate, d.decided, d.styles), "figures/win_rate")
     return links
+
+
+def ecdf_targets(runs: pd.DataFrame, targets: Sequence[float]) -> tuple[float, ...]:
+    """The runtime ECDFs' targets: COCO's 51 (1e2 ... 1e-8) when every run is of the bbob suite, else ``targets``."""
+    if len(runs) and (runs["problem"] == "bbob").all():
+        from metaopt.analysis.bbob import COCO_TARGETS
+
+        return COCO_TARGETS
+    return tuple(targets)
 
 
 def _ecdf_plan(d: ReportData) -> list[tuple[str, pd.DataFrame, str]]:
@@ -276,7 +299,8 @@ def _ecdf_plan(d: ReportData) -> list[tuple[str, pd.DataFrame, str]]:
 
 
 def _draw_ecdfs(w: _Writer, d: ReportData) -> list[tuple[str, str]]:
-    return [(cap, w.fig(plots.runtime_ecdf(runs, d.targets, cap, d.styles), name)) for cap, runs, name in _ecdf_plan(d)]
+    targets = d.ecdf_targets or d.targets
+    return [(cap, w.fig(plots.runtime_ecdf(runs, targets, cap, d.styles), name)) for cap, runs, name in _ecdf_plan(d)]
 
 
 def _write_latex(w: _Writer, d: ReportData) -> None:
