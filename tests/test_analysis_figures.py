@@ -407,3 +407,22 @@ def test_a_command_line_sweep_ends_with_figures_and_an_ioh_export(tmp_path: Path
     overview = dm.overview.to_pandas()
     assert len(overview) == 4 and set(overview["algorithm_name"]) == {"pso", "random_search"}
     assert set(overview["dimension"]) == {2} and (overview["evals"] == 200).all()
+
+
+def test_runtime_ecdfs_leave_out_problems_without_a_known_optimum(tmp_path: Path) -> None:
+    """An IMU calibration's f is a residual whose floor is the recording's noise, not a distance to a known optimum:
+    COCO-style targets on it would mislead, so its settings get no runtime ECDF, and the report says why."""
+    root = tmp_path / "sweep"
+    job = 0
+    imu = {"name": "imu_accel", "model": "tri9", "cost": "squared"}
+    for optimizer in ("pso", "random_search"):
+        for seed in range(2):
+            run_job(_config("sphere", optimizer, seed, dim=3), root / str(job), brief=True)
+            run_job({**_config("sphere", optimizer, seed), "problem": imu, "budget": 200}, root / f"{job}i", brief=True)
+            job += 1
+    rep = build_report(root, tmp_path / "report", formats=("png",), dpi=60)
+    figures = {p.name for p in (tmp_path / "report" / "figures").iterdir()}
+    assert "ecdf_runtimes_d3.png" in figures, figures  # the sphere's, with its known optimum
+    assert not any(name.startswith("ecdf_runtimes_d9") for name in figures), figures  # no ECDF on raw residuals
+    assert any("f_opt unknown" in note and "runtime ECDFs leave them out" in note for note in rep.notes), rep.notes
+    assert (root / "0i" / "result.json").is_file()  # the IMU runs are in the sweep: left out, not missing
