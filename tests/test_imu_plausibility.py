@@ -145,11 +145,13 @@ def test_every_option_a_message_recommends_exists():
     import dataclasses
     import inspect
 
+    from problems.imu.ferraris.problem import ImuFerraris
     from problems.imu.fit.accel import ImuAccel
     from problems.imu.fit.gyro import ImuGyro
 
     options = {f.name for f in dataclasses.fields(DataOptions)}
-    options |= set(inspect.signature(ImuAccel).parameters) | set(inspect.signature(ImuGyro).parameters)
+    for problem in (ImuAccel, ImuGyro, ImuFerraris):
+        options |= set(inspect.signature(problem).parameters)
     recommended: set[str] = set()
     for path in sorted((REPO / "problems" / "imu").rglob("*.py")):
         text = path.read_text()

@@ -24,14 +24,13 @@ from collections.abc import Callable
 import numpy as np
 
 from metaopt.space import FloatArray
+from problems.imu.ferraris.evidence import FerrarisEvidence
+from problems.imu.ferraris.model import calibration_matrix, g_matrix
+from problems.imu.ferraris.session import FACES, TURNS
 from problems.imu.judge.crb import crb_covariance, jacobian
 from problems.imu.judge.verdict import AT_FLOOR, WORSE, Verdict, floor_threshold, low_note, word
 from problems.imu.model.kinematics import Motions
 from problems.imu.model.triad import apply_calibration, norm_rms
-
-from .evidence import FerrarisEvidence
-from .model import calibration_matrix, g_matrix
-from .session import FACES, TURNS
 
 Residuals = Callable[[FloatArray], FloatArray]  # scaled residuals (n, m) of candidates (n, d)
 

@@ -13,6 +13,9 @@ from typing import TYPE_CHECKING, Any
 
 from metaopt.record import RunRecord
 from problems.imu.data.recording import ImuRecording
+from problems.imu.ferraris.interchange import save_imucal_json
+from problems.imu.ferraris.model import ACC_NAMES, GYR_NAMES, calibration_matrix, g_matrix
+from problems.imu.ferraris.session import FACES
 from problems.imu.output.allan_plot import save_allan_plot
 from problems.imu.output.artifacts import (
     ALLAN_PLOT_FILE,
@@ -24,12 +27,8 @@ from problems.imu.output.artifacts import (
 )
 from problems.imu.output.calibration import Calibration, SensorCalibration, parameter_units, save_calibration
 
-from .interchange import save_imucal_json
-from .model import ACC_NAMES, GYR_NAMES, calibration_matrix, g_matrix
-from .session import FACES
-
 if TYPE_CHECKING:
-    from .problem import ImuFerraris
+    from problems.imu.ferraris.problem import ImuFerraris
 
 IMUCAL_FILE = "imucal_calibration.json"
 

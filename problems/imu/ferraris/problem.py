@@ -26,14 +26,13 @@ from metaopt.problem import Problem
 from metaopt.record import RunRecord
 from metaopt.registry import register_problem
 from metaopt.space import FloatArray
+from problems.imu.ferraris import judge
+from problems.imu.ferraris.evidence import FerrarisEvidence
+from problems.imu.ferraris.model import ACC_NAMES, GYR_NAMES
+from problems.imu.ferraris.session import EXAMPLE_RATE, EXAMPLE_SECTIONS, EXAMPLE_SESSION, FerrarisSession, load_session
 from problems.imu.fit.reports import _Judged
 from problems.imu.judge.coverage import check_pose_count, distinct_poses
 from problems.imu.judge.verdict import AT_FLOOR, NoVerdict, Uncertainty, Verdict, correlation, judgement
-
-from . import judge
-from .evidence import FerrarisEvidence
-from .model import ACC_NAMES, GYR_NAMES
-from .session import EXAMPLE_RATE, EXAMPLE_SECTIONS, EXAMPLE_SESSION, FerrarisSession, load_session
 
 SENSORS = ("both", "accelerometer")
 METHODS = ("ferraris", "norm")
@@ -257,13 +256,13 @@ class ImuFerraris(Problem):
 
     # -- output ----------------------------------------------------------------------------
     def calibration(self, record: RunRecord) -> Any:
-        from .output import ferraris_calibration
+        from problems.imu.ferraris.output import ferraris_calibration
 
         return ferraris_calibration(self, record)
 
     def save_artifacts(self, record: RunRecord, outdir: Path) -> list[Path]:
         """``calibration.yaml``, imucal's ``imucal_calibration.json`` (sensor=both) and the Allan plot."""
-        from .output import save_ferraris_artifacts
+        from problems.imu.ferraris.output import save_ferraris_artifacts
 
         return save_ferraris_artifacts(self, record, Path(outdir))
 
