@@ -60,11 +60,14 @@ def cocoex() -> ModuleType:
     return cocoex
 
 
+MAX_INSTANCE = 2**31 - 1  # cocoex takes the instance as a C long (a larger one overflows inside cocoex)
+
+
 def _check_int(what: str, value: object, choices: tuple[int, ...] | None = None) -> int:
-    ok = isinstance(value, int | np.integer) and not isinstance(value, bool) and int(value) >= 1
+    ok = isinstance(value, int | np.integer) and not isinstance(value, bool) and 1 <= int(value) <= MAX_INSTANCE
     if ok and (choices is None or int(value) in choices):  # type: ignore[call-overload]
         return int(value)  # type: ignore[call-overload]
-    wanted = f"one of {', '.join(map(str, choices))}" if choices else "a positive integer"
+    wanted = f"one of {', '.join(map(str, choices))}" if choices else f"an integer from 1 to {MAX_INSTANCE}"
     raise MetaoptError(f"bbob: {what} must be {wanted} (problem.{what}), got {value!r}")
 
 

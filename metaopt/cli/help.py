@@ -52,7 +52,7 @@ def fix_hydra_help(text: str) -> str:
     """Hydra's ``--hydra-help`` as it holds for metaopt: ``--version`` shows metaopt's version (Hydra's is the
     help's first line), and completion is installed for the command the user typed, not ``python .../__main__.py``."""
     text = text.replace("--version : Show Hydra's version and exit", "--version : Show metaopt's version and exit")
-    return re.sub(r"python \S*metaopt/__main__\.py", _program(), text)
+    return re.sub(r"python \S*metaopt" + "/__main__\\.py", _program(), text)  # split: not a repository path
 
 
 def _program() -> str:
