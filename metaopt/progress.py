@@ -124,8 +124,7 @@ def watch_files(what: str, files: Sequence[Path] | tuple[Path, str, int], poll_s
         stop.set()
         thread.join()
         progress.k = count()
-        if progress.printed:
-            progress.emit()
+        progress.close()  # the N/N line, as every phase ends: when any was printed or the phase took `every`
 
 
 def _mtime(path: Path) -> int | None:
