@@ -135,25 +135,8 @@ def acc_verdict(ev: FerrarisEvidence, x: FloatArray, formulation: str, optimum: 
     residual = float(np.sqrt(np.mean((norm - ev.gravity) ** 2)))
     baseline = norm_rms(Y, ev.gravity)  # SI input: no calibration is the recorded values
     threshold = floor_threshold(float(N - p))
-    said = word(residual, floor, baseline, threshold)
-    ratio = residual / floor
-    return Verdict(
-        sensor="accelerometer",
-        formulation=formulation,
-        unit="m/s^2",
-        residual=residual,
-        predicted_floor=floor,
-        ratio=ratio,
-        baseline=baseline,
-        verdict=said,
-        next_step=_step(said, "accelerometer", optimum),
-        threshold=threshold,
-        noise_sd=tuple(float(v) for v in ev.acc_sd),
-        n_residuals=int(N),
-        n_params=p,
-        floor_still_period=floor,
-        note=low_note(ratio, threshold) if said == AT_FLOOR else None,
-    )
+    return _verdict("accelerometer", "m/s^2", residual, floor, baseline, threshold, ev.acc_sd, int(N), p,
+                    formulation, optimum)  # fmt: skip
 
 
 def gyro_verdict(ev: FerrarisEvidence, x: FloatArray, formulation: str, optimum: bool) -> Verdict:
@@ -166,22 +149,40 @@ def gyro_verdict(ev: FerrarisEvidence, x: FloatArray, formulation: str, optimum:
     none[15:18] = 1.0
     baseline = float(np.sqrt(np.mean(turn_errors_deg(ev, none) ** 2)))
     threshold = floor_threshold(float(2 * len(TURNS)))  # two directions of each turn's error carry the noise
+    return _verdict("gyroscope", "deg", residual, floor, baseline, threshold, ev.gyr_sd, len(TURNS), 21,
+                    formulation, optimum)  # fmt: skip
+
+
+def _verdict(
+    sensor: str,
+    unit: str,
+    residual: float,
+    floor: float,
+    baseline: float,
+    threshold: float,
+    noise_sd: FloatArray,
+    n_residuals: int,
+    n_params: int,
+    formulation: str,
+    optimum: bool,
+) -> Verdict:
+    """One sensor's verdict from its residual, predicted floor, no-fit baseline and threshold (both sensors alike)."""
     said = word(residual, floor, baseline, threshold)
     ratio = residual / floor
     return Verdict(
-        sensor="gyroscope",
+        sensor=sensor,
         formulation=formulation,
-        unit="deg",
+        unit=unit,
         residual=residual,
         predicted_floor=floor,
         ratio=ratio,
         baseline=baseline,
         verdict=said,
-        next_step=_step(said, "gyroscope", optimum),
+        next_step=_step(said, sensor, optimum),
         threshold=threshold,
-        noise_sd=tuple(float(v) for v in ev.gyr_sd),
-        n_residuals=len(TURNS),
-        n_params=21,
+        noise_sd=tuple(float(v) for v in noise_sd),
+        n_residuals=n_residuals,
+        n_params=n_params,
         floor_still_period=floor,
         note=low_note(ratio, threshold) if said == AT_FLOOR else None,
     )
