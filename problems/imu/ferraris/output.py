@@ -33,10 +33,17 @@ if TYPE_CHECKING:
 IMUCAL_FILE = "imucal_calibration.json"
 
 
-def _section_parameters(prefix: str, names: tuple[str, ...], x: Any, sensor: str, units: str) -> dict[str, Any]:
+def _section_parameters(
+    prefix: str, names: tuple[str, ...], x: Any, sensor: str, units: str, sds: dict[str, float]
+) -> dict[str, Any]:
+    """One sensor's parameters by their short names: value, unit and, when the fit has one, the sd."""
     short = tuple(n[len(prefix) :] for n in names)
     unit = parameter_units(short, sensor, units)
-    return {n: {"value": float(v), "unit": unit[n]} for n, v in zip(short, x, strict=True)}
+    out: dict[str, Any] = {n: {"value": float(v), "unit": unit[n]} for n, v in zip(short, x, strict=True)}
+    for n, p in out.items():
+        if prefix + n in sds:
+            p["sd"] = sds[prefix + n]
+    return out
 
 
 def _data(problem: ImuFerraris) -> dict[str, Any]:
@@ -62,7 +69,8 @@ def ferraris_calibration(problem: ImuFerraris, record: RunRecord) -> Calibration
     fit = _fit_section(record)
     data = _data(problem)
     Ka, ba = calibration_matrix(x[None, :12])
-    acc_par = _section_parameters("acc_", ACC_NAMES, x[:12], "accelerometer", "m/s^2")
+    sds = {} if unc is None else unc.sd_by_name()
+    acc_par = _section_parameters("acc_", ACC_NAMES, x[:12], "accelerometer", "m/s^2", sds)
     acc_res: dict[str, Any] = {
         "metric": "RMS of ||a|| - g over the six faces' samples, m/s^2",
         "before": rep.static_norm_rms_raw_m_s2,
@@ -70,12 +78,8 @@ def ferraris_calibration(problem: ImuFerraris, record: RunRecord) -> Calibration
         "after": rep.static_norm_rms_m_s2,
         "face_residual_rms_m_s2": rep.face_residual_rms_m_s2,
     }
-    sds = {} if unc is None else unc.sd_by_name()
     if unc is not None:  # one fit of both sensors: their correlations in one matrix
         acc_res["parameter_correlation"] = {"names": list(sds), "matrix": unc.rounded_correlation()}
-    for n, p in acc_par.items():
-        if f"acc_{n}" in sds:
-            p["sd"] = sds[f"acc_{n}"]
     notes = [
         f"Ferraris calibration from the faces {', '.join(FACES)} and three turns of {problem.turn_angle_deg:g} deg; "
         f"gravity {problem.gravity:g} m/s^2 (the scales are proportional to 1/g)",
@@ -97,10 +101,7 @@ def ferraris_calibration(problem: ImuFerraris, record: RunRecord) -> Calibration
     if problem.sensor == "accelerometer":
         return Calibration(accelerometer=acc)
     Kg, bg = calibration_matrix(x[None, 12:33])
-    gyr_par = _section_parameters("gyr_", GYR_NAMES, x[12:33], "gyroscope", "rad/s")
-    for n, p in gyr_par.items():
-        if f"gyr_{n}" in sds:
-            p["sd"] = sds[f"gyr_{n}"]
+    gyr_par = _section_parameters("gyr_", GYR_NAMES, x[12:33], "gyroscope", "rad/s", sds)
     gyr_res: dict[str, Any] = {
         "metric": "error angle of each turn, the calibrated rate integrated as a rotation, deg",
         "turn_error_deg": rep.turn_error_deg,
