@@ -42,6 +42,7 @@ from metaopt.space import FloatArray
 from problems.imu.data.dataset import DataOptions, Dataset, load_dataset, with_data_options
 from problems.imu.fit.bounds import PAPER_ACC_SCALE, data_bounds, paper_bounds
 from problems.imu.fit.costs import SQUARED_COST, NormCost, norm_cost
+from problems.imu.fit.fixed_order import sample_sums
 from problems.imu.fit.moments import NormMoments, coefficients, features
 from problems.imu.fit.reports import AccelSolution
 from problems.imu.judge import accel as judge
@@ -60,8 +61,6 @@ from problems.imu.model.triad import (
 )
 from problems.imu.output.artifacts import accelerometer_calibration, save_calibration_artifacts
 from problems.imu.output.calibration import Calibration
-
-_CHUNK_FLOATS = 4_000_000  # candidates x samples per chunk of the direct costs (32 MB)
 
 FLAT_NOTE = (
     "paper12 model: the norm cost sees K only through K^T K, so 3 directions of the 12 parameters are exactly "
@@ -182,14 +181,9 @@ class ImuAccel(Problem):
         K, b = self._model.Kb(X)
         if self._moments is not None:
             return self._moments.cost(K, b, self.gravity)
-        # per sample: ||a_i||^2 - G^2 = theta . f(z_i), one matrix product per chunk of samples
+        # per sample: ||a_i||^2 - G^2 = theta . f(z_i), in a fixed order (not BLAS): the same bits on every CPU
         theta = coefficients(K, b, self._center, self.gravity)
-        total = np.zeros(X.shape[0])
-        step = max(1, _CHUNK_FLOATS // X.shape[0])
-        for s0 in range(0, self._F.shape[0], step):
-            excess = theta @ self._F[s0 : s0 + step].T
-            total += self._cost.per_sample(excess).sum(axis=1)
-        return total / self._F.shape[0]  # Eq. 9 (or its square) averaged over samples
+        return sample_sums(theta, self._F, self._cost.per_sample) / self._F.shape[0]  # Eq. 9 (or its square)
 
     def least_squares_form(self) -> tuple[Problem, str] | None:
         """The squared cost of the same samples for the paper's sqrt cost (same data, same box); else itself."""

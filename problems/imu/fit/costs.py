@@ -40,9 +40,12 @@ class NormCost:
     least_squares: bool
     from_moments: bool = False
 
-    def per_sample(self, excess: FloatArray) -> FloatArray:
-        """The per-sample terms of the mean: ``e^2``, or the paper's ``sqrt(|e|)`` (Eq. 9)."""
-        return excess * excess if self.least_squares else np.sqrt(np.abs(excess))
+    def per_sample(self, excess: FloatArray, out: FloatArray | None = None) -> FloatArray:
+        """The per-sample terms of the mean: ``e^2``, or the paper's ``sqrt(|e|)`` (Eq. 9); into ``out`` if given."""
+        if self.least_squares:
+            return np.multiply(excess, excess, out=out)
+        magnitude = np.abs(excess, out=out)
+        return np.sqrt(magnitude, out=magnitude)
 
     def mean(self, n2: FloatArray, G: float) -> FloatArray:
         """Per-candidate cost (n,) from squared norms ``n2`` (n, N) against the reference ``G``."""
