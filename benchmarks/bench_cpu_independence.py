@@ -15,6 +15,10 @@ through numpy's own ``einsum`` loops in cache-sized blocks (:mod:`problems.imu.f
 3. The main command itself (a whole process, seed 0) under emulated CPUs: OpenBLAS's Prescott and
    Sandybridge kernels, numpy's SSE3 loops with libm without FMA, and this CPU. HOD alone's ratio must
    be the same under all of them.
+4. The README sweep's optimisers that give the same bits on every CPU (``pso``, ``hod``,
+   ``pyswarms_gbest``; docs/RESULTS.md section 3): the median final error over seeds 0-9 of each job of
+   ``python -m metaopt -m optimizer=... problem=rastrigin,sphere seed='range(10)'`` (budget 10000), run
+   through ``metaopt.minimize`` with the same problem, optimiser and seed (the same bits as the job).
 
     python benchmarks/bench_cpu_independence.py [--repeats 7] [--out benchmarks/results/cpu_independence.md]
 """
@@ -168,6 +172,18 @@ def main_command_rows(seed: int) -> list[list[object]]:
     return rows
 
 
+def sweep_rows() -> list[list[object]]:
+    rows = []
+    for name in ("pso", "pyswarms_gbest", "hod"):
+        row: list[object] = [name]
+        for problem_name in ("rastrigin", "sphere"):
+            problem = get_problem(problem_name)
+            errors = [minimize(problem, name, budget=10_000, seed=s).f - problem.f_opt for s in range(10)]
+            row.append(f"{statistics.median(errors):.3g} ({min(errors):.3g}-{max(errors):.3g})")
+        rows.append(row)
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
@@ -181,6 +197,7 @@ def main() -> None:
     hod = hod_rows(problem, args.hod_repeats)
     emulated = main_command_rows(args.seed)
     same = len({r[1] for r in emulated}) == 1
+    sweep = sweep_rows()
     parts = [
         header("The CPU-independent imu_accel cost: what it costs, and the main command under emulated CPUs"),
         "## 1. The cost per evaluation of n candidates\n",
@@ -198,6 +215,9 @@ def main() -> None:
         "cost, all digits (`before_polish.f` in result.json).\n",
         table(["setting", "HOD f", "HOD alone ratio", "after the polish ratio"], emulated, "lrrr"),
         f"HOD alone the same under every setting: {'yes' if same else '**NO**'}.\n",
+        "## 4. The README sweep's CPU-independent optimisers\n",
+        "Median final error `f - f_opt` (min-max) over seeds 0-9, budget 10000, 10-D shifted instances.\n",
+        table(["optimizer", "rastrigin", "sphere"], sweep),
     ]
     print("\n".join(parts))
     write_output(parts, args.out)

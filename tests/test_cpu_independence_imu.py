@@ -5,8 +5,9 @@ verdict before the LM polish; HOD is chaotic, so it is the same on another machi
 kernel (``tests/test_cpu_independence.py``) and the accelerometer cost both are. The cost's
 product was a BLAS one (OpenBLAS picks a kernel per CPU); :mod:`problems.imu.fit.fixed_order`
 replaced it. Each setting runs in its own process (the switches act when the libraries load): the
-same seeded HOD run, through the Python API with the main command's problem and optimizer, must
-give identical history, x and f under all of them, while the product it replaced (run in the same
+same seeded HOD run, through the Python API with the main command's problem and optimizer (and
+short runs of the other optimisers the README calls bit-exact), must give identical history, x and
+f under all of them, while the product it replaced (run in the same
 processes) gives other bits under OpenBLAS's other kernels, so the test cannot pass because a
 setting was ignored.
 """
@@ -49,16 +50,18 @@ def digest(*arrays):
 
 warnings.simplefilter("ignore")
 problem = get_problem("imu_accel")  # the main command's problem: the built-in synthetic recording
-r = minimize(problem, "hod", budget=1000, seed=0)
+out = {}
+for name in ("hod", "pso", "pyswarms_gbest", "random_search"):  # hod: the main command's; all claimed bit-exact
+    r = minimize(problem, name, budget=1000 if name == "hod" else 500, seed=0)
+    out[name] = digest(r.history, r.x, np.array([r.f]))
 X = np.random.default_rng(0).uniform(problem.lower, problem.upper, (49, problem.dim))
 K, b = problem.triad_model.Kb(X)
 from problems.imu.fit.moments import coefficients
 theta = coefficients(K, b, problem._center, problem.gravity)
-print(json.dumps({
-    "hod": digest(r.history, r.x, np.array([r.f])),
-    "cost": digest(problem.evaluate(X)),
-    "probe: the BLAS product it replaced": digest(theta @ problem._F.T),
-}))
+out["cost"] = digest(problem.evaluate(X))
+out["cost squared"] = digest(get_problem("imu_accel", cost="squared").evaluate(X))
+out["probe: the BLAS product it replaced"] = digest(theta @ problem._F.T)
+print(json.dumps(out))
 """
 
 
@@ -81,7 +84,7 @@ def runs() -> dict[str, dict[str, str]]:
     return out
 
 
-@pytest.mark.parametrize("name", ["hod", "cost"])
+@pytest.mark.parametrize("name", ["hod", "pso", "pyswarms_gbest", "random_search", "cost", "cost squared"])
 def test_main_command_hod_same_bits_under_every_emulated_cpu(runs: dict[str, dict[str, str]], name: str) -> None:
     digests = {label: r[name] for label, r in runs.items()}
     assert len(set(digests.values())) == 1, digests
