@@ -164,8 +164,8 @@ class Processes:
         return wall / (REPORT_FIXED + REPORT_PER_JOB * REPORT_JOBS)
 
 
-def own_rows(work: Path) -> list[dict[str, Any]]:
-    procs = Processes(work)
+def loop_rows() -> list[dict[str, Any]]:
+    """The run-loop rows: ``pso``, the run loop alone, the ``pyswarms_gbest`` adapter (``--only loop``)."""
     return [
         {
             "what": "`pso` per evaluation, 10-D sphere, pop 50, 50k evaluations, against a bare 20-line numpy PSO",
@@ -185,6 +185,13 @@ def own_rows(work: Path) -> list[dict[str, Any]]:
             "target": 1.1,
             "sample": _adapter_ratio("pyswarms_gbest", 20_000, inner=3),
         },
+    ]
+
+
+def own_rows(work: Path) -> list[dict[str, Any]]:
+    procs = Processes(work)
+    return [
+        *loop_rows(),
         {
             "what": "a 2-job sweep, report on, against one single run, whole processes (CPU)",
             "today": "10.3x",
@@ -279,11 +286,15 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out", help="write the Markdown here too")
+    ap.add_argument(
+        "--only", choices=("all", "loop"), default="all", help="loop: the run-loop rows and those of _lean_hod only"
+    )
     args = ap.parse_args(argv)
     notes: list[str] = []
     with tempfile.TemporaryDirectory(prefix="bench_lean_") as tmp:
-        rows = own_rows(Path(tmp))
-        for extra in (module_rows("_lean_hod"), pycma_rows(), module_rows("_lean_imu")):
+        rows = own_rows(Path(tmp)) if args.only == "all" else loop_rows()
+        extras = (module_rows("_lean_hod"), pycma_rows(), module_rows("_lean_imu"))
+        for extra in extras if args.only == "all" else extras[:1]:
             rows += extra[0]
             if extra[1]:
                 notes.append(extra[1])

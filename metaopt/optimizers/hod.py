@@ -98,7 +98,7 @@ def social_rank(f: FloatArray) -> FloatArray:
     inverse, at a third of its cost).
     """
     order = np.argsort(f, kind="stable")
-    fs = f[order]
+    fs = f.take(order)
     new = np.empty(f.size, dtype=np.intp)
     new[:1] = 1
     np.not_equal(fs[1:], fs[:-1], out=new[1:], casting="unsafe")
@@ -150,18 +150,24 @@ def opinion_drift(O: FloatArray, W: FloatArray) -> FloatArray:
     return P @ O - np.where(total > 0.0, O, 0.0)
 
 
-def opinion_drift_fixed_order(O: FloatArray, W: FloatArray) -> FloatArray:
+def opinion_drift_fixed_order(O: FloatArray, W: FloatArray, work: FloatArray | None = None) -> FloatArray:
     """:func:`opinion_drift` with the sum over ``j`` taken in index order by numpy, not by BLAS.
 
     Every product ``P_ij O_jk`` is one rounded multiplication and the sums run ``j = 0, 1,
     ...`` (a reduction over the first axis), so the result is the same on every CPU; a BLAS
     product's order and fused multiply-adds depend on the kernel OpenBLAS picks for the CPU.
+    ``work``: an optional C-contiguous ``(n, d, n)`` array for the products, reused by a run
+    (200 kB for ``n = 50, d = 10``: allocating it each generation costs page faults).
     """
-    total = W.sum(axis=1)
+    total = np.add.reduce(W, axis=1)  # W.sum(axis=1)
     live = total > 0.0
-    P = W / np.where(live, total, 1.0)[:, None]
-    # (j, k, i) = P_ij O_jk, summed over the first axis: n - 1 whole-array additions in order
-    PO = np.add.reduce(O[:, :, None] * P.T[:, None, :], axis=0)
+    # P transposed, C-contiguous: P_ij = W_ij / total_i at (j, i), so the products below read it in order
+    PT = np.divide(W.T, np.where(live, total, 1.0), order="C")
+    n, d = O.shape
+    if work is None:
+        work = np.empty((n, d, n))
+    # (j, k, i) = O_jk P_ij, summed over the first axis: n - 1 whole-array additions in order
+    PO = np.add.reduce(np.multiply(O[:, :, None], PT[:, None, :], out=work), axis=0)
     return PO.T - np.where(live[:, None], O, 0.0)
 
 
@@ -200,8 +206,8 @@ def noise_sigma(
     np.abs(gap, out=gap)
     e = np.empty(gap.size + 1)
     e[0] = 0.0  # slot 0: i itself and non-neighbours
-    e[1:] = portable_exp(np.negative(gap, out=gap))
-    return strength * e.take(slot).sum(axis=1)
+    portable_exp(np.negative(gap, out=gap), out=e[1:])
+    return strength * np.add.reduce(e.take(slot), axis=1)  # e.take(slot).sum(axis=1)
 
 
 _EXP_TABLE_BITS = 8
@@ -225,7 +231,7 @@ def _exp_constants() -> tuple[FloatArray, FloatArray, float, float, float]:
     return np.array(hi), np.array(lo), float(_EXP_N / ln2), step_hi, step_lo
 
 
-def portable_exp(x: FloatArray) -> FloatArray:
+def portable_exp(x: FloatArray, out: FloatArray | None = None) -> FloatArray:
     """``exp(x)`` for ``x <= 709`` (not NaN) from IEEE-rounded numpy operations only: the same bits on every CPU.
 
     numpy's ``exp`` takes an AVX-512 code path on CPUs that have it and libm's otherwise,
@@ -236,13 +242,17 @@ def portable_exp(x: FloatArray) -> FloatArray:
     (truncation below 1e-20): within 1 unit in the last place and equal to glibc's in all
     but about 1 in 1000 values (measured). Values below -746 give 0. Each step is one add,
     multiply, rint or ldexp, which IEEE 754 rounds the same on every CPU and SIMD width.
+    ``out``: where to write the result (an array of ``x``'s shape), else a new array.
+    Temporaries are reused in place: a call costs about 20 numpy operations on ``x``'s size.
     """
     t_hi, t_lo, inv_step, step_hi, step_lo = _exp_constants()
     x = np.maximum(x, -746.0)  # exp(-746) underflows to 0; keeps k an integer for -inf
-    k = np.rint(x * inv_step)
-    r = x - k * step_hi  # exact: |k| < 2^19, step_hi has 32 bits
-    r -= k * step_lo
-    q = r * (1.0 / 120.0)
+    k = np.multiply(x, inv_step)
+    np.rint(k, out=k)
+    r = np.multiply(k, step_hi)
+    np.subtract(x, r, out=r)  # x - k step_hi, exact: |k| < 2^19, step_hi has 32 bits
+    r -= np.multiply(k, step_lo, out=x)  # x is free from here on
+    q = np.multiply(r, 1.0 / 120.0)
     q += 1.0 / 24.0
     q *= r
     q += 1.0 / 6.0
@@ -252,12 +262,12 @@ def portable_exp(x: FloatArray) -> FloatArray:
     q += 1.0
     q *= r  # exp(r) - 1
     ki = k.astype(np.int64)
-    j = ki & (_EXP_N - 1)
-    hi = t_hi[j]
+    j = np.bitwise_and(ki, _EXP_N - 1)
+    hi = t_hi.take(j, out=r)  # r is free from here on
     q *= hi
-    q += t_lo[j]
+    q += t_lo.take(j, out=x)
     q += hi  # 2^(j/N) exp(r) = hi + (lo + hi (exp(r) - 1)), one rounding at the end
-    return np.ldexp(q, (ki >> _EXP_TABLE_BITS).astype(np.int32))
+    return np.ldexp(q, np.right_shift(ki, _EXP_TABLE_BITS, out=ki), out=q if out is None else out)
 
 
 def normalize_fitness(f: FloatArray) -> FloatArray:
@@ -375,6 +385,8 @@ class HOD(Optimizer):
         self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
         if self.x0 is not None:
             self.O[0] = self.x0
+        self._work = np.empty((n, self.dim, n))  # Eq. 22's products, reused every generation
+        self._z = np.empty((n, self.dim))
 
     def _ask(self) -> FloatArray:
         return self.O.copy()  # a caller that edits the array cannot corrupt the society
@@ -386,6 +398,9 @@ class HOD(Optimizer):
         W = influence_weights(rank, d, self._neighbours)  # w_ij, Eq. 21
         f_sigma = f if self.fitness_scale == "raw" else normalize_fitness(f)
         sigma = noise_sigma(f_sigma, float(self.strength), self._neighbours, self._pairs)  # sigma_i, Eq. 23
-        z = self.rng.standard_normal(X.shape)  # xi_i = sigma_i z_i
-        drift = opinion_drift_fixed_order(X, W)
+        if X.shape == self._z.shape:  # the run's own arrays (a batch of another size gets new ones)
+            z, work = self.rng.standard_normal(out=self._z), self._work  # xi_i = sigma_i z_i
+        else:
+            z, work = self.rng.standard_normal(X.shape), None
+        drift = opinion_drift_fixed_order(X, W, work)
         self.O = opinion_update(X, drift, sigma, z, moving_mask(f), self.lower, self.upper)

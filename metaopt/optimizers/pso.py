@@ -220,20 +220,47 @@ class PSO(Optimizer):
         self.gbest = self.x[0].copy()
         self.gbest_f = np.inf
         self.n_updates = 0  # velocity updates done so far; the "iteration" of Eq. 19
+        # work arrays reused every generation (the kernels' values, computed in place: no allocations)
+        self._r = np.empty((2, n, self.dim))
+        self._diff = np.empty((n, self.dim))
+        self._better = np.empty(n, dtype=bool)
+        self._finite = np.empty(n, dtype=bool)
+        self._moved = np.empty((n, self.dim))
+        self._outside = np.empty((n, self.dim), dtype=bool)
 
     def _ask(self) -> FloatArray:
         return self.x.copy()  # a caller that edits the array cannot corrupt the swarm
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
-        self.lbest, self.lbest_f = update_personal_best(self.lbest, self.lbest_f, X, f)
+        # The values of update_personal_best, swarm_velocity, clamp_velocity and apply_bounds, operation by
+        # operation in their order, written into the run's own arrays (tests/test_pso_inplace.py checks the bits).
+        better = np.less_equal(f, self.lbest_f, out=self._better)  # Eq. 20
+        better &= np.isfinite(f, out=self._finite)
+        np.copyto(self.lbest, X, where=better[:, None])
+        np.copyto(self.lbest_f, f, where=better)
         g = int(self.lbest_f.argmin())
-        self.gbest, self.gbest_f = self.lbest[g], float(self.lbest_f[g])
+        self.gbest, self.gbest_f = self.lbest[g].copy(), float(self.lbest_f[g])
         # max_iterations generations allow max_iterations - 1 updates: w_max at the first, w_min at the last
         w = self.w = inertia_weight(self.n_updates, max(self.max_iterations - 2, 1), self.w_max, self.w_min)
-        r = self.rng.random((2, *X.shape))  # r1 then r2: the numbers of two draws of X's shape, in one
-        v = swarm_velocity(self.v, X, self.lbest, self.gbest, w, self.c1, self.c2, r)
-        if self._vclamp is not None:  # clamp_velocity, in place on the new velocity, with -vmax kept
+        pull = self.rng.random(out=self._r)  # r1 then r2: the numbers of two draws of X's shape, in one
+        if self.c1 == self.c2:
+            pull *= self.c1
+        else:
+            pull[0] *= self.c1
+            pull[1] *= self.c2
+        pull[0] *= np.subtract(self.lbest, X, out=self._diff)  # c1 r1 (lbest - x)
+        pull[1] *= np.subtract(self.gbest, X, out=self._diff)  # c2 r2 (gbest - x)
+        v = np.multiply(self.v, w, out=self.v)  # Eq. 17: w v + c1 r1 (...) + c2 r2 (...), in that order
+        v += pull[0]
+        v += pull[1]
+        if self._vclamp is not None:  # clamp_velocity, in place
             np.maximum(v, self._vclamp[0], out=v)
             np.minimum(v, self._vclamp[1], out=v)
-        self.x, self.v = apply_bounds(X + v, v, self.lower, self.upper, self.bound)
+        x = np.add(X, v, out=self._moved)  # Eq. 18
+        if self.bound == "clip":  # apply_bounds' "clip": a coordinate the clip moved was outside, its v goes to 0
+            clipped = np.maximum(x, self.lower, out=self.x)  # self.x is free: ask() handed out a copy
+            np.minimum(clipped, self.upper, out=clipped)
+            np.copyto(v, 0.0, where=np.not_equal(clipped, x, out=self._outside))
+        else:
+            self.x, self.v = apply_bounds(x.copy(), v, self.lower, self.upper, self.bound)
         self.n_updates += 1
