@@ -93,19 +93,17 @@ COINCIDENT = 1e-300
 def social_rank(f: FloatArray) -> FloatArray:
     """Social rank ``SR`` ``(n,)``: dense rank of ``f``, the best value gets the highest number, the worst 1.
 
-    Equal values share a rank; ``f`` may contain ``+inf`` (ranked worst), not NaN. One sort
-    and a cumulative count of the distinct values (the same numbers as ``np.unique``'s
-    inverse, at a third of its cost).
+    Equal values share a rank; ``f`` may contain ``+inf`` (ranked worst), not NaN. One sort,
+    the distinct values and a binary search of each value among them: the same numbers as
+    ``np.unique``'s inverse, with no scatter through the sorting permutation (half the cost
+    of an argsort-based rank for ``n = 50``).
     """
-    order = np.argsort(f, kind="stable")
-    fs = f.take(order)
-    new = np.empty(f.size, dtype=np.intp)
-    new[:1] = 1
-    np.not_equal(fs[1:], fs[:-1], out=new[1:], casting="unsafe")
-    dense = np.cumsum(new)  # 1 for the smallest value, +1 at each new distinct value
-    rank = np.empty(f.size)
-    rank[order] = dense[-1] + 1 - dense
-    return rank
+    fs = np.sort(f)
+    distinct = np.empty(f.size, dtype=bool)
+    distinct[:1] = True
+    np.not_equal(fs[1:], fs[:-1], out=distinct[1:])
+    values = fs.compress(distinct)  # the distinct values, ascending
+    return np.subtract(values.size, values.searchsorted(f), dtype=float)  # smallest f -> len(values)
 
 
 def opinion_distances(O: FloatArray) -> FloatArray:
@@ -129,13 +127,17 @@ def load_distance_kernel() -> Callable[[FloatArray, FloatArray], FloatArray]:
     return cdist
 
 
-def influence_weights(rank: FloatArray, d: FloatArray, neighbours: BoolArray) -> FloatArray:
+def influence_weights(rank: FloatArray, d: FloatArray, neighbours: BoolArray | None) -> FloatArray:
     """Eq. 21: ``w_ij = SR_j / d_ij`` ``(n, n)`` for ``j`` in the neighbourhood of ``i``, else 0.
 
     ``neighbours`` ``(n, n)`` must exclude ``i`` itself; pairs with ``d_ij < COINCIDENT``
-    get weight 0 (the ``d_ij = 0`` rule).
+    get weight 0 (the ``d_ij = 0`` rule). ``None``: everyone else, for distances whose
+    diagonal is 0 (:func:`opinion_distances`), which the ``d_ij = 0`` rule then excludes.
     """
-    return rank[None, :] / np.where(neighbours & (d >= COINCIDENT), d, np.inf)
+    near = d >= COINCIDENT
+    if neighbours is not None:
+        near &= neighbours
+    return rank[None, :] / np.where(near, d, np.inf)
 
 
 def opinion_drift(O: FloatArray, W: FloatArray) -> FloatArray:
@@ -161,14 +163,18 @@ def opinion_drift_fixed_order(O: FloatArray, W: FloatArray, work: FloatArray | N
     """
     total = np.add.reduce(W, axis=1)  # W.sum(axis=1)
     live = total > 0.0
+    if np.logical_and.reduce(live):  # every i has a weight: no row to guard (the usual case)
+        denom, start = total, O
+    else:
+        denom, start = np.where(live, total, 1.0), np.where(live[:, None], O, 0.0)
     # P transposed, C-contiguous: P_ij = W_ij / total_i at (j, i), so the products below read it in order
-    PT = np.divide(W.T, np.where(live, total, 1.0), order="C")
+    PT = np.divide(W.T, denom, order="C")
     n, d = O.shape
     if work is None:
         work = np.empty((n, d, n))
     # (j, k, i) = O_jk P_ij, summed over the first axis: n - 1 whole-array additions in order
     PO = np.add.reduce(np.multiply(O[:, :, None], PT[:, None, :], out=work), axis=0)
-    return PO.T - np.where(live[:, None], O, 0.0)
+    return np.subtract(PO.T, start)  # 0 for an i without weights (PO_i = 0)
 
 
 class NeighbourPairs(NamedTuple):
@@ -198,10 +204,12 @@ def noise_sigma(
     CPU), and the row sums run over the full ``(n, n)`` matrix in numpy's fixed order.
     """
     i, j, slot = neighbour_pairs(neighbours) if pairs is None else pairs
-    with np.errstate(invalid="ignore"):
-        gap = f.take(i)
+    gap = f.take(i)
+    if math.isfinite(np.add.reduce(f)):  # no inf or NaN (a sum that overflows takes the other branch: no harm)
         gap -= f.take(j)
-    if not np.isfinite(f).all():
+    else:
+        with np.errstate(invalid="ignore"):
+            gap -= f.take(j)
         gap[np.isnan(gap)] = 0.0
     np.abs(gap, out=gap)
     e = np.empty(gap.size + 1)
@@ -282,7 +290,7 @@ def normalize_fitness(f: FloatArray) -> FloatArray:
 
 def moving_mask(f: FloatArray) -> BoolArray:
     """Elitism: ``False`` for the individual(s) with the best value, unless all values are equal."""
-    best = f == f.min()
+    best = f == np.minimum.reduce(f)  # f.min() without its Python wrapper
     if best.all():
         return np.ones(f.shape, dtype=bool)
     return ~best
@@ -395,7 +403,7 @@ class HOD(Optimizer):
         # every kernel here gives the same bits on every CPU: no BLAS, no SIMD-dependent exp
         rank = social_rank(f)  # SR_j
         d = opinion_distances(X) if self._grid_d is None else self._grid_d  # d_ij
-        W = influence_weights(rank, d, self._neighbours)  # w_ij, Eq. 21
+        W = influence_weights(rank, d, self._neighbours if self._grid_d is not None else None)  # w_ij, Eq. 21
         f_sigma = f if self.fitness_scale == "raw" else normalize_fitness(f)
         sigma = noise_sigma(f_sigma, float(self.strength), self._neighbours, self._pairs)  # sigma_i, Eq. 23
         if X.shape == self._z.shape:  # the run's own arrays (a batch of another size gets new ones)
