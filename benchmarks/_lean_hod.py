@@ -25,8 +25,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from _bare_pso import BUDGET, DIM, LOWER, POPSIZE, UPPER, bare_pso, sphere
+from _bare_pso import BUDGET, LOWER, POPSIZE, UPPER, bare_hod, bare_pso, sphere
 from _imu_common import header, table, write_output
+from _loop_profile import hod_profile
 
 from metaopt import FunctionProblem, minimize
 from metaopt.optimizers import hod as H
@@ -93,10 +94,13 @@ def rows(repeats: int = 7) -> list[dict[str, Any]]:
     for opt in optimizers.values():  # warm: imports and first-call costs are not what is compared
         minimize(problem, opt, budget=2 * POP, seed=0)
     bare_pso(budget=2 * POP)
+    bare_hod(budget=2 * POP)
     ratios: dict[str, list[float]] = {n: [] for n in optimizers}
     before: list[float] = []
+    own: list[float] = []  # the bare HOD against the bare PSO
     for seed in range(repeats):
         base = cpu_seconds(lambda s=seed: bare_pso(seed=s))
+        own.append(cpu_seconds(lambda s=seed: bare_hod(seed=s)) / base)
         secs = {}
         for name in list(optimizers) if seed % 2 == 0 else list(optimizers)[::-1]:
             opt = optimizers[name]
@@ -111,6 +115,22 @@ def rows(repeats: int = 7) -> list[dict[str, Any]]:
             "ratio": statistics.median(ratios[name]),
         }
         for name in names
+    ]
+    hod_vs_bare = [h / b for h, b in zip(ratios["hod"], own, strict=True)]
+    out += [
+        {
+            "what": "a bare 20-line numpy HOD (np.exp, BLAS, cdist; no framework) against the bare PSO: "
+            "HOD's own arithmetic",
+            "today": _ratio_text(own),
+            "target": "-",
+            "ratio": statistics.median(own),
+        },
+        {
+            "what": "`hod` against that bare numpy HOD: the framework and the CPU-independent kernels",
+            "today": _ratio_text(hod_vs_bare),
+            "target": "-",
+            "ratio": statistics.median(hod_vs_bare),
+        },
     ]
     out.append(
         {
@@ -131,45 +151,6 @@ def rows(repeats: int = 7) -> list[dict[str, Any]]:
         }
     )
     return out
-
-
-def kernel_profile(number: int = 300) -> list[list[str]]:
-    """Where one ``hod`` generation's time goes: each step of ``HOD._tell`` on a mid-run state, us (best of 5)."""
-    import timeit
-
-    from metaopt.minimize import make_rng
-    from metaopt.optimizers import hod as H
-
-    opt = H.HOD(popsize=POP).setup(np.zeros(DIM), np.ones(DIM), make_rng(0), budget=BUDGET)
-    for _ in range(100):
-        X = opt.ask()
-        opt.tell(X, sphere(LOWER + X * (UPPER - LOWER)))
-    X = opt.ask()
-    f = sphere(LOWER + X * (UPPER - LOWER))
-    rank = H.social_rank(f)
-    d = H.opinion_distances(X)
-    W = H.influence_weights(rank, d, opt._neighbours)
-    sigma = H.noise_sigma(f, 0.1, opt._neighbours, opt._pairs)
-    z = opt.rng.standard_normal(X.shape)
-    drift = H.opinion_drift_fixed_order(X, W)
-    gap = -np.abs(f[opt._pairs.i] - f[opt._pairs.j])
-    steps = {
-        "social_rank (one sort)": lambda: H.social_rank(f),
-        "opinion_distances (cdist)": lambda: H.opinion_distances(X),
-        "influence_weights (Eq. 21)": lambda: H.influence_weights(rank, d, opt._neighbours),
-        "noise_sigma (Eq. 23), all": lambda: H.noise_sigma(f, 0.1, opt._neighbours, opt._pairs),
-        "  of which portable_exp, 1225 pairs": lambda: H.portable_exp(gap),
-        "  (np.exp on the same pairs, for comparison)": lambda: np.exp(gap),
-        "opinion_drift_fixed_order (Eq. 22)": lambda: H.opinion_drift_fixed_order(X, W),
-        "  (opinion_drift, BLAS, for comparison)": lambda: H.opinion_drift(X, W),
-        "standard_normal (n, d)": lambda: opt.rng.standard_normal(X.shape),
-        "moving_mask + opinion_update": lambda: H.opinion_update(
-            X, drift, sigma, z, H.moving_mask(f), opt.lower, opt.upper
-        ),
-        "whole tell()": lambda: opt.tell(X, f),
-        "bare PSO, one generation (for scale)": lambda: bare_pso(budget=2 * POP),
-    }
-    return [[k, f"{min(timeit.repeat(fn, number=number, repeat=5)) / number * 1e6:.1f}"] for k, fn in steps.items()]
 
 
 READING = """
@@ -195,8 +176,8 @@ def main(argv: list[str] | None = None) -> None:
         header("HOD per evaluation against a bare numpy PSO (issue 22)"),
         f"Median of {args.repeats} interleaved repeats (min-max in brackets); CPU seconds of whole runs.\n",
         table(["what", "today", "target"], [[r["what"], r["today"], r["target"]] for r in result]),
-        "\nWhere one `hod` generation goes (population 50, 10-D, a mid-run state; us, best of 5):\n",
-        table(["step", "us"], kernel_profile()),
+        "\nWhere one `hod` generation goes (population 50, 10-D, a mid-run state; CPU us, fastest of 40 rounds):\n",
+        table(["step", "us", "of a bare PSO generation"], hod_profile()),
         READING,
     ]
     print("\n".join(parts))

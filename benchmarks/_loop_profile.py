@@ -117,3 +117,37 @@ def hod_profile(rounds: int = 40) -> list[list[str]]:
     times["bare HOD, one whole generation (np.exp, BLAS)"] /= GENERATIONS
     times["bare PSO, one whole generation"] /= GENERATIONS
     return _rows(times, times["bare PSO, one whole generation"])
+
+
+def pyswarms_profile(rounds: int = 40) -> list[list[str]]:
+    """The ``pyswarms_gbest`` adapter's tell: pyswarms' own backend calls and what the adapter adds around them."""
+    import metaopt
+    from metaopt.baselines._common import clip_to_box
+
+    opt, U, f = _mid_run(metaopt.get_optimizer("pyswarms_gbest", popsize=POPSIZE))
+    s, box = opt._swarm, opt._sandbox  # type: ignore[attr-defined]
+
+    def sandboxed(fn: Callable[[], object]) -> Callable[[], object]:
+        def run() -> None:
+            with box:
+                fn()
+
+        return run
+
+    def empty_sandbox() -> None:
+        with box:
+            pass
+
+    steps: dict[str, Callable[[], object]] = {
+        "pyswarms compute_pbest": lambda: opt._compute_pbest(s),  # type: ignore[attr-defined]
+        "pyswarms compute_gbest (Star)": lambda: opt._top.compute_gbest(s),  # type: ignore[attr-defined]
+        "pyswarms compute_velocity": sandboxed(lambda: opt._top.compute_velocity(s, opt._clamp, opt._vh, opt._bounds)),  # type: ignore[attr-defined]
+        "pyswarms compute_position (periodic)": sandboxed(lambda: opt._top.compute_position(s, opt._bounds, opt._bh)),  # type: ignore[attr-defined]
+        "adapter: private global stream in and out": empty_sandbox,
+        "adapter: clip into the box": lambda: clip_to_box(s.position, opt.lower, opt.upper),
+        "adapter: whole tell()": lambda: opt._tell_checked(U, f),
+        "bare PSO, one whole generation": _bare_generation(bare_pso),
+    }
+    times = fastest(steps, rounds=rounds)
+    times["bare PSO, one whole generation"] /= GENERATIONS
+    return _rows(times, times["bare PSO, one whole generation"])

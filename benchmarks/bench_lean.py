@@ -274,6 +274,23 @@ def _from_module(row: dict[str, Any]) -> dict[str, Any]:
     return {"what": row["what"], "today": today, "target": target, "measured": f"{row['today']}; {shown}", "met": met}
 
 
+def profiles() -> list[str]:
+    """``--only loop``: where one generation goes, per part (benchmarks/_loop_profile.py)."""
+    import _loop_profile as lp
+
+    cols = ["step", "CPU us", "of a bare PSO generation"]
+    return [
+        "Where one generation goes (population 50, 10-D sphere, a mid-run state; CPU microseconds per call, "
+        "fastest of 40 interleaved rounds of 10 calls: the least disturbed by other jobs).\n",
+        "The run loop's own steps and `pso`'s tell:\n",
+        table(cols, lp.loop_profile()),
+        "`hod`'s tell, step by step:\n",
+        table(cols, lp.hod_profile()),
+        "The `pyswarms_gbest` adapter's tell:\n",
+        table(cols, lp.pyswarms_profile()),
+    ]
+
+
 def summarise(row: dict[str, Any], ratios: list[float]) -> tuple[str, bool | None]:
     if ratios:
         med = statistics.median(ratios)
@@ -324,6 +341,7 @@ def main(argv: list[str] | None = None) -> None:
             table(["what", "today", "target", "measured", "met?"], body, align="llrrl"),
             *(f"- {n}" for n in notes),
             "",
+            *(profiles() if args.only == "loop" else []),
         ]
     )
     print(text)

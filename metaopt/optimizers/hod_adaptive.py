@@ -298,7 +298,7 @@ class HODAdaptive(Optimizer):
             self.S = success_rule(self.S, self.success, float(self.target_success), float(self.adaptation))
         self.generation += 1
         rank, k = dense_and_ordinal_rank(self.F)  # SR_j (as social_rank) and the ordinal rank
-        W = influence_weights(rank, opinion_distances(self.O), self._neighbours)  # Eq. 21
+        W = influence_weights(rank, opinion_distances(self.O), None)  # Eq. 21, everyone else (d_ii = 0)
         phi = self._phi_table[len(rank) - 1 - k]  # phi_i by lookup: q_i from the ordinal rank
         z = self.rng.standard_normal(self.O.shape)
         if self.noise == "covariance":
