@@ -154,15 +154,15 @@ def rows(repeats: int = 7) -> list[dict[str, Any]]:
 
 
 READING = """
-Reading. The 2.0x target is not met. A bare PSO generation is about 25 numpy calls on
-(50, 10) arrays; a `hod` generation is about 75 calls (ranks, distances, Eq. 21's weights,
-Eq. 22's (n, n) x (n, d) sum, Eq. 23's pairwise exponentials, the update), several on
-(50, 50) or (50, 10, 50) arrays, plus the run loop's books. The CPU independence adds
-about 25 of those calls: `portable_exp` builds `exp` from rounded adds and multiplies
-(np.exp is one call, but its bits depend on the CPU), and the drift's sum in index order
-costs a (50, 10, 50) product and reduction where BLAS did one call. On a shared 2-core
-machine the per-call overhead dominates, which is why the spread is wide; compare the
-ratios, not the microseconds.
+Reading. The 2.0x target is below what HOD's own arithmetic costs: the bare 20-line numpy
+HOD (np.exp, a BLAS product, cdist, no framework; `benchmarks/_bare_pso.py`) already takes
+about 3x the bare PSO, since a HOD generation does O(n^2 d) work (the distances d_ij and
+Eq. 22's sum, 25,000 products each for n = 50, d = 10) and 1,225 exponentials (Eq. 23),
+where PSO does O(n d). `hod` itself adds the run loop's books and the CPU independence:
+`portable_exp` builds exp from about 20 rounded numpy operations where np.exp is one call
+(whose bits depend on the CPU), and Eq. 22's sum in index order is a (50, 10, 50) product
+and an ordered reduction where BLAS does one call. The profile above gives each part's
+microseconds per generation.
 """
 
 

@@ -310,8 +310,8 @@ def main(argv: list[str] | None = None) -> None:
     notes: list[str] = []
     with tempfile.TemporaryDirectory(prefix="bench_lean_") as tmp:
         rows = own_rows(Path(tmp)) if args.only == "all" else loop_rows()
-        extras = (module_rows("_lean_hod"), pycma_rows(), module_rows("_lean_imu"))
-        for extra in extras if args.only == "all" else extras[:1]:
+        extras = [lambda: module_rows("_lean_hod"), pycma_rows, lambda: module_rows("_lean_imu")]
+        for extra in (make() for make in (extras if args.only == "all" else extras[:1])):
             rows += extra[0]
             if extra[1]:
                 notes.append(extra[1])
