@@ -288,7 +288,21 @@ def profiles() -> list[str]:
         table(cols, lp.hod_profile()),
         "The `pyswarms_gbest` adapter's tell:\n",
         table(cols, lp.pyswarms_profile()),
+        LOOP_READING,
     ]
+
+
+LOOP_READING = """Reading. `pso`'s tell does Eq. 16-20 in the run's own arrays, about 20 numpy calls with no
+allocation; the rest of a generation is the run loop's (ask, box check, unit-cube map, evaluate's
+checks, history). `hod`'s 2.0x is below what HOD's own arithmetic costs: the bare numpy HOD row
+(np.exp, one BLAS product, cdist, no framework) already takes about 3x the bare PSO, because a
+generation computes n^2 = 2,500 distances of d = 10 coordinates and Eq. 22's n^2 d = 25,000
+products with their sums, and 1,225 exponentials, where PSO touches n d = 500 numbers. On top of
+that, the CPU independence costs `portable_exp` against np.exp and the ordered (n, d, n) sum against
+BLAS (the rows in brackets), and the run loop its books. The `pyswarms_gbest` adapter adds a
+private global stream and a clip into the box to pyswarms' own four backend calls; the rest of its
+overhead is the run loop's.
+"""
 
 
 def summarise(row: dict[str, Any], ratios: list[float]) -> tuple[str, bool | None]:

@@ -233,7 +233,7 @@ class PSO(Optimizer):
 
     def _tell(self, X: FloatArray, f: FloatArray) -> None:
         # The values of update_personal_best, swarm_velocity, clamp_velocity and apply_bounds, operation by
-        # operation in their order, written into the run's own arrays (tests/test_pso_inplace.py checks the bits).
+        # operation in their order, written into the run's own arrays (tests/test_loop_inplace.py checks the bits).
         better = np.less_equal(f, self.lbest_f, out=self._better)  # Eq. 20
         better &= np.isfinite(f, out=self._finite)
         np.copyto(self.lbest, X, where=better[:, None])
