@@ -151,3 +151,39 @@ def pyswarms_profile(rounds: int = 40) -> list[list[str]]:
     times = fastest(steps, rounds=rounds)
     times["bare PSO, one whole generation"] /= GENERATIONS
     return _rows(times, times["bare PSO, one whole generation"])
+
+
+def hod_adaptive_profile(rounds: int = 40) -> list[list[str]]:
+    """Each step of ``HODAdaptive._tell`` (covariance noise, the default) on a mid-run state."""
+    from metaopt.optimizers import hod_adaptive as A
+
+    opt, T, f = _mid_run(A.HODAdaptive(popsize=POPSIZE))
+    assert isinstance(opt, A.HODAdaptive)
+    O, F = opt.O, opt.F
+    rank, k = A.dense_and_ordinal_rank(F)
+    d = H.opinion_distances(O)
+    W = H.influence_weights(rank, d, None)
+    phi = opt._phi_table[len(rank) - 1 - k]
+    z = opt.rng.standard_normal(O.shape)
+    L = A.covariance_factor(O, opt._floor)[1]
+    assert L is not None
+    xi = (opt.S * phi)[:, None] * (z @ L.T)
+    best = F == F.min()
+    drift = H.opinion_drift(O, W)
+    steps: dict[str, Callable[[], object]] = {
+        "adopt_better (selection)": lambda: A.adopt_better(O, F, T, f),
+        "dense_and_ordinal_rank (one sort)": lambda: A.dense_and_ordinal_rank(F),
+        "opinion_distances (cdist), O(n^2 d)": lambda: H.opinion_distances(O),
+        "influence_weights (Eq. 21), O(n^2)": lambda: H.influence_weights(rank, d, None),
+        "phi by table lookup": lambda: opt._phi_table[len(rank) - 1 - k],
+        "standard_normal (n, d)": lambda: opt.rng.standard_normal(O.shape),
+        "covariance_factor (Cov + Cholesky)": lambda: A.covariance_factor(O, opt._floor),
+        "xi = S phi (z L^T)": lambda: (opt.S * phi)[:, None] * (z @ L.T),
+        "opinion_drift (BLAS), O(n^2 d)": lambda: H.opinion_drift(O, W),
+        "trial_opinions": lambda: A.trial_opinions(O, drift, xi, best, opt.lower, opt.upper),
+        "whole tell()": lambda: opt._tell_checked(T, f),
+        "bare PSO, one whole generation": _bare_generation(bare_pso),
+    }
+    times = fastest(steps, rounds=rounds)
+    times["bare PSO, one whole generation"] /= GENERATIONS
+    return _rows(times, times["bare PSO, one whole generation"])
