@@ -302,8 +302,7 @@ generation computes n^2 = 2,500 distances of d = 10 coordinates and Eq. 22's n^2
 products with their sums, and 1,225 exponentials, where PSO touches n d = 500 numbers. On top of
 that, the CPU independence costs `portable_exp` against np.exp and the ordered (n, d, n) sum against
 BLAS (the rows in brackets), and the run loop its books. `hod_adaptive` does the same O(n^2 d)
-work (with BLAS) plus a covariance and its Cholesky factor per generation; its steps timed one by
-one sum to less than its whole tell, a difference not resolved here. The `pyswarms_gbest` adapter adds a
+work (with BLAS) plus a covariance and its Cholesky factor per generation. The `pyswarms_gbest` adapter adds a
 private global stream and a clip into the box to pyswarms' own four backend calls; the rest of its
 overhead is the run loop's.
 """
