@@ -164,8 +164,8 @@ class Processes:
         return wall / (REPORT_FIXED + REPORT_PER_JOB * REPORT_JOBS)
 
 
-def own_rows(work: Path) -> list[dict[str, Any]]:
-    procs = Processes(work)
+def loop_rows() -> list[dict[str, Any]]:
+    """The run-loop rows: ``pso``, the run loop alone, the ``pyswarms_gbest`` adapter (``--only loop``)."""
     return [
         {
             "what": "`pso` per evaluation, 10-D sphere, pop 50, 50k evaluations, against a bare 20-line numpy PSO",
@@ -185,6 +185,13 @@ def own_rows(work: Path) -> list[dict[str, Any]]:
             "target": 1.1,
             "sample": _adapter_ratio("pyswarms_gbest", 20_000, inner=3),
         },
+    ]
+
+
+def own_rows(work: Path) -> list[dict[str, Any]]:
+    procs = Processes(work)
+    return [
+        *loop_rows(),
         {
             "what": "a 2-job sweep, report on, against one single run, whole processes (CPU)",
             "today": "10.3x",
@@ -267,6 +274,40 @@ def _from_module(row: dict[str, Any]) -> dict[str, Any]:
     return {"what": row["what"], "today": today, "target": target, "measured": f"{row['today']}; {shown}", "met": met}
 
 
+def profiles() -> list[str]:
+    """``--only loop``: where one generation goes, per part (benchmarks/_loop_profile.py)."""
+    import _loop_profile as lp
+
+    cols = ["step", "CPU us", "of a bare PSO generation"]
+    return [
+        "Where one generation goes (population 50, 10-D sphere, a mid-run state; CPU microseconds per call, "
+        "fastest of 40 interleaved rounds of 10 calls: the least disturbed by other jobs).\n",
+        "The run loop's own steps and `pso`'s tell:\n",
+        table(cols, lp.loop_profile()),
+        "`hod`'s tell, step by step:\n",
+        table(cols, lp.hod_profile()),
+        "`hod_adaptive`'s tell, step by step:\n",
+        table(cols, lp.hod_adaptive_profile()),
+        "The `pyswarms_gbest` adapter's tell:\n",
+        table(cols, lp.pyswarms_profile()),
+        LOOP_READING,
+    ]
+
+
+LOOP_READING = """Reading. `pso`'s tell does Eq. 16-20 in the run's own arrays, about 20 numpy calls with no
+allocation; the rest of a generation is the run loop's (ask, box check, unit-cube map, evaluate's
+checks, history). `hod`'s 2.0x is below what HOD's own arithmetic costs: the bare numpy HOD row
+(np.exp, one BLAS product, cdist, no framework) already takes about 3x the bare PSO, because a
+generation computes n^2 = 2,500 distances of d = 10 coordinates and Eq. 22's n^2 d = 25,000
+products with their sums, and 1,225 exponentials, where PSO touches n d = 500 numbers. On top of
+that, the CPU independence costs `portable_exp` against np.exp and the ordered (n, d, n) sum against
+BLAS (the rows in brackets), and the run loop its books. `hod_adaptive` does the same O(n^2 d)
+work (with BLAS) plus a covariance and its Cholesky factor per generation. The `pyswarms_gbest` adapter adds a
+private global stream and a clip into the box to pyswarms' own four backend calls; the rest of its
+overhead is the run loop's.
+"""
+
+
 def summarise(row: dict[str, Any], ratios: list[float]) -> tuple[str, bool | None]:
     if ratios:
         med = statistics.median(ratios)
@@ -279,11 +320,15 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--out", help="write the Markdown here too")
+    ap.add_argument(
+        "--only", choices=("all", "loop"), default="all", help="loop: the run-loop rows and those of _lean_hod only"
+    )
     args = ap.parse_args(argv)
     notes: list[str] = []
     with tempfile.TemporaryDirectory(prefix="bench_lean_") as tmp:
-        rows = own_rows(Path(tmp))
-        for extra in (module_rows("_lean_hod"), pycma_rows(), module_rows("_lean_imu")):
+        rows = own_rows(Path(tmp)) if args.only == "all" else loop_rows()
+        extras = [lambda: module_rows("_lean_hod"), pycma_rows, lambda: module_rows("_lean_imu")]
+        for extra in (make() for make in (extras if args.only == "all" else extras[:1])):
             rows += extra[0]
             if extra[1]:
                 notes.append(extra[1])
@@ -313,6 +358,7 @@ def main(argv: list[str] | None = None) -> None:
             table(["what", "today", "target", "measured", "met?"], body, align="llrrl"),
             *(f"- {n}" for n in notes),
             "",
+            *(profiles() if args.only == "loop" else []),
         ]
     )
     print(text)

@@ -93,19 +93,17 @@ COINCIDENT = 1e-300
 def social_rank(f: FloatArray) -> FloatArray:
     """Social rank ``SR`` ``(n,)``: dense rank of ``f``, the best value gets the highest number, the worst 1.
 
-    Equal values share a rank; ``f`` may contain ``+inf`` (ranked worst), not NaN. One sort
-    and a cumulative count of the distinct values (the same numbers as ``np.unique``'s
-    inverse, at a third of its cost).
+    Equal values share a rank; ``f`` may contain ``+inf`` (ranked worst), not NaN. One sort,
+    the distinct values and a binary search of each value among them: the same numbers as
+    ``np.unique``'s inverse, with no scatter through the sorting permutation (half the cost
+    of an argsort-based rank for ``n = 50``).
     """
-    order = np.argsort(f, kind="stable")
-    fs = f[order]
-    new = np.empty(f.size, dtype=np.intp)
-    new[:1] = 1
-    np.not_equal(fs[1:], fs[:-1], out=new[1:], casting="unsafe")
-    dense = np.cumsum(new)  # 1 for the smallest value, +1 at each new distinct value
-    rank = np.empty(f.size)
-    rank[order] = dense[-1] + 1 - dense
-    return rank
+    fs = np.sort(f)
+    distinct = np.empty(f.size, dtype=bool)
+    distinct[:1] = True
+    np.not_equal(fs[1:], fs[:-1], out=distinct[1:])
+    values = fs.compress(distinct)  # the distinct values, ascending
+    return np.subtract(values.size, values.searchsorted(f), dtype=float)  # smallest f -> len(values)
 
 
 def opinion_distances(O: FloatArray) -> FloatArray:
@@ -129,13 +127,17 @@ def load_distance_kernel() -> Callable[[FloatArray, FloatArray], FloatArray]:
     return cdist
 
 
-def influence_weights(rank: FloatArray, d: FloatArray, neighbours: BoolArray) -> FloatArray:
+def influence_weights(rank: FloatArray, d: FloatArray, neighbours: BoolArray | None) -> FloatArray:
     """Eq. 21: ``w_ij = SR_j / d_ij`` ``(n, n)`` for ``j`` in the neighbourhood of ``i``, else 0.
 
     ``neighbours`` ``(n, n)`` must exclude ``i`` itself; pairs with ``d_ij < COINCIDENT``
-    get weight 0 (the ``d_ij = 0`` rule).
+    get weight 0 (the ``d_ij = 0`` rule). ``None``: everyone else, for distances whose
+    diagonal is 0 (:func:`opinion_distances`), which the ``d_ij = 0`` rule then excludes.
     """
-    return rank[None, :] / np.where(neighbours & (d >= COINCIDENT), d, np.inf)
+    near = d >= COINCIDENT
+    if neighbours is not None:
+        near &= neighbours
+    return rank[None, :] / np.where(near, d, np.inf)
 
 
 def opinion_drift(O: FloatArray, W: FloatArray) -> FloatArray:
@@ -150,19 +152,29 @@ def opinion_drift(O: FloatArray, W: FloatArray) -> FloatArray:
     return P @ O - np.where(total > 0.0, O, 0.0)
 
 
-def opinion_drift_fixed_order(O: FloatArray, W: FloatArray) -> FloatArray:
+def opinion_drift_fixed_order(O: FloatArray, W: FloatArray, work: FloatArray | None = None) -> FloatArray:
     """:func:`opinion_drift` with the sum over ``j`` taken in index order by numpy, not by BLAS.
 
     Every product ``P_ij O_jk`` is one rounded multiplication and the sums run ``j = 0, 1,
     ...`` (a reduction over the first axis), so the result is the same on every CPU; a BLAS
     product's order and fused multiply-adds depend on the kernel OpenBLAS picks for the CPU.
+    ``work``: an optional C-contiguous ``(n, d, n)`` array for the products, reused by a run
+    (200 kB for ``n = 50, d = 10``: allocating it each generation costs page faults).
     """
-    total = W.sum(axis=1)
+    total = np.add.reduce(W, axis=1)  # W.sum(axis=1)
     live = total > 0.0
-    P = W / np.where(live, total, 1.0)[:, None]
-    # (j, k, i) = P_ij O_jk, summed over the first axis: n - 1 whole-array additions in order
-    PO = np.add.reduce(O[:, :, None] * P.T[:, None, :], axis=0)
-    return PO.T - np.where(live[:, None], O, 0.0)
+    if np.logical_and.reduce(live):  # every i has a weight: no row to guard (the usual case)
+        denom, start = total, O
+    else:
+        denom, start = np.where(live, total, 1.0), np.where(live[:, None], O, 0.0)
+    # P transposed, C-contiguous: P_ij = W_ij / total_i at (j, i), so the products below read it in order
+    PT = np.divide(W.T, denom, order="C")
+    n, d = O.shape
+    if work is None:
+        work = np.empty((n, d, n))
+    # (j, k, i) = O_jk P_ij, summed over the first axis: n - 1 whole-array additions in order
+    PO = np.add.reduce(np.multiply(O[:, :, None], PT[:, None, :], out=work), axis=0)
+    return np.subtract(PO.T, start)  # 0 for an i without weights (PO_i = 0)
 
 
 class NeighbourPairs(NamedTuple):
@@ -192,16 +204,18 @@ def noise_sigma(
     CPU), and the row sums run over the full ``(n, n)`` matrix in numpy's fixed order.
     """
     i, j, slot = neighbour_pairs(neighbours) if pairs is None else pairs
-    with np.errstate(invalid="ignore"):
-        gap = f.take(i)
+    gap = f.take(i)
+    if math.isfinite(np.add.reduce(f)):  # no inf or NaN (a sum that overflows takes the other branch: no harm)
         gap -= f.take(j)
-    if not np.isfinite(f).all():
+    else:
+        with np.errstate(invalid="ignore"):
+            gap -= f.take(j)
         gap[np.isnan(gap)] = 0.0
     np.abs(gap, out=gap)
     e = np.empty(gap.size + 1)
     e[0] = 0.0  # slot 0: i itself and non-neighbours
-    e[1:] = portable_exp(np.negative(gap, out=gap))
-    return strength * e.take(slot).sum(axis=1)
+    portable_exp(np.negative(gap, out=gap), out=e[1:])
+    return strength * np.add.reduce(e.take(slot), axis=1)  # e.take(slot).sum(axis=1)
 
 
 _EXP_TABLE_BITS = 8
@@ -225,7 +239,7 @@ def _exp_constants() -> tuple[FloatArray, FloatArray, float, float, float]:
     return np.array(hi), np.array(lo), float(_EXP_N / ln2), step_hi, step_lo
 
 
-def portable_exp(x: FloatArray) -> FloatArray:
+def portable_exp(x: FloatArray, out: FloatArray | None = None) -> FloatArray:
     """``exp(x)`` for ``x <= 709`` (not NaN) from IEEE-rounded numpy operations only: the same bits on every CPU.
 
     numpy's ``exp`` takes an AVX-512 code path on CPUs that have it and libm's otherwise,
@@ -236,13 +250,17 @@ def portable_exp(x: FloatArray) -> FloatArray:
     (truncation below 1e-20): within 1 unit in the last place and equal to glibc's in all
     but about 1 in 1000 values (measured). Values below -746 give 0. Each step is one add,
     multiply, rint or ldexp, which IEEE 754 rounds the same on every CPU and SIMD width.
+    ``out``: where to write the result (an array of ``x``'s shape), else a new array.
+    Temporaries are reused in place: a call costs about 20 numpy operations on ``x``'s size.
     """
     t_hi, t_lo, inv_step, step_hi, step_lo = _exp_constants()
     x = np.maximum(x, -746.0)  # exp(-746) underflows to 0; keeps k an integer for -inf
-    k = np.rint(x * inv_step)
-    r = x - k * step_hi  # exact: |k| < 2^19, step_hi has 32 bits
-    r -= k * step_lo
-    q = r * (1.0 / 120.0)
+    k = np.multiply(x, inv_step)
+    np.rint(k, out=k)
+    r = np.multiply(k, step_hi)
+    np.subtract(x, r, out=r)  # x - k step_hi, exact: |k| < 2^19, step_hi has 32 bits
+    r -= np.multiply(k, step_lo, out=x)  # x is free from here on
+    q = np.multiply(r, 1.0 / 120.0)
     q += 1.0 / 24.0
     q *= r
     q += 1.0 / 6.0
@@ -252,12 +270,12 @@ def portable_exp(x: FloatArray) -> FloatArray:
     q += 1.0
     q *= r  # exp(r) - 1
     ki = k.astype(np.int64)
-    j = ki & (_EXP_N - 1)
-    hi = t_hi[j]
+    j = np.bitwise_and(ki, _EXP_N - 1)
+    hi = t_hi.take(j, out=r)  # r is free from here on
     q *= hi
-    q += t_lo[j]
+    q += t_lo.take(j, out=x)
     q += hi  # 2^(j/N) exp(r) = hi + (lo + hi (exp(r) - 1)), one rounding at the end
-    return np.ldexp(q, (ki >> _EXP_TABLE_BITS).astype(np.int32))
+    return np.ldexp(q, np.right_shift(ki, _EXP_TABLE_BITS, out=ki), out=q if out is None else out)
 
 
 def normalize_fitness(f: FloatArray) -> FloatArray:
@@ -272,7 +290,7 @@ def normalize_fitness(f: FloatArray) -> FloatArray:
 
 def moving_mask(f: FloatArray) -> BoolArray:
     """Elitism: ``False`` for the individual(s) with the best value, unless all values are equal."""
-    best = f == f.min()
+    best = f == np.minimum.reduce(f)  # f.min() without its Python wrapper
     if best.all():
         return np.ones(f.shape, dtype=bool)
     return ~best
@@ -375,6 +393,8 @@ class HOD(Optimizer):
         self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
         if self.x0 is not None:
             self.O[0] = self.x0
+        self._work = np.empty((n, self.dim, n))  # Eq. 22's products, reused every generation
+        self._z = np.empty((n, self.dim))
 
     def _ask(self) -> FloatArray:
         return self.O.copy()  # a caller that edits the array cannot corrupt the society
@@ -383,9 +403,12 @@ class HOD(Optimizer):
         # every kernel here gives the same bits on every CPU: no BLAS, no SIMD-dependent exp
         rank = social_rank(f)  # SR_j
         d = opinion_distances(X) if self._grid_d is None else self._grid_d  # d_ij
-        W = influence_weights(rank, d, self._neighbours)  # w_ij, Eq. 21
+        W = influence_weights(rank, d, self._neighbours if self._grid_d is not None else None)  # w_ij, Eq. 21
         f_sigma = f if self.fitness_scale == "raw" else normalize_fitness(f)
         sigma = noise_sigma(f_sigma, float(self.strength), self._neighbours, self._pairs)  # sigma_i, Eq. 23
-        z = self.rng.standard_normal(X.shape)  # xi_i = sigma_i z_i
-        drift = opinion_drift_fixed_order(X, W)
+        if X.shape == self._z.shape:  # the run's own arrays (a batch of another size gets new ones)
+            z, work = self.rng.standard_normal(out=self._z), self._work  # xi_i = sigma_i z_i
+        else:
+            z, work = self.rng.standard_normal(X.shape), None
+        drift = opinion_drift_fixed_order(X, W, work)
         self.O = opinion_update(X, drift, sigma, z, moving_mask(f), self.lower, self.upper)
