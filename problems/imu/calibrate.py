@@ -25,6 +25,8 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from threadpoolctl import threadpool_limits
+
 from metaopt.errors import MetaoptError
 from metaopt.minimize import minimize
 from metaopt.record import RunRecord
@@ -83,20 +85,29 @@ def calibrate(
     optimizer: str = "lm",
     budget: int = 2000,
     seed: int = 0,
+    blas_threads: int | None = 1,
     **options: Any,
 ) -> CalibrationResult:
     """Calibrate the accelerometer and, when the recording has one, the gyroscope of ``data``.
 
     ``options`` are data options (``gravity``, ``latitude``, ``acc_units``, ``columns``,
     ``t_init``, ...). Bad input raises :class:`MetaoptError` with a message naming the file.
+    ``blas_threads``: BLAS threads for the whole calibration (default 1, as a job on the command
+    line: its products are (N, 3) by (3, 3), which more threads only slow down, several times in
+    CPU on a busy machine); None leaves the libraries' own setting.
     """
+    if blas_threads is not None and (
+        isinstance(blas_threads, bool) or not isinstance(blas_threads, int) or blas_threads < 1
+    ):
+        raise MetaoptError(f"blas_threads must be a positive integer or None, got {blas_threads!r}")
     options = {"data": str(data), **options}
     if gyro_data is not None:
         options["gyro_data"] = str(gyro_data)
-    problem = get_problem("imu_gyro_gravity" if _has_gyro(options) else "imu_accel_tri9", **options)
-    result = minimize(problem, optimizer, budget=budget, seed=seed)
-    record = RunRecord.from_run(problem, result)
-    calibration, _ = with_noise_model(problem, calibration_of(problem, record))
+    with threadpool_limits(limits=blas_threads):
+        problem = get_problem("imu_gyro_gravity" if _has_gyro(options) else "imu_accel_tri9", **options)
+        result = minimize(problem, optimizer, budget=budget, seed=seed, blas_threads=blas_threads)
+        record = RunRecord.from_run(problem, result)
+        calibration, _ = with_noise_model(problem, calibration_of(problem, record))
     return CalibrationResult(calibration, record)
 
 

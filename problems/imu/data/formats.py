@@ -343,9 +343,18 @@ class _Numbers:
         self.columns = list(range(data.shape[1]))
 
 
+# from this size on the file is parsed by pandas' C reader, 4 times faster than np.loadtxt; below it
+# pandas' import (0.2 s) costs more than it saves. Both round every number correctly: the same floats.
+FAST_READER_BYTES = 8 << 20
+
+
 def _read_numbers(path: Path, sep: str) -> _Numbers | None:
-    """A file of plain numbers read with ``np.loadtxt`` (pandas, 0.2 s to import, is not needed), or
-    None when a line is anything else: pandas then reads it and says what is wrong."""
+    """A file of plain numbers as floats (``np.loadtxt``, or for a large file pandas' C reader), or
+    None when a line is anything else: pandas then reads it as a table and says what is wrong."""
+    if path.stat().st_size >= FAST_READER_BYTES:
+        data = _read_numbers_fast(path, sep)
+        if data is not None:
+            return _Numbers(data)
     try:
         data = np.loadtxt(
             path, delimiter=None if sep == r"\s+" else sep, comments=None, ndmin=2, encoding="utf-8-sig", dtype=float
@@ -353,6 +362,33 @@ def _read_numbers(path: Path, sep: str) -> _Numbers | None:
     except (ValueError, UnicodeDecodeError):
         return None
     return _Numbers(data) if data.size else None
+
+
+def _read_numbers_fast(path: Path, sep: str) -> FloatArray | None:
+    """The numbers of ``path`` (rows, columns) by pandas' C reader straight into float64 columns (no Python
+    object per number), or None for anything ``np.loadtxt`` might read differently or refuse (a short row,
+    an empty or non-numeric field, a quote): the caller reads those the slow way."""
+    import csv
+
+    import pandas as pd
+
+    try:
+        frame = pd.read_csv(
+            path,
+            sep=sep,
+            header=None,
+            engine="c",
+            dtype=np.float64,
+            quoting=csv.QUOTE_NONE,
+            na_filter=False,  # "nan", "NA" or "" are then errors, read by np.loadtxt's own rules
+            encoding="utf-8-sig",
+        )
+    except (ValueError, UnicodeDecodeError, pd.errors.EmptyDataError):  # ParserError is a ValueError
+        return None
+    data = frame.to_numpy(dtype=np.float64)
+    if data.size == 0 or np.isnan(data).any():  # a short row is padded with NaN by pandas, refused by loadtxt
+        return None
+    return np.ascontiguousarray(data)
 
 
 def _from_frame(

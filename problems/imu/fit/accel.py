@@ -137,16 +137,16 @@ class ImuAccel(Problem):
         acc = np.asarray(self.dataset.recording.acc, dtype=float)
         st = self.dataset.static
         self._static_mask = None if st is None else np.asarray(st.mask(acc.shape[0]), dtype=bool)
-        self._Y = acc[self._static_mask] if self.samples == "static" else acc
-        self._Y_static = acc[self._static_mask] if self._static_mask is not None else None
+        self._Y_static: FloatArray | None = None if self._static_mask is None else acc[self._static_mask]
+        # one copy of the static samples, not two (samples="static" has a mask: checked above)
+        self._Y: FloatArray = acc if self._Y_static is None or self.samples != "static" else self._Y_static
         if st is not None and self._Y_static is not None:  # fewer poses than parameters: refused before any fit
             K0, b0 = nominal_accelerometer(self._Y_static, self.gravity)
             a0 = (interval_means(self._Y_static, st.lengths) - b0) @ K0.T
             self.n_poses = distinct_poses(a0 / np.linalg.norm(a0, axis=1, keepdims=True))
             check_pose_count(self.n_poses, 9, "accelerometer", str(dataset.recording.source))
         self._center = self._Y.mean(axis=0)
-        self._moments = NormMoments.from_samples(self._Y) if self._cost.from_moments else None
-        self._F = features(self._Y - self._center) if self._moments is None else np.empty((0, 10))
+        self._F = np.empty((0, 10)) if self._cost.from_moments else features(self._Y - self._center)
         names = self._model.names
         d = len(names)
         nominal_from = self._Y_static if self._Y_static is not None else self._Y
@@ -174,6 +174,16 @@ class ImuAccel(Problem):
 
     # -- the objective -------------------------------------------------------------------
     @property
+    def _moments(self) -> NormMoments | None:
+        """The data moments of the moments cost, on first use: a report on a fit made elsewhere needs none."""
+        if not self._cost.from_moments:
+            return None
+        got: NormMoments | None = self.__dict__.get("_moments_of_data")
+        if got is None:
+            got = self._moments_of_data = NormMoments.from_samples(self._Y)
+        return got
+
+    @property
     def has_residuals(self) -> bool:
         """Residuals exist for the squared and moments costs, not for the paper's sqrt fitness."""
         return self._cost.least_squares
@@ -197,6 +207,7 @@ class ImuAccel(Problem):
             return self, "the same cost"
         squared = copy.copy(self)  # shares the loaded data and features; only the cost differs
         squared._cost = SQUARED_COST
+        squared.__dict__.pop("_evidence", None)  # its evidence names its own cost
         return squared, "the squared cost of the same samples (the paper's sqrt cost is not a sum of squares)"
 
     def _residuals(self, X: FloatArray) -> FloatArray:
@@ -223,7 +234,14 @@ class ImuAccel(Problem):
 
     # -- its own judge and file ------------------------------------------------------------------
     def evidence(self) -> judge.AccelEvidence:
-        """What the accelerometer judge reads of this problem (:mod:`problems.imu.judge.accel`)."""
+        """What the accelerometer judge reads of this problem (:mod:`problems.imu.judge.accel`), built once: it
+        keeps the judge's fit per solution, which the verdict, the uncertainty and the coverage share."""
+        got: judge.AccelEvidence | None = self.__dict__.get("_evidence")
+        if got is None:
+            got = self._evidence = self._new_evidence()
+        return got
+
+    def _new_evidence(self) -> judge.AccelEvidence:
         ds = self.dataset
         return judge.AccelEvidence(
             recording=ds.recording,

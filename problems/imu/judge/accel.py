@@ -36,7 +36,7 @@ Units: raw samples in the recording's unit, residuals in m/s^2, parameters in th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -98,6 +98,7 @@ class AccelEvidence:
     formulation: str
     polish_works: bool
     gravity_caveat: str | None = None
+    fits: dict[bytes, _AccelFit] = field(default_factory=dict, init=False, repr=False, compare=False)
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,6 +113,15 @@ class _AccelFit:
 
 
 def _fit(ev: AccelEvidence, x: ArrayLike) -> _AccelFit:
+    """The fit at ``x``, once per evidence and solution (the verdict, the uncertainty and the coverage read it)."""
+    key = np.asarray(x, dtype=float).tobytes()
+    fit = ev.fits.get(key)
+    if fit is None:
+        fit = ev.fits[key] = _new_fit(ev, x)
+    return fit
+
+
+def _new_fit(ev: AccelEvidence, x: ArrayLike) -> _AccelFit:
     st = ev.static
     if st is None:
         raise MetaoptError(f"the accelerometer quality needs static intervals, but detection failed: {ev.static_error}")
