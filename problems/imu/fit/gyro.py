@@ -395,6 +395,7 @@ class ImuGyro(Problem):
             residuals_deg=self.direction_residuals_deg,
             baseline_x=self.initial_guess(),
             specific_force=self._specific_force if self._method.g_sensitivity else None,
+            motions=self._motions,
         )
 
     def verdict(self, x: ArrayLike) -> Verdict:

@@ -51,6 +51,7 @@ from problems.imu.model.kinematics import (
 from problems.imu.model.triad import TRI9, paper_K, param_names, params_to_Kb, squared_norms
 
 NORM_JACOBIAN_CHUNK = 16384  # samples per batch of norm_jacobian: its arrays stay in the cache
+COVARIANCE_CHUNK = 1 << 18  # transitions times samples per chunk of transition_covariance (18 MB of matrices)
 QUANTIZATION_VARIANCE = 1.0 / 12.0  # count^2: rounding to integer counts (uniform error of width 1)
 
 
@@ -201,12 +202,30 @@ def motion_rotations(
     :func:`problems.imu.model.kinematics.rk4_step_propagators`; entries past a transition's end repeat
     its last rotation. Also returns the :class:`~problems.imu.model.kinematics.Motions` used.
     """
-    mot = Motions(t, np.asarray(starts), np.asarray(stops))
+    mot, q = motion_quaternions(t, gyro, starts, stops, K, b)
+    return mot, quat_to_matrix(np.transpose(q, (1, 2, 0)))
+
+
+def motion_quaternions(
+    t: FloatArray,
+    gyro: FloatArray,
+    starts: ArrayLike,
+    stops: ArrayLike,
+    K: FloatArray,
+    b: FloatArray,
+    motions: Motions | None = None,
+) -> tuple[Motions, FloatArray]:
+    """The rotations of :func:`motion_rotations` as unit quaternions (L + 1, 4, P), time first: a quarter
+    of the memory of the (P, L + 1, 3, 3) matrices, which :func:`transition_covariance` forms by chunks.
+    ``motions``: the :class:`Motions` of these times and intervals when the caller has it."""
+    mot = motions if motions is not None else Motions(t, np.asarray(starts), np.asarray(stops))
     w = (np.asarray(gyro, dtype=float) - b) @ np.asarray(K, dtype=float).T  # rad/s (N, 3)
     phi = rk4_step_propagators(w[mot.start].T, w[mot.end].T, mot.dt)  # (4, M)
+    del w
     padded = np.zeros((mot.length, 4, mot.n))  # time first: each step below reads and writes contiguous rows
     padded[:, 0] = 1.0
     padded[mot.col, :, mot.row] = phi.T
+    del phi
     q = np.zeros((mot.length + 1, 4, mot.n))
     q[0, 0] = 1.0
     tmp = np.empty(mot.n)
@@ -214,7 +233,7 @@ def motion_rotations(
         nxt = q[c + 1]
         _quat_multiply_into(q[c], padded[c], nxt, tmp)
         np.divide(nxt, np.sqrt(np.sum(nxt * nxt, axis=0)), out=nxt)
-    return mot, quat_to_matrix(np.transpose(q, (1, 2, 0)))
+    return mot, q
 
 
 @dataclass(frozen=True)
@@ -320,6 +339,7 @@ def transition_covariance(
     acc_noise: float = 0.0,
     gravity: float | None = None,
     quantized: bool = True,
+    motions: Motions | None = None,
 ) -> TransitionCovariance:
     """Covariance of the stacked transition residuals ``e_k = R_k^T u_k - u_k+1`` (3P, 3P), by blocks.
 
@@ -329,24 +349,33 @@ def transition_covariance(
     With ``acc_K`` (3, 3) and ``acc_noise`` (counts), the noise of the static means behind
     ``u`` is added (it couples neighbouring transitions: ``de = A du`` with blocks ``R_k^T`` and
     ``-I``, so ``A U A^T`` is block tridiagonal); ``gravity`` (m/s^2, the local value the
-    accelerometer was calibrated against) is then required.
+    accelerometer was calibrated against) is then required. ``motions``: the
+    :class:`~problems.imu.model.kinematics.Motions` of ``t``, ``starts``, ``stops`` when the caller has it.
     """
     if acc_K is not None and gravity is None:
         raise MetaoptError("gyro_residual_covariance: pass the local gravity with acc_K")
     q2 = QUANTIZATION_VARIANCE if quantized else 0.0
     starts, stops = np.asarray(starts), np.asarray(stops)
-    mot, Rs = motion_rotations(t, gyro, starts, stops, K, b)
+    mot, q = motion_quaternions(t, gyro, starts, stops, K, b, motions)
     P = mot.n
     counts = np.bincount(mot.row, minlength=P)
-    R_end = Rs[np.arange(P), counts]  # (P, 3, 3)
+    R_end = quat_to_matrix(q[counts, :, np.arange(P)].T)  # (P, 3, 3)
     # trapezoid weight of each sample of a transition: half of each adjacent step
     dt = np.zeros((P, mot.length + 1))
     dt[mot.row, mot.col] = mot.dt
     wts = 0.5 * dt
     wts[:, 1:] += 0.5 * dt[:, :-1]
-    C = np.einsum("pji,pcjk->pcik", R_end, Rs)  # body at sample -> end frame
-    CK = C @ np.asarray(K, dtype=float)
-    S = (gyro_noise**2 + q2) * np.einsum("pc,pcik,pcjk->pij", wts**2, CK, CK)  # cov of dphi (P, 3, 3)
+    w2 = wts**2
+    Kg = np.asarray(K, dtype=float)
+    # sum over the samples of w^2 (C K)(C K)^T, C the body-at-sample to end-frame rotation, by chunks of
+    # samples: the (P, L + 1, 3, 3) matrices of every sample at once were most of the peak memory
+    S = np.zeros((P, 3, 3))
+    step = max(1, COVARIANCE_CHUNK // max(P, 1))
+    for c0 in range(0, mot.length + 1, step):
+        Rs = quat_to_matrix(np.transpose(q[c0 : c0 + step], (1, 2, 0)))  # (P, chunk, 3, 3)
+        CK = np.einsum("pji,pcjk->pcik", R_end, Rs) @ Kg
+        S += np.einsum("pc,pcik,pcjk->pij", w2[:, c0 : c0 + step], CK, CK)
+    S *= gyro_noise**2 + q2  # cov of dphi (P, 3, 3)
     w = np.einsum("pji,pj->pi", R_end, u[:-1])  # predicted end direction R^T u
     Wx = _skew(w)
     diag = Wx @ S @ np.transpose(Wx, (0, 2, 1))

@@ -97,6 +97,9 @@ class GyroEvidence:
     specific_force : (N, 3) array or None
         ``a(t) - a0`` (m/s^2) of a method with a g-sensitivity matrix (its last 9 parameters,
         row-major ``G``: the gyro is corrected by ``G (a(t) - a0)``); None for the others.
+    motions : Motions or None
+        The problem's :class:`~problems.imu.model.kinematics.Motions` of ``static`` on the recording's
+        times, shared (its index arrays cost about 130 bytes a sample in motion); None: built here.
     """
 
     recording: ImuRecording
@@ -113,6 +116,7 @@ class GyroEvidence:
     residuals_deg: Callable[[FloatArray], FloatArray]
     baseline_x: FloatArray
     specific_force: FloatArray | None = None
+    motions: Motions | None = None
     fits: dict[bytes, _GyroFit] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def corrected_gyro(self, x: FloatArray) -> FloatArray:
@@ -160,7 +164,7 @@ def _kernel(ev: GyroEvidence) -> tuple[Kernel, FloatArray]:
     acc = np.asarray(ev.recording.acc, dtype=float)
     u = apply_calibration(ev.acc_K, ev.acc_b, np.asarray(st.means(acc)))
     u = u / np.linalg.norm(u, axis=1, keepdims=True)
-    mot = Motions(np.asarray(ev.recording.t, dtype=float), st.starts, st.stops)
+    mot = ev.motions or Motions(np.asarray(ev.recording.t, dtype=float), st.starts, st.stops)
 
     def kernel(P12: FloatArray, gyro: FloatArray) -> FloatArray:
         K, b = paper_K(P12)
@@ -206,7 +210,7 @@ def _new_fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:
     C = transition_covariance(
         np.asarray(rec.t, dtype=float), gyro / sd_gyro, st.starts, st.stops, K[0] * sd_gyro[None, :],
         b[0] / sd_gyro, u, 1.0, acc_K=ev.acc_K * sd_acc[None, :], acc_noise=1.0,
-        gravity=ev.gravity, quantized=False,
+        gravity=ev.gravity, quantized=False, motions=ev.motions,
     )  # fmt: skip
     if not ev.fits_bias:  # the still-period bias is a mean of n_init noisy samples
         bias_J = jacobian(
