@@ -160,9 +160,8 @@ class ImuGyro(Problem):
         self._K_acc, self._b_acc = Ka[0], ba[0]
         # 2. gyro bias from the initial still period
         n_init = int(np.searchsorted(t, t[0] + t_init, side="left"))
-        a_cal = np.einsum("ij,nj->ni", Ka[0], acc - ba[0])  # calibrated specific force, m/s^2
-        self.specific_force0 = a_cal[:n_init].mean(axis=0)  # a0, the still period's
-        self._specific_force = a_cal - self.specific_force0  # a(t) - a0: what G multiplies
+        # calibrated specific force (m/s^2) of the still period, a0; a(t) - a0 (N, 3) on first use: only G needs it
+        self.specific_force0 = np.einsum("ij,nj->ni", Ka[0], acc[:n_init] - ba[0]).mean(axis=0)
         still = self._gyro[:n_init]
         self.gyro_bias0 = still.mean(axis=0)
         noise = still.std(axis=0)
@@ -266,6 +265,16 @@ class ImuGyro(Problem):
         P[:, 0:3] = self.gyro_bias0
         P[:, 3:6] = s[:, None]
         return P
+
+    @property
+    def _specific_force(self) -> FloatArray:
+        """``a(t) - a0`` (N, 3), m/s^2: what a g-sensitivity matrix multiplies (computed once, on first use)."""
+        got: FloatArray | None = self.__dict__.get("_specific_force_of_data")
+        if got is None:
+            acc = np.asarray(self.dataset.recording.acc, dtype=float)
+            a_cal = np.einsum("ij,nj->ni", self._K_acc, acc - self._b_acc)
+            got = self._specific_force_of_data = a_cal - self.specific_force0
+        return got
 
     # -- the objective ----------------------------------------------------------------------
     @property
