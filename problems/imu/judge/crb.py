@@ -77,8 +77,13 @@ def norm_jacobian(x9: FloatArray, Y: FloatArray, gravity: float, span: FloatArra
 
     def resid(X: FloatArray, Ys: FloatArray) -> FloatArray:
         K, b = TRI9.Kb(X)
-        a = np.einsum("nij,sj->nsi", K, Ys) - np.einsum("nij,nj->ni", K, b)[:, None, :]
-        return np.asarray(np.linalg.norm(a, axis=2) - gravity)
+        # the 6 bias points share the solution's K: K y once per distinct K (the einsum is most of the time;
+        # each row's sums are the same with fewer rows), and the norm as its sum of 3 squares in order (the
+        # bits of np.linalg.norm, without its reduction over an axis of 3)
+        uniq, inv = np.unique(K.reshape(K.shape[0], 9), axis=0, return_inverse=True)
+        a = np.einsum("nij,sj->nsi", uniq.reshape(-1, 3, 3), Ys)[inv.ravel()]
+        a -= np.einsum("nij,nj->ni", K, b)[:, None, :]
+        return np.asarray(np.sqrt((a[..., 0] * a[..., 0] + a[..., 1] * a[..., 1]) + a[..., 2] * a[..., 2]) - gravity)
 
     # by chunks of samples: the 18 stencil points times N samples would otherwise be one (18, N, 3)
     # array and its temporaries (gigabytes at millions of samples); the rows do not depend on each other
