@@ -181,3 +181,24 @@ def test_calibrate_on_one_blas_thread_matches_the_libraries_setting() -> None:
 def test_calibrate_refuses_a_bad_blas_threads(bad: object) -> None:
     with pytest.raises(MetaoptError, match="blas_threads must be a positive integer or None"):
         calibrate("synthetic", blas_threads=bad)  # type: ignore[arg-type]
+
+
+def test_norm_jacobian_gives_the_bits_of_the_formula_before() -> None:
+    from functools import partial
+
+    from problems.imu.model.triad import TRI9
+
+    problem = _gyro_problem()
+    Y = problem.dataset.recording.acc[problem._static_mask]
+    x9, g = problem.acc_params, problem.gravity
+    span = np.ptp(Y, axis=0)
+
+    def resid(X: np.ndarray, Ys: np.ndarray) -> np.ndarray:  # before: every stencil point's K y, np.linalg.norm
+        K, b = TRI9.Kb(X)
+        a = np.einsum("nij,sj->nsi", K, Ys) - np.einsum("nij,nj->ni", K, b)[:, None, :]
+        return np.asarray(np.linalg.norm(a, axis=2) - g)
+
+    step = np.concatenate([1e-6 * np.maximum(span, 1e-12), 1e-6 * np.abs(x9[3:6]), np.full(3, 1e-6)])
+    n = crb.NORM_JACOBIAN_CHUNK
+    want = np.vstack([crb.jacobian(partial(resid, Ys=Y[s : s + n]), x9, step) for s in range(0, Y.shape[0], n)])
+    assert np.array_equal(crb.norm_jacobian(x9, Y, g, span), want)
