@@ -1,5 +1,8 @@
 """Shared test helpers."""
 
+import contextlib
+import io
+import logging
 import os
 import subprocess
 import sys
@@ -23,6 +26,35 @@ def run_cli(
     return subprocess.run(
         [python, "-m", "metaopt", *args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
     )
+
+
+def run_cli_in_process(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """What :func:`run_cli` returns, from ``metaopt.cli.main(ARGS)`` called in this process (the function
+    ``python -m metaopt`` calls): no interpreter start, for tests whose subject is what the command line
+    checks, not the process itself. The working directory, ``sys.argv``, the environment and the root
+    logger's handlers are restored after it."""
+    from metaopt.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    saved = (os.getcwd(), sys.argv[:], dict(os.environ), logging.getLogger().handlers[:])
+    code = 0
+    try:
+        os.chdir(cwd)
+        sys.argv = ["metaopt", *args]
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                main(list(args))
+            except SystemExit as exc:  # as python -m metaopt turns it into the exit code
+                code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+                if isinstance(exc.code, str):
+                    print(exc.code, file=sys.stderr)
+    finally:
+        os.chdir(saved[0])
+        sys.argv = saved[1]
+        os.environ.clear()
+        os.environ.update(saved[2])
+        logging.getLogger().handlers[:] = saved[3]
+    return subprocess.CompletedProcess(["metaopt", *args], code, out.getvalue(), err.getvalue())
 
 
 @pytest.fixture

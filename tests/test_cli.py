@@ -1,4 +1,5 @@
-"""The command line, run as a user runs it: ``python -m metaopt`` in a subprocess."""
+"""The command line, run as a user runs it: ``python -m metaopt`` in a subprocess (its refusals of bad
+input mostly in this process, through the function ``python -m metaopt`` calls: two of them in a subprocess)."""
 
 import json
 
@@ -7,7 +8,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from conftest import run_cli
+from conftest import run_cli, run_cli_in_process
 from metaopt import FunctionProblem, Problem, register_problem
 from metaopt.cli.generated import register_generated_configs
 from metaopt.configs import config_dir
@@ -51,6 +52,10 @@ def test_single_run_prints_summary_and_writes_result_and_history(tmp_path):
     assert "Traceback" not in p.stderr and "eval/s" not in p.stderr  # no progress bar off a terminal
 
 
+# a run's refusal and a sweep's, as the user's process ends: exit code, stderr
+IN_A_SUBPROCESS = (["problem=rastrign"], ["-m", "optimizer=choice(pso,hdo)"])
+
+
 @pytest.mark.parametrize(
     ("args", "message"),
     [
@@ -79,7 +84,8 @@ def test_single_run_prints_summary_and_writes_result_and_history(tmp_path):
 )
 def test_bad_input_is_one_clear_line_and_writes_nothing(tmp_path, args, message):
     out = tmp_path / "run"
-    p = run_cli(*args, f"hydra.run.dir={out}", cwd=tmp_path)
+    run = run_cli if args in IN_A_SUBPROCESS else run_cli_in_process
+    p = run(*args, f"hydra.run.dir={out}", cwd=tmp_path)
     assert p.returncode == 2
     assert message in p.stderr and "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1, p.stderr
