@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from conftest import run_cli
+from conftest import run_cli, run_cli_in_process
 from metaopt.errors import MetaoptError
 from metaopt.record import RunRecord
 from metaopt.tuning import (
@@ -327,7 +327,8 @@ def test_n_trials_is_the_study_total_and_timeout_stops_asking(tmp_path):
 )
 @needs_optuna
 def test_bad_study_limits_are_one_line_and_exit_2(tmp_path, args, message):
-    p = run_cli(*TINY, "hydra/launcher=basic", *args, f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
+    run = run_cli if args == ["hydra.sweeper.timeout=-1"] else run_cli_in_process  # one as the user's process ends
+    p = run(*TINY, "hydra/launcher=basic", *args, f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
     assert p.returncode == 2, (p.stdout, p.stderr)
     assert p.stderr.strip() == f"error: {message}"
     assert not (tmp_path / "sweep").exists()  # refused before Hydra starts
@@ -387,7 +388,8 @@ def test_the_search_space_grammar_becomes_optuna_distributions():
     ],
 )
 def test_bad_tuning_input_on_the_command_line_is_one_line_and_exit_2(tmp_path, args, message):
-    p = run_cli("experiment=tune_hod", *args, f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
+    run = run_cli if args == ["tune=5"] else run_cli_in_process  # one as the user's process ends
+    p = run("experiment=tune_hod", *args, f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
     assert p.returncode == 2, (p.stdout, p.stderr)
     assert message in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert "Traceback" not in p.stderr + p.stdout
