@@ -9,7 +9,7 @@ from hydra.core.global_hydra import GlobalHydra
 from hydra.types import RunMode
 from omegaconf import OmegaConf
 
-from conftest import run_cli
+from conftest import run_cli, run_cli_in_process
 from metaopt.cli.check import METAOPT_SWEEPER, check_command, with_metaopt_sweeper
 from metaopt.cli.generated import register_generated_configs
 from metaopt.cli.hydra_door import create_app
@@ -152,8 +152,8 @@ def test_a_sweep_through_the_command_line_writes_every_job_and_resumes(tmp_path,
 
 @pytest.mark.slow
 def test_a_bad_sweep_value_is_one_line_before_any_job_runs(tmp_path):
-    sweep = tmp_path / "sweep"
-    p = run_cli("-m", "problem=sphere", "seed=0,abc", "budget=5", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    sweep = tmp_path / "sweep"  # in this process: test_cli.py runs a sweep's refusal in a subprocess
+    p = run_cli_in_process("-m", "problem=sphere", "seed=0,abc", "budget=5", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
     assert p.returncode == 2
     assert "seed must be a non-negative integer" in p.stderr and len(p.stderr.strip().splitlines()) == 1
     assert not sweep.exists()
@@ -165,7 +165,8 @@ def test_a_bad_sweep_value_is_one_line_before_any_job_runs(tmp_path):
 def test_what_only_hydras_composition_refuses_still_stops_the_sweep_before_any_job(tmp_path, sweeper, bad):
     """metaopt's check passes these; the sweeper's validation of every job refuses them, as Hydra's does."""
     sweep = tmp_path / "sweep"
-    p = run_cli(
+    run = run_cli if (sweeper, bad) == ("metaopt", ["~target"]) else run_cli_in_process  # one as the process ends
+    p = run(
         "-m", f"hydra/sweeper={sweeper}", "problem=sphere", "seed=0,1", "budget=5", *bad, "hydra/launcher=basic",
         f"hydra.sweep.dir={sweep}", cwd=tmp_path,
     )  # fmt: skip
