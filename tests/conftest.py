@@ -57,6 +57,26 @@ def run_cli_in_process(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.CompletedProcess(["metaopt", *args], code, out.getvalue(), err.getvalue())
 
 
+# The main command and HOD alone on the accelerometer, each run once for the tests that read what it printed
+# and wrote (test_imu_polish.py, test_imu_verdict.py, test_readme.py); a test must not write into them.
+MAIN_COMMAND = ("problem=imu_accel", "optimizer=hod")
+HOD_ALONE = (*MAIN_COMMAND, "polish=null")
+
+
+@pytest.fixture(scope="session")
+def main_command_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """``python -m metaopt problem=imu_accel optimizer=hod hydra.run.dir=run``: its run directory and process."""
+    cwd = tmp_path_factory.mktemp("main_command")
+    return cwd / "run", run_cli(*MAIN_COMMAND, "hydra.run.dir=run", cwd=cwd)
+
+
+@pytest.fixture(scope="session")
+def hod_alone_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """The same with ``polish=null`` (the paper's HOD alone)."""
+    cwd = tmp_path_factory.mktemp("hod_alone")
+    return cwd / "run", run_cli(*HOD_ALONE, "hydra.run.dir=run", cwd=cwd)
+
+
 @pytest.fixture
 def xsens():
     d = xsens_dir()
