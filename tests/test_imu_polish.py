@@ -9,7 +9,7 @@ import yaml
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
-from conftest import REPO, run_cli
+from conftest import REPO
 from metaopt import get_optimizer, get_problem
 from metaopt.cli.generated import register_generated_configs
 from metaopt.configs import config_dir
@@ -28,20 +28,20 @@ def test_auto_polishes_imu_problems_after_a_metaheuristic_only():
 
 
 @pytest.mark.slow
-def test_the_main_command_reaches_the_floor_and_reports_hod_alone_beside_it(tmp_path):
-    p = run_cli("problem=imu_accel", "optimizer=hod", "hydra.run.dir=run", cwd=tmp_path)
+def test_the_main_command_reaches_the_floor_and_reports_hod_alone_beside_it(main_command_run, hod_alone_run):
+    run, p = main_command_run  # problem=imu_accel optimizer=hod, run once for the tests that read it
     assert p.returncode == 0, p.stderr
     first, second = p.stdout.splitlines()[:2]
     assert first.startswith("verdict    hod alone: WORSE THAN NO CALIBRATION") and "Next:" not in first, first
     assert second.startswith("verdict    after the LM polish: AT THE NOISE FLOOR"), second
-    rec = json.loads((tmp_path / "run" / "result.json").read_text())
+    rec = json.loads((run / "result.json").read_text())
     before = rec["before_polish"]
     assert before["optimizer"] == "hod" and before["polish"] == "lm" and before["n_evals"] == 10000
     assert before["verdict"]["verdict"] == "worse than no calibration" and before["verdict"]["ratio"] > 50
     assert rec["solution"]["verdict"]["verdict"] == "at the noise floor"
     assert rec["f"] < before["f"] and rec["x"] != before["x"] and len(before["x"]) == 12
     assert rec["n_evals"] > before["n_evals"]  # the polish's evaluations are in the books
-    cal = yaml.safe_load((tmp_path / "run" / "calibration.yaml").read_text())["accelerometer"]
+    cal = yaml.safe_load((run / "calibration.yaml").read_text())["accelerometer"]
     assert cal["verdict"]["verdict"] == "at the noise floor"  # written from the polished solution
     alone = cal["verdict"]["optimizer_alone"]
     assert alone["optimizer"] == "hod" and alone["verdict"] == "worse than no calibration"
@@ -49,14 +49,14 @@ def test_the_main_command_reaches_the_floor_and_reports_hod_alone_beside_it(tmp_
     assert cal["fit"]["polish"] == "auto" and cal["parameters"]["b_x"]["value"] == pytest.approx(rec["x"][0])
 
     # polish=null: the paper's HOD alone, the same run as the first stage, bit for bit
-    q = run_cli("problem=imu_accel", "optimizer=hod", "polish=null", "hydra.run.dir=alone", cwd=tmp_path)
+    alone, q = hod_alone_run  # ... polish=null
     assert q.returncode == 0, q.stderr
     lines = [line for line in q.stdout.splitlines() if line.startswith("verdict")]
     assert len(lines) == 1 and lines[0].startswith("verdict    WORSE THAN NO CALIBRATION"), lines
-    paper = json.loads((tmp_path / "alone" / "result.json").read_text())
+    paper = json.loads((alone / "result.json").read_text())
     assert "before_polish" not in paper and paper["optimizer"] == "hod"
     assert paper["f"] == before["f"] and paper["x"] == before["x"] and paper["n_evals"] == before["n_evals"]
-    cal = yaml.safe_load((tmp_path / "alone" / "calibration.yaml").read_text())["accelerometer"]
+    cal = yaml.safe_load((alone / "calibration.yaml").read_text())["accelerometer"]
     assert "optimizer_alone" not in cal["verdict"] and cal["verdict"]["verdict"] == "worse than no calibration"
 
 
