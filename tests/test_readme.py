@@ -4,7 +4,7 @@ import re
 
 import pytest
 
-from conftest import REPO, run_cli
+from conftest import REPO
 
 MARKER = "<!-- this block runs as written in tests/test_readme.py -->"
 
@@ -49,8 +49,8 @@ def test_the_readme_opens_with_a_calibration_at_the_floor_and_hods_own_result_be
 
 
 @pytest.mark.slow
-def test_the_readme_opening_is_what_the_main_command_prints(tmp_path):
-    p = run_cli("problem=imu_accel", "optimizer=hod", "hydra.run.dir=run", cwd=tmp_path)
+def test_the_readme_opening_is_what_the_main_command_prints(main_command_run):
+    _, p = main_command_run  # problem=imu_accel optimizer=hod, run once for the tests that read it
     assert p.returncode == 0, p.stderr
     printed = [line for line in p.stdout.splitlines() if line.startswith("verdict")]
     promised = [line for line in _opening_block().splitlines() if line.startswith("verdict")]
