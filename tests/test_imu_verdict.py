@@ -14,13 +14,13 @@ from problems.imu.calibrate import calibrate, find_calibration, save_to_folder
 
 
 @pytest.mark.slow
-def test_hod_alone_opens_with_a_verdict_that_says_it_did_not_converge(tmp_path):
-    p = run_cli("problem=imu_accel", "optimizer=hod", "polish=null", "hydra.run.dir=run", cwd=tmp_path)
+def test_hod_alone_opens_with_a_verdict_that_says_it_did_not_converge(hod_alone_run):
+    run, p = hod_alone_run  # problem=imu_accel optimizer=hod polish=null, run once for the tests that read it
     assert p.returncode == 0, p.stderr
     first = p.stdout.splitlines()[0]
     assert first.startswith("verdict") and ("NOT CONVERGED" in first or "WORSE THAN NO CALIBRATION" in first), first
     assert "Next:" in first
-    cal = yaml.safe_load((tmp_path / "run" / "calibration.yaml").read_text())["accelerometer"]
+    cal = yaml.safe_load((run / "calibration.yaml").read_text())["accelerometer"]
     assert list(cal)[:3] == ["sensor", "model", "verdict"]  # the verdict before everything else of the section
     assert cal["verdict"]["verdict"] in ("not converged", "worse than no calibration")
     assert cal["verdict"]["ratio"] > 2 and cal["verdict"]["residual"] > cal["verdict"]["predicted_floor"]
