@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import REPO, run_cli
+from conftest import REPO, run_cli, run_cli_in_process
 from metaopt.errors import MetaoptError
 from problems.imu.constants import STANDARD_GRAVITY
 from problems.imu.data.dataset import DataOptions, load_dataset
@@ -182,7 +182,8 @@ def test_a_singular_K_is_refused(K):
     ],
 )
 def test_bad_imu_input_on_the_command_line_is_one_line_and_writes_nothing(tmp_path, args, expected):
-    p = run_cli("problem=imu_accel", "optimizer=pso", "budget=100", *args, "hydra.run.dir=run", cwd=tmp_path)
+    run = run_cli if args == ["problem.gravity=98.1"] else run_cli_in_process  # one as the user's process ends
+    p = run("problem=imu_accel", "optimizer=pso", "budget=100", *args, "hydra.run.dir=run", cwd=tmp_path)
     assert p.returncode == 2, p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and expected in lines[0], p.stderr
