@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import run_cli
+from conftest import run_cli, run_cli_in_process
 from metaopt import get_problem
 from metaopt.errors import MetaoptError
 from problems.imu.data.dataset import (
@@ -120,7 +120,7 @@ def test_fewer_poses_than_parameters_is_refused_and_few_poses_warned(tmp_path, w
     few = keep_poses(full.recording, full.static, [3, 9, 15, 21, 27, 33, 39], 50.0)  # 8 intervals with the still one
     _write_csv(few, tmp_path / "few.csv")
     args = ("problem=imu_accel_tri9", "optimizer=lm", "problem.gravity=9.81744", "problem.min_intervals=3")
-    p = run_cli(*args, "problem.data=few.csv", "hydra.run.dir=few", cwd=tmp_path)
+    p = run_cli_in_process(*args, "problem.data=few.csv", "hydra.run.dir=few", cwd=tmp_path)  # the job's refusal
     assert p.returncode == 2, p.stdout + p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and "distinct static poses for the 9 parameters" in lines[0], p.stderr
