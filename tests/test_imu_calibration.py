@@ -1,5 +1,8 @@
-"""The IMU calibration file, the calibration.yaml artifact and the apply command (run as a user runs it)."""
+"""The IMU calibration file, the calibration.yaml artifact and the apply command (run as a user runs it, or by
+the function it runs where what apply writes or refuses is the subject)."""
 
+import contextlib
+import io
 import json
 import os
 import subprocess
@@ -37,6 +40,23 @@ def run_apply(*args: str, cwd: Path) -> subprocess.CompletedProcess:
         timeout=120,
         env=env,
     )
+
+
+def apply_in_process(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """What :func:`run_apply` returns, from ``problems.imu.apply.main`` in this process (the function the
+    command runs): for the tests whose subject is what apply writes or refuses, not the process."""
+    from problems.imu.apply import main
+
+    out, err, code, here = io.StringIO(), io.StringIO(), 0, os.getcwd()
+    try:
+        os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            main(list(args))
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else 1
+    finally:
+        os.chdir(here)
+    return subprocess.CompletedProcess(["apply", *args], code, out.getvalue(), err.getvalue())
 
 
 def write_recording(path: Path, seed: int, *, gyro: bool = True) -> None:
@@ -186,7 +206,7 @@ def test_apply_with_an_accelerometer_only_calibration(fitted, tmp_path):
     rec_path = tmp_path / "rec.csv"
     write_recording(rec_path, seed=6, gyro=False)
     out = tmp_path / "acc.csv"
-    p = run_apply(str(fitted["tri9"][0]), str(rec_path), "--out", str(out), "--gravity", "9.81744", cwd=tmp_path)
+    p = apply_in_process(str(fitted["tri9"][0]), str(rec_path), "--out", str(out), "--gravity", "9.81744", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert out.read_text().splitlines()[0] == "t [s],ax [m/s^2],ay [m/s^2],az [m/s^2]"
 
@@ -214,7 +234,8 @@ def test_apply_bad_input_is_one_line_exit_2_nothing_written(fitted, tmp_path, ca
     elif case == "bad_gravity":
         extra = ["--gravity", "-3"]
     out = tmp_path / "calibrated.csv"
-    p = run_apply(str(cal), str(rec), "--out", str(out), *extra, cwd=tmp_path)
+    run = run_apply if case == "no_calibration" else apply_in_process  # one as the user's process ends
+    p = run(str(cal), str(rec), "--out", str(out), *extra, cwd=tmp_path)
     assert p.returncode == 2, p.stdout + p.stderr
     lines = p.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "Traceback" not in p.stderr
@@ -236,7 +257,7 @@ def test_apply_on_the_shared_xsens_recording(xsens, tmp_path):
     res = minimize(problem, "lm", budget=300, seed=0)
     cal, _ = save_calibration_artifacts(problem, RunRecord.from_run(problem, res), tmp_path)
     out = tmp_path / "xsens_calibrated.csv"
-    p = run_apply(str(cal), str(acc), "--gyro", str(gyro), "--out", str(out), cwd=tmp_path)
+    p = apply_in_process(str(cal), str(acc), "--gyro", str(gyro), "--out", str(out), cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     line = next(ln for ln in p.stdout.splitlines() if ln.startswith("||a|| - g"))
     after = float(line.split("after ")[1].split()[0])
