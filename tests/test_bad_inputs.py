@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import run_cli
+from conftest import run_cli, run_cli_in_process
 from metaopt.errors import MetaoptError
 
 
@@ -262,6 +262,24 @@ CATALOGUE = [
 ]
 
 
+# "run" cases whose subject is the job's refusal inside Hydra's run, not the process: run by metaopt.cli.main in
+# this process (conftest.run_cli_in_process). A plugin's exit or crash, a sweep, and one run refusal of each exit
+# code stay in a real ``python -m metaopt``.
+IN_THIS_PROCESS = {
+    "gravity-off-earth",
+    "latitude-off-earth",
+    "t-init-negative",
+    "run-default-dir",
+    "run-named-dir",
+    "run-dir-holds-user-files",
+    "run-dir-holds-another-run",
+    "rate-negative",
+    "rate-contradicts-timestamps",
+    "acc-units-unquoted",
+}
+assert IN_THIS_PROCESS <= {c.id for c in CATALOGUE}, IN_THIS_PROCESS - {c.id for c in CATALOGUE}
+
+
 def _job_config(args: tuple[str, ...], d: Path) -> dict:
     problem: dict = {"name": "imu_accel"}
     top: dict = {"seed": 0}
@@ -375,8 +393,11 @@ def test_catalogue(case, files, tmp_path, monkeypatch, capsys):
             before = _snapshot(work)
         if cwd == user:
             before = _snapshot(work)
-        env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(FAULT_PLUGIN), os.environ.get("PYTHONPATH", "")])}
-        p = run_cli(*case.args, cwd=cwd, env=env)
+        if case.id in IN_THIS_PROCESS:
+            p = run_cli_in_process(*case.args, cwd=cwd)
+        else:
+            env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(FAULT_PLUGIN), os.environ.get("PYTHONPATH", "")])}
+            p = run_cli(*case.args, cwd=cwd, env=env)
         code, message = p.returncode, p.stderr
         assert "Traceback" not in message, message
         if "-m" in case.args and case.leaves:  # a sweep: a line per failed job, then the sweep's own
