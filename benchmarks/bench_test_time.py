@@ -50,6 +50,7 @@ def main() -> None:
     ap.add_argument("--before", required=True, help="git revision of the tests before the change")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--out", type=Path)
+    ap.add_argument("--append", action="store_true", help="add this run's section to --out instead of replacing it")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="metaopt-before-") as tmp:
         before_root = Path(tmp)
@@ -90,7 +91,7 @@ def main() -> None:
         f"| {total['ac'] / total['bc']:.2f} | | |"
     )
     command = "python benchmarks/bench_test_time.py " + " ".join(
-        shlex.quote(a) for a in sys.argv[1:] if a != "--out" and not a.endswith(".md")
+        shlex.quote(a) for a in sys.argv[1:] if a not in ("--out", "--append") and not a.endswith(".md")
     )
     text = "\n".join(
         [
@@ -113,7 +114,8 @@ def main() -> None:
     )
     print(text)
     if args.out:
-        args.out.write_text(text)
+        earlier = args.out.read_text() + "\n" if args.append and args.out.is_file() else ""
+        args.out.write_text(earlier + text)
 
 
 if __name__ == "__main__":
