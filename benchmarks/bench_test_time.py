@@ -32,7 +32,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 def run_pytest(root: Path, files: list[str], keywords: str) -> dict:
     """One pytest run of ``files`` (``-k keywords``) in ``root``: wall, CPU, tests, its summary line."""
-    env = {**os.environ, "PYTHONPATH": str(root), "MPLBACKEND": "Agg"}
+    # the shared Xsens recording beside this checkout, for the extracted one too (else its tests skip there)
+    xsens = os.environ.get("METAOPT_XSENS_DIR", str(REPO.parent / "shared" / "data" / "xsens"))
+    env = {**os.environ, "PYTHONPATH": str(root), "MPLBACKEND": "Agg", "METAOPT_XSENS_DIR": xsens}
     cmd = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", *files]
     cmd += ["-k", keywords] if keywords else []
     before, t0, load0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter(), os.getloadavg()[0]
