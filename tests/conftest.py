@@ -1,5 +1,8 @@
 """Shared test helpers."""
 
+import contextlib
+import io
+import logging
 import os
 import subprocess
 import sys
@@ -23,6 +26,55 @@ def run_cli(
     return subprocess.run(
         [python, "-m", "metaopt", *args], cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env
     )
+
+
+def run_cli_in_process(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    """What :func:`run_cli` returns, from ``metaopt.cli.main(ARGS)`` called in this process (the function
+    ``python -m metaopt`` calls): no interpreter start, for tests whose subject is what the command line
+    checks, not the process itself. The working directory, ``sys.argv``, the environment and the root
+    logger's handlers are restored after it."""
+    from metaopt.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    saved = (os.getcwd(), sys.argv[:], dict(os.environ), logging.getLogger().handlers[:])
+    code = 0
+    try:
+        os.chdir(cwd)
+        sys.argv = ["metaopt", *args]
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                main(list(args))
+            except SystemExit as exc:  # as python -m metaopt turns it into the exit code
+                code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+                if isinstance(exc.code, str):
+                    print(exc.code, file=sys.stderr)
+    finally:
+        os.chdir(saved[0])
+        sys.argv = saved[1]
+        os.environ.clear()
+        os.environ.update(saved[2])
+        logging.getLogger().handlers[:] = saved[3]
+    return subprocess.CompletedProcess(["metaopt", *args], code, out.getvalue(), err.getvalue())
+
+
+# The main command and HOD alone on the accelerometer, each run once for the tests that read what it printed
+# and wrote (test_imu_polish.py, test_imu_verdict.py, test_readme.py); a test must not write into them.
+MAIN_COMMAND = ("problem=imu_accel", "optimizer=hod")
+HOD_ALONE = (*MAIN_COMMAND, "polish=null")
+
+
+@pytest.fixture(scope="session")
+def main_command_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """``python -m metaopt problem=imu_accel optimizer=hod hydra.run.dir=run``: its run directory and process."""
+    cwd = tmp_path_factory.mktemp("main_command")
+    return cwd / "run", run_cli(*MAIN_COMMAND, "hydra.run.dir=run", cwd=cwd)
+
+
+@pytest.fixture(scope="session")
+def hod_alone_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    """The same with ``polish=null`` (the paper's HOD alone)."""
+    cwd = tmp_path_factory.mktemp("hod_alone")
+    return cwd / "run", run_cli(*HOD_ALONE, "hydra.run.dir=run", cwd=cwd)
 
 
 @pytest.fixture
