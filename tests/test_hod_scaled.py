@@ -1,4 +1,4 @@
-"""Tests of metaopt.optimizers.hod_scaled: the population rule, the annealed dynamics kept, convergence."""
+"""Tests of metaopt.optimizers.hod_scaled: the population rule, the shrunk covariance, convergence."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import pytest
 
 from metaopt import MetaoptError, get_optimizer, get_problem, minimize
 from metaopt.minimize import make_rng
-from metaopt.optimizers.hod_annealed import HODAnnealed
-from metaopt.optimizers.hod_scaled import MAX_POPSIZE, HODScaled, scaled_popsize
+from metaopt.optimizers.hod_adaptive import HODAdaptive
+from metaopt.optimizers.hod_scaled import MAX_POPSIZE, HODScaled, scaled_popsize, shrunk_covariance_factor
 from metaopt.testing import OPTIMIZER_CHECKS
 
 
@@ -18,35 +18,61 @@ def test_conformance(check) -> None:
 
 
 def test_scaled_popsize_by_hand() -> None:
-    assert scaled_popsize(None, 600, 10) == MAX_POPSIZE == 50
-    assert scaled_popsize(10_000, 600, 10) == 16  # 10-D at 1,000 x dim
-    assert scaled_popsize(20_000, 600, 10) == 33
-    assert scaled_popsize(40_000, 600, 10) == 50  # capped
-    assert scaled_popsize(157, 600, 10) == 10  # floored at min_popsize
+    assert scaled_popsize(5, 4.0, 10) == 20
+    assert scaled_popsize(10, 4.0, 10) == 40
+    assert scaled_popsize(20, 4.0, 10) == MAX_POPSIZE == 50  # capped
+    assert scaled_popsize(2, 4.0, 10) == 10  # floored at min_popsize
 
 
-def test_setup_sizes_the_society_from_the_budget_and_leaves_the_parameter_alone() -> None:
+def test_setup_sizes_the_society_and_shrinks_only_when_the_cap_leaves_too_few() -> None:
     opt = HODScaled().setup(np.zeros(10), np.ones(10), make_rng(0), budget=10_000)
-    assert opt.n == 16 and opt.O.shape == (16, 10) and opt.generations == 625
+    assert opt.n == 40 and opt.O.shape == (40, 10) and opt.shrink_used == 0.0
     assert opt.popsize is None  # the rule's choice is run state, not a changed hyperparameter
+    opt = HODScaled().setup(np.zeros(20), np.ones(20), make_rng(0), budget=20_000)
+    assert opt.n == 50 and opt.shrink_used == 0.1  # 50 < 4 x 20
     assert HODScaled(popsize=7).setup(np.zeros(3), np.ones(3), make_rng(0), budget=10_000).O.shape == (7, 3)
 
 
 def test_registered_with_defaults() -> None:
     opt = get_optimizer("hod_scaled")
-    assert isinstance(opt, HODScaled) and opt.popsize is None and opt.min_generations == 600
+    assert isinstance(opt, HODScaled) and opt.popsize is None and opt.popsize_per_dim == 4.0 and opt.shrink == 0.1
 
 
-def test_same_dynamics_as_hod_annealed_for_the_same_population() -> None:
+def test_shrunk_covariance_by_hand_and_full_rank_for_a_flat_society() -> None:
+    rng = np.random.default_rng(1)
+    O = rng.normal(size=(4, 6))  # 4 opinions in 6-D: the covariance has rank 3
+    floor = np.zeros(6)
+    C = np.cov(O.T, ddof=0)
+    spread, L = shrunk_covariance_factor(O, floor, 0.1)
+    assert L is not None
+    np.testing.assert_allclose(L @ L.T, C + 0.1 * np.diag(np.diag(C)), rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(spread, np.sqrt(1.1 * np.diag(C)), rtol=1e-12)
+    assert np.linalg.matrix_rank(L @ L.T) == 6
+    _, L0 = shrunk_covariance_factor(O, floor, 0.0)  # unshrunk: singular, no factor (or a rank-3 one)
+    assert L0 is None or np.linalg.matrix_rank(L0 @ L0.T, tol=1e-8) < 6
+
+
+def test_without_shrinkage_it_is_hod_adaptive_run_for_run() -> None:
     prob = get_problem("rastrigin", dim=4)
-    a = minimize(prob, HODScaled(popsize=12), budget=1200, seed=3)
-    b = minimize(prob, HODAnnealed(popsize=12), budget=1200, seed=3)
+    a = minimize(prob, HODScaled(popsize=12, shrink=0.0), budget=1200, seed=3)
+    b = minimize(prob, HODAdaptive(popsize=12), budget=1200, seed=3)
     assert a.f == b.f and np.array_equal(a.history, b.history)
 
 
 @pytest.mark.parametrize(
     "params",
-    [{"popsize": 1}, {"popsize": 2.5}, {"min_generations": 0}, {"min_popsize": 1}, {"strength": 0.0}, {"tau": -1.0}],
+    [
+        {"popsize": 1},
+        {"popsize": 2.5},
+        {"popsize_per_dim": 0},
+        {"min_popsize": 1},
+        {"strength": 0.0},
+        {"tau": -1.0},
+        {"target_success": 1.0},
+        {"adaptation": -1.0},
+        {"shrink": -0.1},
+        {"spread_floor": -1.0},
+    ],
 )
 def test_bad_hyperparameters_are_refused(params) -> None:
     with pytest.raises(MetaoptError, match="hod_scaled"):
@@ -67,7 +93,8 @@ def test_reaches_1e_8_on_shifted_10d_sphere_in_10000_evaluations(seed) -> None:
     assert minimize(prob, "hod_scaled", budget=10_000, seed=seed).f - prob.f_opt < 1e-8
 
 
-def test_hod_annealed_with_its_fixed_population_does_not() -> None:
-    """The check above is not vacuous: 50 individuals leave the schedule 200 generations, too few."""
-    prob = get_problem("sphere", dim=10)
-    assert minimize(prob, "hod_annealed", budget=10_000, seed=0).f - prob.f_opt > 1e-3
+def test_the_shrinkage_is_what_converges_at_20d() -> None:
+    """Shifted 20-D Sphere in 20,000 evaluations: below 1e-8 with the shrunk covariance, stalled without."""
+    prob = get_problem("sphere", dim=20)
+    assert minimize(prob, "hod_scaled", budget=20_000, seed=0).f - prob.f_opt < 1e-8
+    assert minimize(prob, HODScaled(shrink=0.0), budget=20_000, seed=0).f - prob.f_opt > 1e-3

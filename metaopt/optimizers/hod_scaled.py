@@ -1,36 +1,56 @@
-"""Scaled HOD: the annealed HOD with a population sized so that the schedule has enough generations.
+"""Scaled HOD: the adaptive HOD with a population sized from the dimension and a full-rank noise.
 
 This is **not** the seed paper's HOD (that is :mod:`metaopt.optimizers.hod`, kept as
-published). The dynamics are :mod:`metaopt.optimizers.hod_annealed`'s (the paper's Eq.
-21-22, synchronous update, elitism, clipping; the noise ``S_t phi_i (upper_k - lower_k)``
-with ``S_t`` decaying geometrically from ``strength`` to ``strength_end`` over the
-budget's generations). Only the population size changes: by default it is tied to the
-budget, hence to the dimension under COCO's convention of a budget per dimension::
+published). The dynamics are :mod:`metaopt.optimizers.hod_adaptive`'s (the paper's social
+influence, Eq. 21-22; rank-gap consensus ``phi_i``; selection; covariance-shaped noise;
+Rechenberg's success rule for ``S``), with two changes::
 
-    n = clip(budget // min_generations, min_popsize, 50)     (50 without a budget)
-    T = ceil(budget / n)  generations,  T >= min_generations while n > min_popsize
+    n       = clip(round(popsize_per_dim * d), min_popsize, 50)            (population)
+    C       = Cov(O) + s diag(Cov(O)) + diag(eps^2)                         (noise covariance)
+    s       = shrink if n < popsize_per_dim * d else 0                      (only when capped)
+    xi_i    = S_t phi_i L z_i,   L L^T = C,   z_i ~ N(0, I)
 
-Why: the annealed noise falls by the factor ``S_end / S_0`` (2e7 by default) over the
-``T`` generations the budget allows, and the society follows the schedule only if it falls
-slowly enough per generation. With 50 individuals and a budget of 1,000 x dim that is
-``T = 20 dim``: 600 generations at 30-D (shifted Sphere to 1.6e-14) but 200 at 10-D, where
-the noise falls 3x faster than the society converges (Sphere stalls at 1.0: the early
-collapse of ``hod_annealed`` at 10-D). Measured on shifted Sphere, 1,000 x dim
-evaluations, 3 seeds: 10-D with 20 individuals (500 generations) 1.5e-15 ... 2.9e-15,
-20-D with 40 (500) 5e-15 ... 1e-14, 40-D with 50 (800) 2.3e-14 ... 3e-14, but 40-D with 80
-(500) 5e-6 ... 0.05 and 30-D Ackley with 60 (500) failing where 50 (600) converges: about
-600 generations are needed, whatever the dimension. ``hod_adaptive`` (selection, spread-
-following noise) does not get there by a smaller population: with 10-20 individuals it
-stalls at 1e-5 on 30-D Sphere (instead of 0.72 with 50), so the annealed rule is kept.
+With the defaults (``popsize_per_dim = 4``, ``min_popsize = 10``, ``shrink = 0.1``) that is
+20 individuals at 5-D and 40 at 10-D with ``hod_adaptive``'s own noise, and 50 with the
+shrunk covariance from 13-D on. Why (shifted Sphere and COCO's bbob, 1,000 x dim
+evaluations, seed 0 unless said):
 
-Between ``min_popsize`` and 50 individuals, the population is ``budget / 600``: 17 at
-10-D, 33 at 20-D, 50 from 30-D on for 1,000 x dim evaluations. Below ``min_popsize`` it
-is not reduced further (a society of a few individuals has little social influence
-left), so very small budgets get fewer generations. An explicit ``popsize`` overrides the
-rule.
+* **The population from the dimension.** Selection and the success rule make progress
+  per generation, so a smaller society converges further in the same budget: shifted
+  10-D Sphere reaches 1.3e-10 ... 1.9e-10 with 36 individuals, 2.2e-10 ... 1.3e-9 with 40,
+  2.3e-9 ... 4.1e-9 with 44 (seeds 0-2), and 2.8e-8 with ``hod_adaptive``'s 50, above
+  the target 1e-8. A society much smaller than that loses the multimodal functions and
+  the covariance's shape: at 10-D with 30 individuals bbob f15 (Rastrigin) 43.8, f17 1.5,
+  f18 1.4 where 40 reach 4.0, 0.032, 0.042; with 16 (the earlier rule, ``budget // 600``)
+  even bbob f1 stalls at 0.25.
+* **The shrunk covariance once the population is capped.** ``hod_adaptive``'s noise is
+  drawn from the society's own covariance, and a society of fewer than about 4d
+  individuals flattens: the covariance loses directions it has not had to search, the
+  noise then lives in a subspace that does not contain the optimum, and the society
+  stops with its spread gone and ``S`` at its upper limit (12 individuals on shifted 20-D
+  Sphere: the best value frozen at 3e-5 from generation 330 to 1,666 while the spread
+  fell to 3e-7; with 50 the error is still 3.21 at the end of the budget: the "slow
+  convergence" of issue 20). Adding a share ``shrink`` of each coordinate's own variance
+  to the diagonal keeps the noise full-rank at the society's own scale, so the success
+  rule can shrink it as far as it must: shifted 20-D Sphere 2.3e-12 ... 2.1e-11 with 50
+  individuals (seeds 0-1), 40-D 2.3e-10 ... 2.9e-10. The shrinkage costs the rotated
+  ill-conditioned functions their shape (10-D bbob f10, f11 at 148, 47 with 16 shrunk
+  individuals against 1.4e-5, 4.6e-8 with 30 unshrunk; any ``shrink`` from 0.01 up does
+  this at 10-D), hence it is applied only where the population cap leaves too few
+  individuals for the plain covariance. At 20-D it is the better trade: bbob f1, f2, f13,
+  f17, f21 at 1e-8, 9.4e-8, 1.25, 0.03, 1e-8 against 1.69, 135, 269, 2.55, 11.3 without.
+  An isotropic floor instead (``shrink`` times the mean variance on every coordinate)
+  also converged on Sphere but left shifted 20-D Ellipsoid at 1.2e3-1.8e3 (5e-12 with
+  the diagonal share): it erases even the axis-aligned shape.
 
-Defaults as ``hod_annealed``: ``strength = 0.2``, ``strength_end = 1e-8``, ``tau = 0.25``;
-``min_generations = 600``, ``min_popsize = 10``.
+An explicit ``popsize`` overrides the rule; the shrinkage still follows ``n < popsize_per_dim * d``.
+The whole rule's figures on COCO's bbob suite, beside pso, pyswarms_gbest and CMA-ES, are in
+``benchmarks/results/hod_bbob.md`` (``benchmarks/bench_hod_bbob.py``) and docs/ALGORITHMS.md,
+section 9.
+
+Defaults as ``hod_adaptive``: ``strength = 2.5``, ``tau = 0.1``, ``target_success = 0.2``,
+``adaptation = 1``, ``spread_floor = 1e-12``; and ``shrink = 0.1``, ``popsize_per_dim = 4``,
+``min_popsize = 10``.
 """
 
 from __future__ import annotations
@@ -38,18 +58,46 @@ from __future__ import annotations
 import numpy as np
 
 from metaopt.errors import MetaoptError
-from metaopt.optimizers.hod_annealed import HODAnnealed
+from metaopt.optimizer import Optimizer
+from metaopt.optimizers.hod import influence_weights, opinion_distances, opinion_drift
+from metaopt.optimizers.hod_adaptive import (
+    adopt_better,
+    consensus_table,
+    dense_and_ordinal_rank,
+    society_spread,
+    spread_sigma,
+    success_rule,
+    trial_opinions,
+)
 from metaopt.registry import register_optimizer
+from metaopt.space import FloatArray
 
 MAX_POPSIZE = 50
-"""The population the rule never exceeds (``hod``'s and ``hod_annealed``'s default)."""
+"""The population the rule never exceeds (``hod``'s and ``hod_adaptive``'s default)."""
 
 
-def scaled_popsize(budget: int | None, min_generations: int, min_popsize: int) -> int:
-    """``clip(budget // min_generations, min_popsize, 50)``; 50 without a budget."""
-    if budget is None:
-        return MAX_POPSIZE
-    return int(min(max(int(budget) // int(min_generations), int(min_popsize)), MAX_POPSIZE))
+def scaled_popsize(dim: int, per_dim: float, min_popsize: int) -> int:
+    """``clip(round(per_dim * dim), min_popsize, 50)``."""
+    return int(min(max(round(float(per_dim) * int(dim)), int(min_popsize)), MAX_POPSIZE))
+
+
+def shrunk_covariance_factor(O: FloatArray, floor: FloatArray, shrink: float) -> tuple[FloatArray, FloatArray | None]:
+    """``(spread, L)``: ``L L^T = Cov(O) + shrink diag(Cov(O)) + diag(floor^2)``, spread its marginal std.
+
+    Population covariance (``ddof = 0``). ``L`` is ``None`` when the Cholesky factorisation
+    fails in floating point.
+    """
+    n, d = O.shape
+    Oc = O - O.sum(axis=0) * (1.0 / n)  # as hod_adaptive's covariance_factor, to the last bit
+    C = Oc.T @ Oc
+    C *= 1.0 / n
+    var = C.diagonal().copy()
+    C.flat[:: d + 1] += shrink * var + floor * floor  # the diagonal
+    spread = np.maximum(np.sqrt(var * (1.0 + shrink)), floor)
+    try:
+        return spread, np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:
+        return spread, None
 
 
 def _is_int(value: object) -> bool:
@@ -57,61 +105,129 @@ def _is_int(value: object) -> bool:
 
 
 @register_optimizer("hod_scaled")
-class HODScaled(HODAnnealed):
-    """:class:`~metaopt.optimizers.hod_annealed.HODAnnealed` with a population tied to the budget.
+class HODScaled(Optimizer):
+    """``hod_adaptive``'s dynamics with a population from the dimension and, when capped, a shrunk covariance.
 
     Parameters
     ----------
     popsize
         Number of individuals ``n`` (at least 2); ``None`` (default) sizes it from the
-        budget by :func:`scaled_popsize`.
+        dimension by :func:`scaled_popsize`.
     strength
-        ``S_0``: the noise at the first generation, as a fraction of the box width.
-    strength_end
-        ``S_end``: the noise at the last generation the budget allows.
+        ``S_0``: the initial noise as a multiple of the society's spread.
     tau
         Width of the rank-gap kernel ``exp(-|q_i - q_j| / tau)`` (rank positions in ``[0, 1]``).
-    min_generations
-        The number of generations the automatic population size leaves the schedule.
+    target_success
+        ``p*``: the share of adopted trials at which ``S`` stays put.
+    adaptation
+        ``a``: the rate of the success rule; 0 keeps ``S`` fixed at ``strength``.
+    shrink
+        The share of each coordinate's own variance added to the covariance's diagonal
+        when the population is below ``popsize_per_dim * d``.
+    spread_floor
+        Lower limit of the spread, as a fraction of the box width per dimension.
+    popsize_per_dim
+        Individuals per dimension of the automatic population (capped at 50); with fewer
+        than ``popsize_per_dim * d`` individuals the covariance is shrunk.
     min_popsize
         The smallest population the automatic rule chooses.
 
-    Run state after :meth:`setup`: as ``hod_annealed``, plus ``n`` (the population used).
+    Run state after :meth:`setup`: as ``hod_adaptive`` (``O``, ``F``, ``T``, ``S``; after
+    each tell ``sigma``, ``spread``, ``adopted``, ``success``), plus ``n`` (the population used) and ``shrink_used``
+    (``shrink`` or 0).
     """
 
     def __init__(
         self,
         popsize: int | None = None,
-        strength: float = 0.2,
-        strength_end: float = 1e-8,
-        tau: float = 0.25,
-        min_generations: int = 600,
+        strength: float = 2.5,
+        tau: float = 0.1,
+        target_success: float = 0.2,
+        adaptation: float = 1.0,
+        shrink: float = 0.1,
+        spread_floor: float = 1e-12,
+        popsize_per_dim: float = 4.0,
         min_popsize: int = 10,
     ) -> None:
-        super().__init__(popsize=popsize, strength=strength, strength_end=strength_end, tau=tau)  # type: ignore[arg-type]
-        self.min_generations = min_generations
+        self.popsize = popsize
+        self.strength = strength
+        self.tau = tau
+        self.target_success = target_success
+        self.adaptation = adaptation
+        self.shrink = shrink
+        self.spread_floor = spread_floor
+        self.popsize_per_dim = popsize_per_dim
         self.min_popsize = min_popsize
 
-    def _setup(self) -> None:
-        if not (_is_int(self.min_generations) and self.min_generations >= 1):
-            raise MetaoptError(f"hod_scaled: min_generations must be a positive integer, got {self.min_generations!r}")
+    def _check(self) -> None:
+        def bad(what: str, value: object) -> MetaoptError:
+            return MetaoptError(f"hod_scaled: {what}, got {value!r}")
+
+        if not (isinstance(self.popsize_per_dim, int | float) and self.popsize_per_dim > 0):
+            raise bad("popsize_per_dim must be a positive number", self.popsize_per_dim)
         if not (_is_int(self.min_popsize) and 2 <= self.min_popsize <= MAX_POPSIZE):
-            raise MetaoptError(
-                f"hod_scaled: min_popsize must be an integer from 2 to {MAX_POPSIZE}, got {self.min_popsize!r}"
-            )
-        self.n: int
-        if self.popsize is None:
-            self.n = scaled_popsize(self.budget, int(self.min_generations), int(self.min_popsize))
-        elif _is_int(self.popsize) and self.popsize >= 2:
-            self.n = int(self.popsize)
-        else:
-            raise MetaoptError(
-                f"hod_scaled: popsize must be None (sized from the budget) or an integer >= 2, got {self.popsize!r}"
-            )
-        if not (self.strength > 0 and self.strength_end > 0):
-            raise MetaoptError(
-                f"hod_scaled: strength and strength_end must be positive, got {self.strength!r}, {self.strength_end!r}"
-            )
+            raise bad(f"min_popsize must be an integer from 2 to {MAX_POPSIZE}", self.min_popsize)
+        if not (self.popsize is None or (_is_int(self.popsize) and self.popsize >= 2)):
+            raise bad("popsize must be None (sized from the budget) or an integer >= 2", self.popsize)
+        if not self.strength > 0:
+            raise bad("strength must be positive", self.strength)
         if not self.tau > 0:
-            raise MetaoptError(f"hod_scaled: tau must be positive, got {self.tau!r}")
-        self._start_society(self.n)
+            raise bad("tau must be positive", self.tau)
+        if not 0 < self.target_success < 1:
+            raise bad("target_success must lie in (0, 1)", self.target_success)
+        if not self.adaptation >= 0:
+            raise bad("adaptation must be non-negative", self.adaptation)
+        if not self.shrink >= 0:
+            raise bad("shrink must be non-negative", self.shrink)
+        if not self.spread_floor >= 0:
+            raise bad("spread_floor must be non-negative", self.spread_floor)
+
+    def _setup(self) -> None:
+        self._check()
+        n = (
+            int(self.popsize)
+            if self.popsize is not None
+            else scaled_popsize(self.dim, float(self.popsize_per_dim), int(self.min_popsize))
+        )
+        self.n = n
+        # too few individuals to hold a d-dimensional shape: shrink (see the module docstring)
+        self.shrink_used = float(self.shrink) if n < float(self.popsize_per_dim) * self.dim else 0.0
+        self._neighbours = ~np.eye(n, dtype=bool)
+        self._floor = float(self.spread_floor) * (self.upper - self.lower)
+        self._phi_table = consensus_table(n, float(self.tau))
+        self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
+        if self.x0 is not None:
+            self.O[0] = self.x0
+        self.F = np.full(n, np.inf)
+        self.T = self.O.copy()  # the first generation evaluates the initial opinions
+        self.S = float(self.strength)
+        self.spread = society_spread(self.O, self._floor)
+        self._phi = np.zeros(n)
+        self._S_used = 0.0
+        self.adopted = np.zeros(n, dtype=bool)
+        self.success = float("nan")
+        self.generation = 0
+
+    @property
+    def sigma(self) -> FloatArray:
+        """``sigma_ik`` ``(n, d)`` of the last generation: the marginal standard deviations of ``xi``."""
+        return spread_sigma(self._phi, self.spread, self._S_used)
+
+    def _ask(self) -> FloatArray:
+        return self.T.copy()  # a caller that edits the array cannot corrupt the society
+
+    def _tell(self, X: FloatArray, f: FloatArray) -> None:
+        self.O, self.F, self.adopted = adopt_better(self.O, self.F, X, f)
+        if self.generation > 0:  # the first generation is the initial society, not trials
+            self.success = np.count_nonzero(self.adopted & (f < np.inf)) / len(f)
+            self.S = success_rule(self.S, self.success, float(self.target_success), float(self.adaptation))
+        self.generation += 1
+        rank, k = dense_and_ordinal_rank(self.F)  # SR_j (as social_rank) and the ordinal rank
+        W = influence_weights(rank, opinion_distances(self.O), self._neighbours)  # Eq. 21
+        phi = self._phi_table[len(rank) - 1 - k]  # phi_i by lookup: q_i from the ordinal rank
+        z = self.rng.standard_normal(self.O.shape)
+        self.spread, L = shrunk_covariance_factor(self.O, self._floor, self.shrink_used)
+        xi = (self.S * phi)[:, None] * (z @ L.T) if L is not None else spread_sigma(phi, self.spread, self.S) * z
+        self._phi, self._S_used = phi, self.S
+        best = self.F == self.F.min()
+        self.T = trial_opinions(self.O, opinion_drift(self.O, W), xi, best, self.lower, self.upper)
