@@ -28,6 +28,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import ast
 import json
 import os
 import time
@@ -55,11 +56,18 @@ GROUPS = {  # COCO's five function groups
 HERE = Path(__file__).resolve().parent
 
 
+def optimizer_from_spec(spec: str) -> metaopt.Optimizer:
+    """``name`` or ``name:key=value,key=value`` (values as Python literals), e.g. ``hod_annealed:popsize=16``."""
+    name, _, params = spec.partition(":")
+    kwargs = {k: ast.literal_eval(v) for k, v in (p.split("=", 1) for p in params.split(",") if p)}
+    return metaopt.get_optimizer(name, **kwargs)
+
+
 def run_one(task: tuple[str, int, int, int, int]) -> float:
     """The final error ``f - f_opt`` of one run (floored at COCO's last target)."""
     opt, function, instance, dim, budget = task
     prob = metaopt.get_problem("bbob", function=function, instance=instance, dim=dim)
-    res = metaopt.minimize(prob, opt, budget=budget, seed=SEED)
+    res = metaopt.minimize(prob, optimizer_from_spec(opt), budget=budget, seed=SEED)
     return max(float(res.f - prob.f_opt), COCO_TARGET)
 
 
@@ -94,20 +102,27 @@ def errors_for_dim(
     per_dim: int,
     workers: int,
     cache: Path | None,
+    candidate_cache: Path | None = None,
 ) -> tuple[dict[tuple[str, int, int], float], float]:
     """``{(opt, f, i): error}`` and the wall time of the runs not found in the cache.
 
     Instance by instance, so that an interrupted run leaves whole instances in the cache,
-    which is written after every reference run.
+    which is written after every reference run. Candidates are rerun unless a
+    ``candidate_cache`` is given (for regenerating a report of unchanged code only).
     """
     errors: dict[str, float] = json.loads(cache.read_text()) if cache and cache.exists() else {}
     tasks = [(o, f, i, dim, per_dim * dim) for i in instances for f in functions for o in optimizers]
-    todo = [t for t in tasks if not (t[0] in REFERENCES and _key(t) in errors)]
+    if candidate_cache and candidate_cache.exists():
+        errors.update(json.loads(candidate_cache.read_text()))
+    todo = [t for t in tasks if _key(t) not in errors or (t[0] not in REFERENCES and not candidate_cache)]
     t0 = time.perf_counter()
     for t, e in zip(todo, run_all(todo, workers), strict=True):
         errors[_key(t)] = e
         if cache and t[0] in REFERENCES:
             _save(cache, errors)
+        elif candidate_cache:
+            mine = {k: v for k, v in errors.items() if k.split("|")[0] not in REFERENCES}
+            candidate_cache.write_text(json.dumps(dict(sorted(mine.items())), indent=0) + "\n")
     return {(t[0], t[1], t[2]): errors[_key(t)] for t in tasks}, time.perf_counter() - t0
 
 
@@ -146,27 +161,35 @@ def dim_report(
     ]
     text += "\nMean rank per function group:\n\n" + table(["group", *optimizers], group_rows)
     verdicts = []
-    for c in candidates:
-        diff = (per_fn["cma"] - per_fn[c]).to_numpy()  # positive: the candidate ranks better
+    refs = [r for r in REFERENCES if r in optimizers]
+    for c in candidates:  # each candidate ranked among the references only, so candidates do not shift each other
+        own = rank_matrix(matrix[[c, *refs]])
+        ranks = own.mean()
+        diff = (own["cma"] - own[c]).to_numpy()  # positive: the candidate ranks better
         p = float(stats.wilcoxon(diff).pvalue) if np.any(diff != 0) and len(diff) > 1 else float("nan")
         behind = diff.mean() < 0 and p < 0.05
         ahead = all(ranks[c] < ranks[r] for r in ("pso", "pyswarms_gbest") if r in ranks.index)
         ok = ahead and not behind
         versus = "significantly behind" if behind else "not significantly behind" if diff.mean() < 0 else "not behind"
         text += (
-            f"\n{c} at {dim}-D: mean rank {ranks[c]:.2f}; "
-            + "; ".join(f"{r} {ranks[r]:.2f}" for r in REFERENCES if r in ranks.index)
+            f"\n{c} at {dim}-D, ranked with the references only: mean rank {ranks[c]:.2f}; "
+            + "; ".join(f"{r} {ranks[r]:.2f}" for r in refs)
             + f". Against cma: mean rank difference {diff.mean():+.2f} (positive: {c} better), Wilcoxon signed-rank "
-            f"p = {p:.2g} ({versus}). "
-            f"Target {'**met**' if ok else '**not met**'}.\n"
+            f"p = {p:.2g} ({versus}). Target {'**met**' if ok else '**not met**'}.\n"
         )
-        verdicts.append(f"{c} {dim}-D: {'met' if ok else 'not met'}")
+        verdicts.append(
+            f"{c} {dim}-D: {'met' if ok else 'not met'} (mean rank {ranks[c]:.2f}, "
+            + ", ".join(f"{r} {ranks[r]:.2f}" for r in refs)
+            + f"; Wilcoxon p against cma {p:.2g})"
+        )
     return text, verdicts
 
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
-    ap.add_argument("--candidates", default="hod_scaled", help="comma-separated registered optimisers to test")
+    ap.add_argument(
+        "--candidates", default="hod_scaled", help="';'-separated optimisers to test, each name[:key=value,...]"
+    )
     ap.add_argument("--references", default=",".join(REFERENCES), help="comma-separated reference optimisers")
     ap.add_argument("--dims", default="5,10,20")
     ap.add_argument("--functions", default="1-24", help="'1-24' or a comma-separated list")
@@ -175,11 +198,14 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--cache-dir", default=str(HERE / "results"), help="where hod_bbob_reference_<d>D.json live")
     ap.add_argument("--no-cache", action="store_true")
+    ap.add_argument(
+        "--candidate-cache", help="JSON file of candidate errors to reuse (only while their code is unchanged)"
+    )
     ap.add_argument("--out", help="write the Markdown here")
     args = ap.parse_args(argv)
     lo, _, hi = args.functions.partition("-")
     functions = tuple(range(int(lo), int(hi) + 1)) if hi else tuple(int(f) for f in args.functions.split(","))
-    candidates = [c for c in args.candidates.split(",") if c]
+    candidates = [c for c in args.candidates.split(";") if c]
     references = [r for r in args.references.split(",") if r]
     optimizers = [*candidates, *references]
     instances = tuple(range(1, args.instances + 1))
@@ -191,7 +217,8 @@ def main(argv: list[str] | None = None) -> None:
     verdicts: list[str] = []
     for d in (int(x) for x in args.dims.split(",")):
         cache = None if args.no_cache else Path(args.cache_dir) / f"hod_bbob_reference_{d}D.json"
-        errs, wall = errors_for_dim(d, functions, instances, optimizers, args.per_dim, args.workers, cache)
+        cand_cache = Path(args.candidate_cache.replace("{d}", str(d))) if args.candidate_cache else None
+        errs, wall = errors_for_dim(d, functions, instances, optimizers, args.per_dim, args.workers, cache, cand_cache)
         text, v = dim_report(d, functions, instances, optimizers, candidates, errs)
         parts.append(f"## {d}-D (runs not cached: {wall / 60:.1f} min wall, {args.workers} worker(s))\n\n" + text)
         verdicts += v

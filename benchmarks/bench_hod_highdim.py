@@ -122,14 +122,16 @@ def _rank_text(matrix: pd.DataFrame, optimizers: Sequence[str]) -> str:
     return text
 
 
-def sphere_part(seeds: int, dims: Sequence[int], per_dim: int, workers: int) -> str:
-    tasks = [("fn", ("sphere", d), per_dim * d, o, s) for d in dims for o in SPHERE_OPTIMIZERS for s in range(seeds)]
+def sphere_part(
+    seeds: int, dims: Sequence[int], per_dim: int, workers: int, optimizers: Sequence[str] = SPHERE_OPTIMIZERS
+) -> str:
+    tasks = [("fn", ("sphere", d), per_dim * d, o, s) for d in dims for o in optimizers for s in range(seeds)]
     t0 = time.perf_counter()
     errors = iter(_map(_run, tasks, workers))
     rows = []
     verdicts = []
     for d in dims:
-        for o in SPHERE_OPTIMIZERS:
+        for o in optimizers:
             errs = [next(errors) for _ in range(seeds)]
             ok = sum(e < TARGET for e in errs)
             rows.append([f"sphere-{d}D", o, f"{np.median(errs):.3g}", f"{max(errs):.3g}", f"{ok}/{seeds}"])
@@ -211,6 +213,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     ap.add_argument("--part", choices=("sphere", "suite", "bbob", "all"), default="all")
     ap.add_argument("--seeds", type=int, default=5, help="seeds per setting (sphere, suite)")
+    ap.add_argument("--sphere-optimizers", default=",".join(SPHERE_OPTIMIZERS), help="comma-separated")
     ap.add_argument("--per-dim", type=int, default=1000, help="budget per dimension")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--suite-dims", default="10,30", help="comma-separated dimensions of the suite part")
@@ -223,7 +226,13 @@ def main(argv: list[str] | None = None) -> None:
     quick = args.quick
     if args.part in ("sphere", "all"):
         parts.append(
-            sphere_part(2 if quick else args.seeds, (10,) if quick else (10, 20, 40), args.per_dim, args.workers)
+            sphere_part(
+                2 if quick else args.seeds,
+                (10,) if quick else (10, 20, 40),
+                args.per_dim,
+                args.workers,
+                tuple(o for o in args.sphere_optimizers.split(",") if o),
+            )
         )
     if args.part in ("suite", "all"):
         fns = ("sphere", "ackley") if quick else STANDARD_FUNCTIONS

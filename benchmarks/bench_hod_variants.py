@@ -72,11 +72,17 @@ def lm_accel(files: dict[str, str]) -> tuple[float, Any]:
     return sq.static_norm_rms(lm.x), lm.x
 
 
-def accel_part(files: dict[str, str], seeds: int, budget: int, optimizers: tuple[str, ...]) -> str:
+def accel_part(
+    files: dict[str, str],
+    seeds: int,
+    budget: int,
+    optimizers: tuple[str, ...],
+    costs: tuple[str, ...] = ("moments", "paper"),
+) -> str:
     floor, _ = lm_accel(files)
     rows: list[list[Any]] = []
     verdicts: dict[str, dict[str, int]] = {}
-    for cost in ("moments", "paper"):
+    for cost in costs:
         prob = metaopt.get_problem("imu_accel", model="tri9", cost=cost, gravity=GRAVITY, static_k=6.0, **files)
         for opt in optimizers:
             t0 = time.perf_counter()
@@ -100,10 +106,12 @@ def accel_part(files: dict[str, str], seeds: int, budget: int, optimizers: tuple
         v = verdicts[opt]
         ok = all(v[c] >= need for c in v)
         lines.append(
-            f"- {opt}: moments {v['moments']}/{seeds}, paper {v['paper']}/{seeds}: "
+            f"- {opt}: "
+            + ", ".join(f"{c} {v[c]}/{seeds}" for c in costs)
+            + ": "
             + ("**target reached**" if ok else "target not reached")
         )
-    text += f"\nTarget ≤ {TOLERANCE} x floor on ≥ {need}/{seeds} seeds on both costs:\n\n" + "\n".join(lines) + "\n"
+    text += f"\nTarget ≤ {TOLERANCE} x floor on ≥ {need}/{seeds} seeds on every cost run:\n\n" + "\n".join(lines) + "\n"
     return text
 
 
@@ -199,6 +207,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--part", choices=("accel", "gyro", "suite", "all"), default="all")
     parser.add_argument("--seeds", type=int, default=10, help="seeds of the accelerometer part")
+    parser.add_argument("--accel-optimizers", default=",".join((*VARIANTS, *PAPER)), help="comma-separated")
+    parser.add_argument("--accel-costs", default="moments,paper", help="comma-separated: moments, paper")
     parser.add_argument("--gyro-seeds", type=int, default=2)
     parser.add_argument("--gyro-optimizers", default="hod_adaptive,pso", help="comma-separated")
     parser.add_argument("--suite-seeds", type=int, default=15)
@@ -218,7 +228,9 @@ def main(argv: list[str] | None = None) -> None:
         parts.append("**Quick run** (--quick): 2 seeds, small budgets; not the targets' figures.\n")
     print("\n".join(parts), flush=True)
     if args.part in ("accel", "all"):
-        parts.append(accel_part(xsens_files(), args.seeds, acc_budget, (*VARIANTS, *PAPER)))
+        accel_opts = tuple(o for o in args.accel_optimizers.split(",") if o)
+        costs = tuple(c for c in args.accel_costs.split(",") if c)
+        parts.append(accel_part(xsens_files(), args.seeds, acc_budget, accel_opts, costs))
     if args.part in ("gyro", "all"):
         files = xsens_files()
         opts = tuple(o for o in args.gyro_optimizers.split(",") if o)

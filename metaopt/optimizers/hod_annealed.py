@@ -109,7 +109,7 @@ class HODAnnealed(Optimizer):
         self._start_society(int(n))
 
     def _start_society(self, n: int) -> None:
-        """The initial society of ``n`` individuals and the schedule's length (shared with ``hod_scaled``)."""
+        """The initial society of ``n`` individuals and the schedule's length."""
         self._neighbours = ~np.eye(n, dtype=bool)
         self._width = self.upper - self.lower
         self.generations = iterations_for_budget(self.budget, n)
