@@ -7,22 +7,26 @@ hyperparameters, budget counted by metaopt. The error is ``max(f - f_opt, 1e-8)`
 target: below it every run ties).
 
 Per dimension, each function is ranked by the median error over the instances (ties averaged)
-and the table gives the mean rank over the 24 functions, the Friedman test with the Nemenyi
-critical difference (:func:`metaopt.analysis.ranking.rank_tests`) and, for each candidate against
-``cma``, a Wilcoxon signed-rank test over the 24 functions of the per-function rank difference
-(scipy, two-sided, zero differences dropped). Then the mean rank per bbob function group.
+and the table gives the mean rank over the 24 functions of every optimiser run, the Friedman test
+with the Nemenyi critical difference (:func:`metaopt.analysis.ranking.rank_tests`) and the mean
+rank per bbob function group. The verdict ranks each candidate among the references only (so
+that candidates do not shift each other's ranks) and tests it against ``cma`` by a Wilcoxon
+signed-rank test over the 24 functions of the per-function rank difference (scipy, two-sided,
+zero differences dropped).
 
 Target (issue 20): the candidate's mean rank ahead of ``pso`` and ``pyswarms_gbest`` at every
 dimension and not significantly behind ``cma`` (Wilcoxon p >= 0.05 or the candidate ahead).
 
 The reference optimisers' errors are cached in a JSON file per dimension (``--cache-dir``,
 keyed by optimiser, function, instance, budget and seed), so iterating on a candidate reruns the
-candidate only; candidates are never cached.
+candidate only; candidates are rerun unless ``--candidate-cache`` names a file to reuse
+(for regenerating a report while their code is unchanged).
 
 Usage::
 
     python benchmarks/bench_hod_bbob.py --workers 2 --out benchmarks/results/hod_bbob.md
     python benchmarks/bench_hod_bbob.py --dims 10 --instances 1      # a quick look while iterating
+    python benchmarks/bench_hod_bbob.py --dims 5 --candidates "hod_scaled;hod_annealed:popsize=10"  # with parameters
 """
 
 from __future__ import annotations
