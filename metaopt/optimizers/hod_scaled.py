@@ -32,8 +32,9 @@ evaluations, seed 0 unless said):
   fell to 3e-7; with 50 the error is still 3.21 at the end of the budget: the "slow
   convergence" of issue 20). Adding a share ``shrink`` of each coordinate's own variance
   to the diagonal keeps the noise full-rank at the society's own scale, so the success
-  rule can shrink it as far as it must: shifted 20-D Sphere 2.3e-12 ... 2.1e-11 with 50
-  individuals (seeds 0-1), 40-D 2.3e-10 ... 2.9e-10. The shrinkage costs the rotated
+  rule can shrink it as far as it must: shifted Sphere with 50 individuals, seeds 0-4,
+  20-D median 1.8e-11 (worst 2.6e-11), 40-D 2.4e-10 (7.7e-10); 10-D (40 individuals,
+  unshrunk) 6.2e-10 (1.3e-9). The shrinkage costs the rotated
   ill-conditioned functions their shape (10-D bbob f10, f11 at 148, 47 with 16 shrunk
   individuals against 1.4e-5, 4.6e-8 with 30 unshrunk; any ``shrink`` from 0.01 up does
   this at 10-D), hence it is applied only where the population cap leaves too few
