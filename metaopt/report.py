@@ -13,8 +13,13 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from metaopt.errors import MetaoptError
+
+if TYPE_CHECKING:
+    from metaopt.analysis.build import Report
+    from metaopt.analysis.heartbeat import Heartbeat
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -48,9 +53,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--alpha", type=float, default=0.05, help="significance level of the rank tests (default 0.05)")
     p.add_argument(
         "--formats",
-        default="png,pdf",
+        default="png",
         metavar="LIST",
-        help="figure formats, comma-separated among png, svg, pdf (default: png,pdf)",
+        help="figure formats, comma-separated among png, svg, pdf (default: png; each more draws every figure again)",
     )
     p.add_argument("--dpi", type=int, default=150, help="resolution of the PNG figures (default 150; 300 for print)")
     p.add_argument(
@@ -74,33 +79,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         from metaopt.analysis.files import find_result_files
+        from metaopt.analysis.heartbeat import Heartbeat
         from metaopt.record import check_record_file
 
-        for path in find_result_files(args.dirs):  # a typo fails fast, before pandas, scipy and matplotlib load
+        found = find_result_files(args.dirs)
+        for path in found:  # a typo fails fast, before pandas, scipy and matplotlib load
             check_record_file(path)
-        from metaopt.analysis.build import build_report
-
-        if any(not 0 < p <= 1 for p in args.fractions):
-            raise MetaoptError(f"--fractions must lie in (0, 1], got {args.fractions}")
-        if any(t < 0 for t in args.targets):
-            raise MetaoptError(f"--targets are errors f - f_opt and must be >= 0, got {args.targets}")
-        if args.dpi <= 0:
-            raise MetaoptError(f"--dpi must be positive, got {args.dpi}")
-        if args.tie_floor < 0:
-            raise MetaoptError(f"--tie-floor must be >= 0, got {args.tie_floor}")
-        rep = build_report(
-            args.dirs,
-            args.out,
-            targets=args.targets,
-            fractions=args.fractions,
-            latex=args.latex,
-            alpha=args.alpha,
-            formats=args.formats.split(","),
-            dpi=args.dpi,
-            tie_floor=args.tie_floor,
-            ioh=args.ioh,
-            tidy=not args.no_tidy,
-        )
+        importing = "loading pandas, scipy and matplotlib"
+        with Heartbeat("report", importing) as hb:
+            print(f"report: {len(found)} result files; {importing}", file=hb, flush=True)
+            rep = _build(args, hb)
     except MetaoptError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -108,6 +96,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"note: {note}", file=sys.stderr)
     print(f"report written to {rep.markdown} ({len(rep.files)} files)")
     return 0
+
+
+def _build(args: argparse.Namespace, hb: Heartbeat) -> Report:
+    """Check the options and build the report; ``hb`` already prints while the heavy imports run."""
+    if any(not 0 < p <= 1 for p in args.fractions):
+        raise MetaoptError(f"--fractions must lie in (0, 1], got {args.fractions}")
+    if any(t < 0 for t in args.targets):
+        raise MetaoptError(f"--targets are errors f - f_opt and must be >= 0, got {args.targets}")
+    if args.dpi <= 0:
+        raise MetaoptError(f"--dpi must be positive, got {args.dpi}")
+    if args.tie_floor < 0:
+        raise MetaoptError(f"--tie-floor must be >= 0, got {args.tie_floor}")
+    from metaopt.analysis.build import build_report
+
+    return build_report(
+        args.dirs,
+        args.out,
+        targets=args.targets,
+        fractions=args.fractions,
+        latex=args.latex,
+        alpha=args.alpha,
+        formats=args.formats.split(","),
+        dpi=args.dpi,
+        tie_floor=args.tie_floor,
+        ioh=args.ioh,
+        tidy=not args.no_tidy,
+        heartbeat=hb,
+    )
 
 
 if __name__ == "__main__":

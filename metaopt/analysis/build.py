@@ -20,12 +20,14 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TextIO, cast
 
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
 from metaopt.analysis import export, plots, ranking, tables, tuning_summary
+from metaopt.analysis.heartbeat import Heartbeat
 from metaopt.analysis.load import Results, load_results
 from metaopt.analysis.markdown import format_columns
 from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS
@@ -44,8 +46,9 @@ from metaopt.errors import MetaoptError
 from metaopt.progress import Progress
 from metaopt.result import write_atomic
 
-DEFAULT_FORMATS = ("png", "pdf")
-"""Figure formats of a report by default: PNG for the Markdown, PDF for a paper."""
+DEFAULT_FORMATS = ("png",)
+"""Figure formats of a report by default: PNG for the Markdown (add pdf or svg for a paper: each format
+draws every figure again)."""
 
 
 @dataclass
@@ -76,6 +79,7 @@ def build_report(
     tie_floor: float | None = TIE_FLOOR,
     ioh: str | os.PathLike[str] | None = None,
     tidy: bool = True,
+    heartbeat: Heartbeat | None = None,
 ) -> Report:
     """Load every ``result.json`` under ``dirs`` and write the report into ``out``.
 
@@ -85,20 +89,40 @@ def build_report(
     formats among ``png``, ``svg``, ``pdf``; ``dpi`` the PNG resolution. ``tie_floor``: final
     errors below it count as equal in rankings and tests (``None`` or 0: exact comparison).
     ``ioh``: also export the runs in IOHprofiler's format into that directory. ``tidy``:
-    write the tidy table ``results_tidy.csv`` (and ``.parquet``).
+    write the tidy table ``results_tidy.csv`` (and ``.parquet``). ``heartbeat``: where the progress lines
+    go (the command line's, already running while pandas and matplotlib loaded); by default its own.
     """
     dir_list = [dirs] if isinstance(dirs, str | os.PathLike) else list(dirs)
     fmts = _check_formats(formats)
     if latex:
         _require_jinja2()
-    loading = Progress("report: loading results", 1)
+    if heartbeat is not None:
+        return _build(dir_list, out, fmts, heartbeat, targets, fractions, latex, alpha, dpi, tie_floor, ioh, tidy)
+    with Heartbeat("report", "loading results") as hb:
+        return _build(dir_list, out, fmts, hb, targets, fractions, latex, alpha, dpi, tie_floor, ioh, tidy)
+
+
+def _build(
+    dir_list: list[str | os.PathLike[str]],
+    out: str | os.PathLike[str] | None,
+    fmts: tuple[str, ...],
+    hb: Heartbeat,
+    targets: Sequence[float],
+    fractions: Sequence[float],
+    latex: bool,
+    alpha: float,
+    dpi: int,
+    tie_floor: float | None,
+    ioh: str | os.PathLike[str] | None,
+    tidy: bool,
+) -> Report:
+    hb.phase = "loading results"
     results = load_results(dir_list)
-    loading.step()
-    loading.close()
     out_dir = Path(out) if out is not None else Path(dir_list[0]) / "report"
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "figures").mkdir(exist_ok=True)
     w = _Writer(out_dir, fmts, dpi)
+    hb.phase = f"statistics and tables of {len(results.runs)} jobs"
     d = _compute(dir_list, results, targets, fractions, alpha, tie_floor)
     d.figure_formats, d.dpi = fmts, dpi
     d.tuning = tuning_summary.tuning_summaries(dir_list)
@@ -106,18 +130,23 @@ def build_report(
         w.csv(s.table, "tuning_trials" if i == 0 else f"tuning_trials_{i + 1}")
     d.ecdf_targets = ecdf_targets(results.runs, targets)
     _write_tables(w, d)
-    w.progress = Progress("report: figures", _planned_figures(d))
+    n_figures = _planned_figures(d)
+    hb.phase = f"drawing {n_figures} figures"
+    w.progress = hb.progress = Progress("report: figures", n_figures, stream=cast(TextIO, hb))
     links = _draw_figures(w, d)
     w.progress.close()
+    hb.progress = None
     if latex:
         _write_latex(w, d)
     if tidy:
+        hb.phase = "tidy table"
         paths, note = export.write_tidy(d.results.runs, out_dir)
         w.files += paths
         d.data_files += [p.name for p in paths]
         if note:
             d.notes.append(note)
     if ioh is not None:
+        hb.phase = "IOHprofiler export"
         files, n_failed = export.write_ioh(d.results.runs, ioh)
         w.files += files
         d.notes.append(

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import LogFormatterSciNotation
 
 from metaopt.analysis import metrics, tables
 from metaopt.analysis.ranking import RankingTests
@@ -32,13 +34,31 @@ FORMATS = ("png", "svg", "pdf")
 PAPER_RC: dict[Any, Any] = {"pdf.fonttype": 42, "ps.fonttype": 42, "svg.fonttype": "none"}
 """Settings for vector output: TrueType (Type 42) fonts in PDF, editable text in SVG."""
 
+PNG_COMPRESS_LEVEL = 1
+"""zlib level of the PNGs: level 1 writes them several times faster than the default 6, files somewhat larger."""
+
 MARK_EVERY = 0.1
 """Spacing of the markers on lines, as a fraction of the axes diagonal (log axes included)."""
 
 
-def _figure(width: float, height: float) -> tuple[Figure, Axes]:
-    fig = Figure(figsize=(width, height), layout="constrained")
+LINE_PLOT_MARGINS = {"left": 0.85, "right": 0.15, "bottom": 0.6, "top": 0.62}
+"""Inches around the axes of the 7 x 4.5 in line plots: room for the tick labels, the axis labels and a
+two-line title. Fixed margins instead of matplotlib's constrained layout, which measured every tick label
+again at each draw and doubled the time of writing a figure."""
+
+
+def _figure(width: float, height: float, fixed: bool = False) -> tuple[Figure, Axes]:
+    """A figure and its axes; ``fixed``: the axes at :data:`LINE_PLOT_MARGINS`, else constrained layout."""
+    fig = Figure(figsize=(width, height), layout=None if fixed else "constrained")
     FigureCanvasAgg(fig)
+    if fixed:
+        m = LINE_PLOT_MARGINS
+        fig.subplots_adjust(
+            left=m["left"] / width,
+            right=1 - m["right"] / width,
+            bottom=m["bottom"] / height,
+            top=1 - m["top"] / height,
+        )
     return fig, fig.add_subplot()
 
 
@@ -59,6 +79,7 @@ def save(
     """
     import matplotlib
 
+    plain_log_labels(fig)
     stem = Path(path)
     if stem.suffix.lstrip(".").lower() in FORMATS:
         stem = stem.with_suffix("")
@@ -70,8 +91,11 @@ def save(
         p = stem.with_name(f"{stem.name}.{f}")
         # fixed metadata: the same figure gives the same file bytes (no creation date)
         meta = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None}}[f]
+        extra = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if f == "png" else {}
         with matplotlib.rc_context(PAPER_RC):
-            save_figure_atomic(fig, p, dpi=dpi, format=f, bbox_inches="tight" if tight else None, metadata=meta)
+            save_figure_atomic(
+                fig, p, dpi=dpi, format=f, bbox_inches="tight" if tight else None, metadata=meta, **extra
+            )
         out.append(p)
     return out
 
@@ -90,6 +114,44 @@ def save_figure_atomic(fig: Any, path: str | Path, **savefig: Any) -> Path:
     fig.savefig(buf, **savefig)
     write_atomic(p, buf.getvalue())
     return p
+
+
+_SUPERSCRIPT = str.maketrans("0123456789-", "\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079\u207b")
+_MATHTEXT_POWER = re.compile(r"\^\{([-0-9]+)\}")
+
+
+class PlainLogFormatter(LogFormatterSciNotation):
+    """matplotlib's log-axis labels (``10³``, ``2×10⁻³``, ``0.5``) as plain Unicode text, not mathtext:
+    parsing mathtext was the largest single cost of drawing a report's figures (every tick label, every
+    format, every size). Same ticks, same choice of labelled ticks, same notation."""
+
+    def __call__(self, x: float, pos: int | None = None) -> str:
+        text = super().__call__(x, pos)
+        if not text.startswith("$"):
+            return text
+        body = text.removeprefix("$\\mathdefault{").removesuffix("}$")
+        body = _MATHTEXT_POWER.sub(lambda m: m.group(1).translate(_SUPERSCRIPT), body)
+        return body.replace("\\times", "\u00d7").replace("-", "\u2212")
+
+
+def plain_log_labels(fig: Figure) -> None:
+    """Swap the log and symlog axes' mathtext tick formatters of ``fig`` for :class:`PlainLogFormatter`."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            for get, put in (
+                (axis.get_major_formatter, axis.set_major_formatter),
+                (axis.get_minor_formatter, axis.set_minor_formatter),
+            ):
+                f = get()
+                if type(f) is LogFormatterSciNotation:
+                    put(
+                        PlainLogFormatter(
+                            base=getattr(f, "_base", 10.0),
+                            labelOnlyBase=f.labelOnlyBase,
+                            minor_thresholds=f.minor_thresholds,
+                            linthresh=getattr(f, "_linthresh", None),
+                        )
+                    )
 
 
 def log_grid(n: int, points: int = 200) -> np.ndarray:
@@ -135,7 +197,7 @@ def convergence(runs: pd.DataFrame, title: str, budget: int, styles: Mapping[str
     ``runs`` are the successful jobs of one setting (``history`` = error histories); ``title``
     its readable name.
     """
-    fig, ax = _figure(7.0, 4.5)
+    fig, ax = _figure(7.0, 4.5, fixed=True)
     grid = log_grid(budget)
     shown = []
     for opt, g in runs.groupby("optimizer", sort=True):
@@ -169,7 +231,7 @@ def runtime_ecdf(
     groups), failed jobs included (they solve nothing); targets are errors ``dF``, stated in
     the title beside ``title``.
     """
-    fig, ax = _figure(7.0, 4.5)
+    fig, ax = _figure(7.0, 4.5, fixed=True)
     tg = np.asarray(targets, dtype=float)
     dims = pd.to_numeric(runs["dim"], errors="coerce").dropna()
     dim = int(dims.max()) if len(dims) else 1
@@ -199,7 +261,7 @@ def ert_vs_target(ft: pd.DataFrame, title: str, styles: Mapping[str, Style] | No
     ``ft`` is the setting's part of :func:`~metaopt.analysis.tables.fixed_target_table`.
     Targets no run reached (infinite ERT) are left out of the line and listed in the legend.
     """
-    fig, ax = _figure(7.0, 4.5)
+    fig, ax = _figure(7.0, 4.5, fixed=True)
     for opt, g in ft.groupby("optimizer", sort=True):
         s = _style(styles, opt)
         g = g.sort_values("target", ascending=False)
@@ -233,7 +295,7 @@ def fixed_budget_ecdf(
     ``runs`` are the successful jobs of one setting; the budgets are ``fractions`` of each
     run's budget (stated in the title). Errors below ``floor`` are drawn at ``floor`` on a log axis.
     """
-    fig, ax = _figure(7.0, 4.5)
+    fig, ax = _figure(7.0, 4.5, fixed=True)
     errs = tables.errors_at_fractions(runs, fractions)  # (n_runs, k)
     finite = errs[np.isfinite(errs)]
     positive = finite.size == 0 or bool(runs["f_opt"].notna().all()) or bool(np.all(finite > 0))

@@ -6,7 +6,7 @@ report:
   out: report        # relative to the sweep directory
   latex: false
   targets: null      # null = 1e2 ... 1e-8
-  formats: [png, pdf]  # figure formats among png, svg, pdf
+  formats: [png]     # figure formats among png, svg, pdf (each one redraws every figure)
   dpi: 150           # PNG resolution (300 for print)
   tie_floor: 1.0e-8  # final errors below this count as equal in rankings and tests (0: exact)
   ioh: null          # e.g. ioh: write the runs in IOHprofiler's format to <sweep dir>/ioh
