@@ -3,6 +3,7 @@ a build is never silent for more than 5 s (progress k/N on the figures, a heartb
 
 from __future__ import annotations
 
+import itertools
 import os
 import re
 import shutil
@@ -134,7 +135,7 @@ def test_the_report_command_is_never_silent_for_5_s(tmp_path: Path) -> None:
     assert text[0] == "report: 19 result files; loading pandas, scipy and matplotlib", text
     assert any(line.startswith("report written to") for line in text), text
     times = [0.0, *(t for t, _ in got), total]
-    gaps = [b - a for a, b in zip(times, times[1:], strict=False)]
+    gaps = [b - a for a, b in itertools.pairwise(times)]
     # the interpreter's own start (before the first line) is included: it is part of what a user waits
     assert max(gaps) < 5.0, list(zip(gaps, ["(start)", *text], strict=False))
     figures = [line for line in text if line.startswith("report: figures: ")]
