@@ -48,6 +48,8 @@ def _cpu(args: list[str], tree: Path, cwd: Path) -> float:
 
 def make_sweep(work: Path, jobs: int) -> Path:
     sweep = work / f"sweep-{jobs}"
+    if len(list(sweep.glob("*/result.json"))) == jobs:  # --work of an earlier run: the same sweep
+        return sweep
     args = ["-m", "metaopt", "-m", "problem=rastrigin,sphere", "optimizer=pso,random_search"]
     args += [f"seed=range({jobs // 4})", "budget=2000", "progress=false", "hydra/launcher=basic"]
     args += ["job_timeout=null", "~hydra/callbacks", f"hydra.sweep.dir={sweep}"]
@@ -116,6 +118,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--before", type=Path, default=None, help="a checkout of the code before (e.g. /work/main)")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--work", type=Path, default=None, help="keep (and reuse) the sweeps here")
     ap.add_argument("--parts-of", nargs=2, metavar=("SWEEP", "OUT"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.parts_of:
@@ -124,7 +127,8 @@ def main() -> None:
     load_start = " ".join(f"{x:.2f}" for x in os.getloadavg())
     trees = {"after": REPO, **({"before": args.before.resolve()} if args.before else {})}
     with tempfile.TemporaryDirectory(prefix="bench-report-") as tmp:
-        work = Path(tmp)
+        work = args.work.resolve() if args.work else Path(tmp)
+        work.mkdir(parents=True, exist_ok=True)
         sweeps = {n: make_sweep(work, n) for n in SIZES}
         cells = [(n, t) for n in SIZES for t in trees]
         cpu: dict[tuple[int, str], list[float]] = defaultdict(list)

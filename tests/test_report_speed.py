@@ -141,3 +141,40 @@ def test_the_report_command_is_never_silent_for_5_s(tmp_path: Path) -> None:
     figures = [line for line in text if line.startswith("report: figures: ")]
     if total > 8:  # a long build printed its k/N figures line, ending with 15/15
         assert figures and figures[-1].startswith("report: figures: 15/15 ["), text
+
+
+def test_many_optimisers_draw_the_best_few_and_the_report_says_so(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from metaopt.analysis.build import MAX_CURVES
+    from metaopt.job import run_job
+
+    sizes = range(4, 4 + 2 * (MAX_CURVES + 2), 2)  # MAX_CURVES + 2 variants of random search
+    for i, popsize in enumerate(sizes):
+        cfg = {
+            "problem": {"name": "sphere", "dim": 2, "instance": 1},
+            "optimizer": {"name": "random_search", "popsize": popsize},
+            "seed": i,  # different seeds: different errors, so the mean ranks differ
+            "budget": 40,
+            "progress": False,
+        }
+        run_job(cfg, tmp_path / "sweep" / str(i), brief=True)
+    drawn: list[set[str]] = []
+    convergence = plots.convergence
+
+    def spy(runs, *a, **k):  # type: ignore[no-untyped-def]
+        drawn.append(set(runs["optimizer"]))
+        return convergence(runs, *a, **k)
+
+    monkeypatch.setattr(plots, "convergence", spy)
+    rep = build_report(tmp_path / "sweep", tmp_path / "rep")
+    md = rep.markdown.read_text()
+    n = MAX_CURVES + 2
+    assert f"{n} optimisers: the convergence, ECDF and ERT figures draw the {MAX_CURVES} best by mean rank" in md
+    best = [str(o) for o in rep.mean_ranks.index[:MAX_CURVES]]
+    assert f"({', '.join(best)})" in md
+    assert drawn == [set(best)]  # one setting, one convergence figure, the best MAX_CURVES in it
+    runs = (tmp_path / "rep" / "runs.csv").read_text()
+    assert all(f"random_search(popsize={p})" in runs for p in sizes)  # the tables hold all of them
+    conv = next(p for p in rep.figures if p.startswith("figures/convergence_"))
+    assert rep.figures[conv][0].is_file()

@@ -244,6 +244,28 @@ MAX_SETTING_FIGURES = 60
 """Settings above which the per-setting figures are left out (a bbob sweep has hundreds: the tables hold them)."""
 
 
+MAX_CURVES = 8
+"""Optimisers drawn in one line plot at most (the best by mean rank): a tuning study's dozens of trials as
+curves are unreadable, and every curve and legend entry adds to the figure's drawing time."""
+
+
+def _drawn(d: ReportData) -> list[str] | None:
+    """The optimisers the line plots draw when there are more than :data:`MAX_CURVES` (else ``None``: all):
+    the best by mean rank, then those outside the rank tests by their median final error."""
+    runs = d.results.runs
+    names = sorted(runs["optimizer"].astype(str).unique())
+    if len(names) <= MAX_CURVES:
+        return None
+    ranked = [str(o) for o in d.tests.mean_ranks.index]
+    median = runs.assign(e=pd.to_numeric(runs["error"], errors="coerce")).groupby("optimizer")["e"].median()
+    rest = sorted((o for o in names if o not in ranked), key=lambda o: (float(median.get(o, np.inf)), o))
+    return [*ranked, *rest][:MAX_CURVES]
+
+
+def _only(df: pd.DataFrame, drawn: list[str] | None) -> pd.DataFrame:
+    return df if drawn is None or not len(df) else df[df["optimizer"].astype(str).isin(drawn)]
+
+
 def _longest(g: pd.DataFrame) -> int:
     """The evaluations the convergence plots of a setting's runs span: their budget, else their longest history."""
     budget = pd.to_numeric(g["budget"], errors="coerce").max()
@@ -252,17 +274,26 @@ def _longest(g: pd.DataFrame) -> int:
 
 def _planned_figures(d: ReportData) -> int:
     """How many figures :func:`_draw_figures` draws (its ``k/N`` progress lines)."""
+    drawn = _drawn(d)
+    ok, ft = _only(d.results.ok, drawn), _only(d.ft, drawn)
     per_setting = d.results.ok["setting"].nunique() <= MAX_SETTING_FIGURES
-    n = sum(2 for _, g in d.results.ok.groupby("setting") if _longest(g) > 0) if per_setting else 0
-    if len(d.ft) and per_setting:
-        n += sum(bool(np.isfinite(g["ert"].to_numpy(dtype=float)).any()) for _, g in d.ft.groupby("setting"))
+    n = sum(2 for _, g in ok.groupby("setting") if _longest(g) > 0) if per_setting else 0
+    if len(ft) and per_setting and len(ok):
+        n += sum(bool(np.isfinite(g["ert"].to_numpy(dtype=float)).any()) for _, g in ft.groupby("setting"))
     n += len(_ecdf_plan(d))
     return n + (d.tests.nemenyi_p is not None) + (len(d.rate) >= 2)
 
 
 def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
     links = FigureLinks()
-    ok = d.results.ok
+    drawn = _drawn(d)
+    if drawn is not None:
+        n_opt = d.results.runs["optimizer"].nunique()
+        d.notes.append(
+            f"{n_opt} optimisers: the convergence, ECDF and ERT figures draw the {len(drawn)} best by mean rank "
+            f"({', '.join(drawn)}); the tables, the CD diagram and the win rates hold all {n_opt}"
+        )
+    ok, ft = _only(d.results.ok, drawn), _only(d.ft, drawn)
     n_settings = ok["setting"].nunique()
     if n_settings > MAX_SETTING_FIGURES:
         d.notes.append(
@@ -279,7 +310,7 @@ def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
                 plots.fixed_budget_ecdf(g, d.fractions, title, d.styles, floor=d.tie_floor or 1e-8),
                 f"figures/fixed_budget_ecdf_{_slug(s)}",
             )
-    for setting, g in d.ft.groupby("setting", sort=True) if len(d.ft) and len(ok) else ():
+    for setting, g in ft.groupby("setting", sort=True) if len(ft) and len(ok) else ():
         s = str(setting)
         if np.isfinite(g["ert"].to_numpy(dtype=float)).any():
             links.ert[s] = w.fig(
@@ -306,7 +337,7 @@ def _ecdf_plan(d: ReportData) -> list[tuple[str, pd.DataFrame, str]]:
     """COCO's runtime ECDFs to draw, as (caption, runs, figure name): one per dimension, and one per function
     group where a dimension has several. Settings without a known optimum are left out: their errors are the
     raw f (an IMU problem's residual, whose floor is the noise), so fixed targets on them would mislead."""
-    runs = d.results.runs
+    runs = _only(d.results.runs, _drawn(d))
     unknown = runs.loc[runs["f_opt"].isna() & (runs["status"] == "ok"), "setting"].unique()
     runs = runs[~runs["setting"].isin(unknown)]
     if not len(runs):

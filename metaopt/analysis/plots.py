@@ -22,7 +22,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
-from matplotlib.ticker import LogFormatterSciNotation
+from matplotlib.ticker import LogFormatterSciNotation, LogLocator
 
 from metaopt.analysis import metrics, tables
 from metaopt.analysis.ranking import RankingTests
@@ -135,9 +135,11 @@ class PlainLogFormatter(LogFormatterSciNotation):
 
 
 def plain_log_labels(fig: Figure) -> None:
-    """Swap the log and symlog axes' mathtext tick formatters of ``fig`` for :class:`PlainLogFormatter`."""
+    """Swap the log and symlog axes' mathtext tick formatters of ``fig`` for :class:`PlainLogFormatter`;
+    on a log axis spanning more than :data:`SPARSE_MINOR_DECADES` decades (where matplotlib labels no minor
+    tick), minor ticks at 2 and 5 only instead of 2 ... 9: each tick is four artists to lay out and draw."""
     for ax in fig.axes:
-        for axis in (ax.xaxis, ax.yaxis):
+        for axis, lims in ((ax.xaxis, ax.get_xlim), (ax.yaxis, ax.get_ylim)):
             for get, put in (
                 (axis.get_major_formatter, axis.set_major_formatter),
                 (axis.get_minor_formatter, axis.set_minor_formatter),
@@ -152,6 +154,14 @@ def plain_log_labels(fig: Figure) -> None:
                             linthresh=getattr(f, "_linthresh", None),
                         )
                     )
+            if axis.get_scale() == "log":
+                lo, hi = sorted(lims())
+                if lo > 0 and math.log10(hi / lo) > SPARSE_MINOR_DECADES:
+                    axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+
+
+SPARSE_MINOR_DECADES = 2.0
+"""Decades a log axis spans above which its minor ticks are at 2 and 5 only (matplotlib labels none there)."""
 
 
 def log_grid(n: int, points: int = 200) -> np.ndarray:
