@@ -19,6 +19,7 @@ from matplotlib.ticker import LogFormatterSciNotation
 from metaopt.analysis import plots
 from metaopt.analysis.build import build_report
 from metaopt.analysis.heartbeat import Heartbeat
+from metaopt.progress import Progress
 
 REPO = Path(__file__).resolve().parents[1]
 GOLDEN = REPO / "tests" / "data" / "report_golden"
@@ -97,10 +98,14 @@ def test_heartbeat_speaks_while_a_phase_prints_nothing() -> None:
         time.sleep(1.0)
         hb.phase = "figures"
         time.sleep(0.6)
+        hb.progress = Progress("report: figures", 3, every=60.0, stream=hb)  # type: ignore[arg-type]
+        hb.progress.step()
+        time.sleep(0.6)
     said = [t for t in lines if t.strip()]
     assert any(t.startswith("report: statistics [0:0") for t in said), said
     assert any(t.startswith("report: figures [") for t in said), said
-    assert 3 <= len(said) <= 8, said
+    assert any(t.startswith("report: drawing figure 2 of 3 [") for t in said), said  # not a k/N line
+    assert 4 <= len(said) <= 10, said
 
 
 def _lines_with_times(cmd: list[str], cwd: Path) -> tuple[list[tuple[float, str]], float, int]:

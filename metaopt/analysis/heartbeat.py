@@ -20,7 +20,7 @@ class Heartbeat:
     """``what: phase [elapsed]`` on ``stream`` (stderr) whenever nothing was written for ``every`` seconds.
 
     Pass it as the ``stream`` of the phase's :class:`~metaopt.progress.Progress` lines (and set
-    :attr:`progress` to repeat its ``k/N`` line); set :attr:`phase` as the work moves on. Use it as a
+    :attr:`progress` to say which step runs); set :attr:`phase` as the work moves on. Use it as a
     context manager: the thread runs inside the ``with`` block.
     """
 
@@ -30,7 +30,7 @@ class Heartbeat:
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self.progress: Progress | None = None  # while set, the heartbeat repeats its k/N line
+        self.progress: Progress | None = None  # while set, the heartbeat says which of its steps runs
         self.t0 = self.last = time.monotonic()
 
     @property
@@ -46,9 +46,11 @@ class Heartbeat:
         self.stream.flush()
 
     def beat(self) -> None:
-        """The ``what: phase [elapsed]`` line (or the current ``k/N`` line), now."""
-        if self.progress is not None and self.progress.k < self.progress.total:
-            print(self.progress.line(), file=self, flush=True)
+        """The ``what: phase [elapsed]`` line (or which step of :attr:`progress` runs), now."""
+        p = self.progress
+        if p is not None and p.k < p.total:  # not a k/N line: those count the steps done, one line per step
+            elapsed = duration(time.monotonic() - self.t0)
+            print(f"{self.what}: drawing figure {p.k + 1} of {p.total} [{elapsed} elapsed]", file=self, flush=True)
             return
         print(f"{self.what}: {self.phase} [{duration(time.monotonic() - self.t0)} elapsed]", file=self, flush=True)
 
