@@ -20,12 +20,14 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TextIO, cast
 
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
 from metaopt.analysis import export, plots, ranking, tables, tuning_summary
+from metaopt.analysis.heartbeat import Heartbeat
 from metaopt.analysis.load import Results, load_results
 from metaopt.analysis.markdown import format_columns
 from metaopt.analysis.metrics import DEFAULT_FRACTIONS, DEFAULT_TARGETS
@@ -44,8 +46,9 @@ from metaopt.errors import MetaoptError
 from metaopt.progress import Progress
 from metaopt.result import write_atomic
 
-DEFAULT_FORMATS = ("png", "pdf")
-"""Figure formats of a report by default: PNG for the Markdown, PDF for a paper."""
+DEFAULT_FORMATS = ("png",)
+"""Figure formats of a report by default: PNG for the Markdown (add pdf or svg for a paper: each format
+draws every figure again)."""
 
 
 @dataclass
@@ -76,6 +79,7 @@ def build_report(
     tie_floor: float | None = TIE_FLOOR,
     ioh: str | os.PathLike[str] | None = None,
     tidy: bool = True,
+    heartbeat: Heartbeat | None = None,
 ) -> Report:
     """Load every ``result.json`` under ``dirs`` and write the report into ``out``.
 
@@ -85,20 +89,40 @@ def build_report(
     formats among ``png``, ``svg``, ``pdf``; ``dpi`` the PNG resolution. ``tie_floor``: final
     errors below it count as equal in rankings and tests (``None`` or 0: exact comparison).
     ``ioh``: also export the runs in IOHprofiler's format into that directory. ``tidy``:
-    write the tidy table ``results_tidy.csv`` (and ``.parquet``).
+    write the tidy table ``results_tidy.csv`` (and ``.parquet``). ``heartbeat``: where the progress lines
+    go (the command line's, already running while pandas and matplotlib loaded); by default its own.
     """
     dir_list = [dirs] if isinstance(dirs, str | os.PathLike) else list(dirs)
     fmts = _check_formats(formats)
     if latex:
         _require_jinja2()
-    loading = Progress("report: loading results", 1)
+    if heartbeat is not None:
+        return _build(dir_list, out, fmts, heartbeat, targets, fractions, latex, alpha, dpi, tie_floor, ioh, tidy)
+    with Heartbeat("report", "loading results") as hb:
+        return _build(dir_list, out, fmts, hb, targets, fractions, latex, alpha, dpi, tie_floor, ioh, tidy)
+
+
+def _build(
+    dir_list: list[str | os.PathLike[str]],
+    out: str | os.PathLike[str] | None,
+    fmts: tuple[str, ...],
+    hb: Heartbeat,
+    targets: Sequence[float],
+    fractions: Sequence[float],
+    latex: bool,
+    alpha: float,
+    dpi: int,
+    tie_floor: float | None,
+    ioh: str | os.PathLike[str] | None,
+    tidy: bool,
+) -> Report:
+    hb.phase = "loading results"
     results = load_results(dir_list)
-    loading.step()
-    loading.close()
     out_dir = Path(out) if out is not None else Path(dir_list[0]) / "report"
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "figures").mkdir(exist_ok=True)
     w = _Writer(out_dir, fmts, dpi)
+    hb.phase = f"statistics and tables of {len(results.runs)} jobs"
     d = _compute(dir_list, results, targets, fractions, alpha, tie_floor)
     d.figure_formats, d.dpi = fmts, dpi
     d.tuning = tuning_summary.tuning_summaries(dir_list)
@@ -106,18 +130,23 @@ def build_report(
         w.csv(s.table, "tuning_trials" if i == 0 else f"tuning_trials_{i + 1}")
     d.ecdf_targets = ecdf_targets(results.runs, targets)
     _write_tables(w, d)
-    w.progress = Progress("report: figures", _planned_figures(d))
+    n_figures = _planned_figures(d)
+    hb.phase = f"drawing {n_figures} figures"
+    w.progress = hb.progress = Progress("report: figures", n_figures, stream=cast(TextIO, hb))
     links = _draw_figures(w, d)
     w.progress.close()
+    hb.progress = None
     if latex:
         _write_latex(w, d)
     if tidy:
+        hb.phase = "tidy table"
         paths, note = export.write_tidy(d.results.runs, out_dir)
         w.files += paths
         d.data_files += [p.name for p in paths]
         if note:
             d.notes.append(note)
     if ioh is not None:
+        hb.phase = "IOHprofiler export"
         files, n_failed = export.write_ioh(d.results.runs, ioh)
         w.files += files
         d.notes.append(
@@ -215,6 +244,28 @@ MAX_SETTING_FIGURES = 60
 """Settings above which the per-setting figures are left out (a bbob sweep has hundreds: the tables hold them)."""
 
 
+MAX_CURVES = 8
+"""Optimisers drawn in one line plot at most (the best by mean rank): a tuning study's dozens of trials as
+curves are unreadable, and every curve and legend entry adds to the figure's drawing time."""
+
+
+def _drawn(d: ReportData) -> list[str] | None:
+    """The optimisers the line plots draw when there are more than :data:`MAX_CURVES` (else ``None``: all):
+    the best by mean rank, then those outside the rank tests by their median final error."""
+    runs = d.results.runs
+    names = sorted(runs["optimizer"].astype(str).unique())
+    if len(names) <= MAX_CURVES:
+        return None
+    ranked = [str(o) for o in d.tests.mean_ranks.index]
+    median = runs.assign(e=pd.to_numeric(runs["error"], errors="coerce")).groupby("optimizer")["e"].median()
+    rest = sorted((o for o in names if o not in ranked), key=lambda o: (float(median.get(o, np.inf)), o))
+    return [*ranked, *rest][:MAX_CURVES]
+
+
+def _only(df: pd.DataFrame, drawn: list[str] | None) -> pd.DataFrame:
+    return df if drawn is None or not len(df) else df[df["optimizer"].astype(str).isin(drawn)]
+
+
 def _longest(g: pd.DataFrame) -> int:
     """The evaluations the convergence plots of a setting's runs span: their budget, else their longest history."""
     budget = pd.to_numeric(g["budget"], errors="coerce").max()
@@ -223,17 +274,26 @@ def _longest(g: pd.DataFrame) -> int:
 
 def _planned_figures(d: ReportData) -> int:
     """How many figures :func:`_draw_figures` draws (its ``k/N`` progress lines)."""
+    drawn = _drawn(d)
+    ok, ft = _only(d.results.ok, drawn), _only(d.ft, drawn)
     per_setting = d.results.ok["setting"].nunique() <= MAX_SETTING_FIGURES
-    n = sum(2 for _, g in d.results.ok.groupby("setting") if _longest(g) > 0) if per_setting else 0
-    if len(d.ft) and per_setting:
-        n += sum(bool(np.isfinite(g["ert"].to_numpy(dtype=float)).any()) for _, g in d.ft.groupby("setting"))
+    n = sum(2 for _, g in ok.groupby("setting") if _longest(g) > 0) if per_setting else 0
+    if len(ft) and per_setting and len(ok):
+        n += sum(bool(np.isfinite(g["ert"].to_numpy(dtype=float)).any()) for _, g in ft.groupby("setting"))
     n += len(_ecdf_plan(d))
     return n + (d.tests.nemenyi_p is not None) + (len(d.rate) >= 2)
 
 
 def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
     links = FigureLinks()
-    ok = d.results.ok
+    drawn = _drawn(d)
+    if drawn is not None:
+        n_opt = d.results.runs["optimizer"].nunique()
+        d.notes.append(
+            f"{n_opt} optimisers: the convergence, ECDF and ERT figures draw the {len(drawn)} best by mean rank "
+            f"({', '.join(drawn)}); the tables, the CD diagram and the win rates hold all {n_opt}"
+        )
+    ok, ft = _only(d.results.ok, drawn), _only(d.ft, drawn)
     n_settings = ok["setting"].nunique()
     if n_settings > MAX_SETTING_FIGURES:
         d.notes.append(
@@ -250,7 +310,7 @@ def _draw_figures(w: _Writer, d: ReportData) -> FigureLinks:
                 plots.fixed_budget_ecdf(g, d.fractions, title, d.styles, floor=d.tie_floor or 1e-8),
                 f"figures/fixed_budget_ecdf_{_slug(s)}",
             )
-    for setting, g in d.ft.groupby("setting", sort=True) if len(d.ft) and len(ok) else ():
+    for setting, g in ft.groupby("setting", sort=True) if len(ft) and len(ok) else ():
         s = str(setting)
         if np.isfinite(g["ert"].to_numpy(dtype=float)).any():
             links.ert[s] = w.fig(
@@ -277,7 +337,7 @@ def _ecdf_plan(d: ReportData) -> list[tuple[str, pd.DataFrame, str]]:
     """COCO's runtime ECDFs to draw, as (caption, runs, figure name): one per dimension, and one per function
     group where a dimension has several. Settings without a known optimum are left out: their errors are the
     raw f (an IMU problem's residual, whose floor is the noise), so fixed targets on them would mislead."""
-    runs = d.results.runs
+    runs = _only(d.results.runs, _drawn(d))
     unknown = runs.loc[runs["f_opt"].isna() & (runs["status"] == "ok"), "setting"].unique()
     runs = runs[~runs["setting"].isin(unknown)]
     if not len(runs):
