@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import copy
 import logging
+import pickle
 import sys
 import uuid
 from collections import OrderedDict
@@ -46,7 +47,12 @@ log = logging.getLogger(__name__)
 MAX_CACHED = 256  # composed configs kept per process (a sweep over more sets of group choices composes again)
 # (sweep token, hydra overrides, the job's group and hydra overrides) -> the config composed from them;
 # per process: a joblib worker fills its own
-_CACHE: OrderedDict[tuple[str, tuple[str, ...], tuple[str, ...]], DictConfig] = OrderedDict()
+# (pickled where it pickles: a pickle round trip copies an OmegaConf tree about 5 times faster than copy.deepcopy)
+_CACHE: OrderedDict[tuple[str, tuple[str, ...], tuple[str, ...]], bytes | DictConfig] = OrderedDict()
+# override line -> Hydra's parse of it: a line parses alone (OverridesParser.parse_overrides parses each in
+# turn), and a sweep's jobs repeat the same lines (``problem.dim=2`` in hundreds of them)
+_PARSED: dict[str, Override] = {}
+MAX_PARSED = 65536
 # (sweep token, config name, hydra.searchpath overrides) -> the config repository a job composes from, to tell
 # group choices from values: per process too (a joblib worker gets a fresh loader with each job)
 _REPOS: dict[tuple[str, str | None, tuple[str, ...]], Any] = {}
@@ -105,7 +111,7 @@ class ReusingConfigLoader(ConfigLoader):
     def load_sweep_config(self, master_config: DictConfig, sweep_overrides: list[str]) -> DictConfig:
         config_name = master_config.hydra.job.config_name
         hydra_lines = tuple(str(line) for line in master_config.hydra.overrides.hydra)
-        parsed = OverridesParser.create().parse_overrides([*hydra_lines, *sweep_overrides])
+        parsed = _parse([*hydra_lines, *sweep_overrides])
         jobs = parsed[len(hydra_lines) :]
         structural = [o for o in jobs if o.is_hydra_override() or self._is_group(config_name, parsed, o)]
         taken = {id(o) for o in structural}
@@ -114,20 +120,49 @@ class ReusingConfigLoader(ConfigLoader):
         base = _CACHE.get(key)
         if base is None:
             COUNTS["composed"] += 1
-            base = hydra_door.compose_sweep_config(self.inner, master_config, list(key[2]))
+            base = _frozen(hydra_door.compose_sweep_config(self.inner, master_config, list(key[2])))
             _CACHE[key] = base
             while len(_CACHE) > MAX_CACHED:
                 _CACHE.popitem(last=False)
         else:
             COUNTS["reused"] += 1
             _CACHE.move_to_end(key)
-        cfg = copy.deepcopy(base)
+        cfg = _thawed(base)  # a fresh copy: the job's values are applied to it
         try:
             hydra_door.apply_job_values(values, [o for o in parsed if not o.is_hydra_override()], cfg)
         except OmegaConfBaseException as e:
             raise ConfigCompositionException().with_traceback(sys.exc_info()[2]) from e
         OmegaConf.copy_cache(from_config=master_config, to_config=cfg)
         return cfg
+
+
+def _frozen(cfg: DictConfig) -> bytes | DictConfig:
+    """``cfg`` pickled, or ``cfg`` itself when it does not pickle (a structured config's class that Hydra's plugin
+    scan imported anew since: pickle refuses a class that is no longer the one its module holds)."""
+    try:
+        return pickle.dumps(cfg, pickle.HIGHEST_PROTOCOL)
+    except (pickle.PicklingError, TypeError, AttributeError):
+        return cfg
+
+
+def _thawed(base: bytes | DictConfig) -> DictConfig:
+    """A fresh copy of a config :func:`_frozen` kept."""
+    if isinstance(base, bytes):
+        cfg = pickle.loads(base)
+        assert isinstance(cfg, DictConfig)
+        return cfg
+    return copy.deepcopy(base)
+
+
+def _parse(lines: list[str]) -> list[Override]:
+    """Hydra's ``OverridesParser.parse_overrides(lines)``, each distinct line parsed once per process (the same
+    objects, the same first error: the lines parsed before are those that parsed)."""
+    if len(_PARSED) > MAX_PARSED:
+        _PARSED.clear()
+    missing = [line for line in dict.fromkeys(lines) if line not in _PARSED]
+    if missing:
+        _PARSED.update(zip(missing, OverridesParser.create().parse_overrides(missing), strict=True))
+    return [_PARSED[line] for line in lines]
 
 
 def claim_job_dirs(loader: ConfigLoader, master_config: DictConfig, batch: Any) -> list[Path]:
@@ -152,8 +187,9 @@ def claim_job_dirs(loader: ConfigLoader, master_config: DictConfig, batch: Any) 
         raw: Any = None
         config: Any = None
         try:
-            raw = OmegaConf.to_container(OmegaConf.create(job), resolve=False)
-            config = OmegaConf.to_container(OmegaConf.create(job), resolve=True)
+            node = OmegaConf.create(job)  # once: to_container reads it, raw then resolved
+            raw = OmegaConf.to_container(node, resolve=False)
+            config = OmegaConf.to_container(node, resolve=True)
         except Exception:
             pass
         try:
