@@ -1,14 +1,16 @@
 """The log-log Allan plot of a noise model (``allan.png`` beside ``calibration.yaml``).
 
-matplotlib (Agg) is imported when a plot is drawn, not with the module. Its text is plain Unicode
-(``m/s²``, ``√s``, ``τ``, tick labels ``10⁻²``), not mathtext: parsing ``$...$`` was a third of the
-plot's time, and the plot a quarter of the complete calibration command's.
+matplotlib (Agg) is imported when a plot is drawn, not with the module, and without the property tables
+of its artists' ``set`` docstrings (:func:`_matplotlib`). Its text is plain Unicode (``m/s²``, ``√s``,
+``τ``, tick labels ``10⁻²``), not mathtext: parsing ``$...$`` was a third of the plot's time, and the plot
+a quarter of the complete calibration command's.
 """
 
 from __future__ import annotations
 
 import io
 import math
+import sys
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -51,11 +53,7 @@ def allan_figure(model: NoiseModel) -> Any:
     mark appears in it only when some axis of the panel has one. The y ticks are labelled at 1, 2
     and 5 of each decade, so that a panel spanning less than a decade still has numbers.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
-
+    FigureCanvasAgg, Figure, Line2D, FuncFormatter, LogLocator, NullFormatter = _matplotlib()
     sensors = model.sensors
     fig = Figure(figsize=(6.4 * len(sensors), 5.2))  # fixed margins: constrained layout was 30 % of the plot's time
     fig.subplots_adjust(left=0.1 / len(sensors) + 0.04, right=0.98, bottom=0.1, top=0.88, wspace=0.28)
@@ -123,6 +121,31 @@ def allan_figure(model: NoiseModel) -> Any:
     names = " + ".join(Path(p).name for p in model.source.split(" + "))
     fig.suptitle(f"Allan deviation of the initial still period of {names}", fontsize=10)
     return fig
+
+
+def _matplotlib() -> tuple[Any, ...]:
+    """matplotlib's Agg canvas, ``Figure``, ``Line2D``, ``FuncFormatter``, ``LogLocator``, ``NullFormatter``.
+
+    On matplotlib's first import, every ``Artist`` subclass builds the property table of its ``set``
+    docstring (``matplotlib.artist.kwdoc``): a quarter of the import's CPU, about 0.3 s of a complete
+    calibration command, for text nothing reads here. While these modules are first imported, ``kwdoc``
+    gives an empty table (the docstrings of the ``set`` methods and of ``Line2D``'s keyword list stay
+    without it in this process); an already imported matplotlib is used as it is."""
+    patched = None
+    if "matplotlib.figure" not in sys.modules:
+        import matplotlib.artist as artist
+
+        if callable(getattr(artist, "kwdoc", None)):
+            patched, artist.kwdoc = artist.kwdoc, lambda _artist: ""
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+        from matplotlib.lines import Line2D
+        from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    finally:
+        if patched is not None:
+            artist.kwdoc = patched
+    return FigureCanvasAgg, Figure, Line2D, FuncFormatter, LogLocator, NullFormatter
 
 
 def _label_slopes(ax: Any, s: SensorNoise, t_line: FloatArray) -> None:
