@@ -136,7 +136,7 @@ def _matplotlib() -> tuple[Any, ...]:
         import matplotlib.artist as artist
 
         if callable(getattr(artist, "kwdoc", None)):
-            patched, artist.kwdoc = artist.kwdoc, lambda _artist: ""
+            patched, artist.kwdoc = artist.kwdoc, lambda artist: ""
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
