@@ -18,5 +18,5 @@ hydra:
   sweeper:
     params:
       problem: imu_accel,imu_accel_tri9,imu_gyro_gravity,rastrigin,sphere,rosenbrock,ackley,griewank,schwefel
-      optimizer: pso,hod,hod_adaptive,hod_annealed,pyswarms_gbest,ng_cma,ng_de,pymoo_de,scipy_de,random_search
+      optimizer: pso,hod,hod_adaptive,hod_annealed,hod_scaled,pyswarms_gbest,ng_cma,ng_de,pymoo_de,scipy_de,random_search
       seed: range(10)
