@@ -5,7 +5,10 @@ Run after the sweep, ``python -m metaopt.report SWEEP`` and ``python -m metaopt.
     python benchmarks/bbob_summary.py SWEEP --command "..." --elapsed SECONDS --out benchmarks/results/bbob.md
 
 ``--dim D`` (repeatable) keeps only those dimensions: an interrupted sweep's last dimension is partial, and
-ranks over part of its functions would not compare with the whole dimensions'.
+ranks over part of its functions would not compare with the whole dimensions'. ``--report DIR`` and
+``--reference CSV`` (repeatable) read reports and tables built per dimension (``python -m metaopt.report``
+on one dimension's jobs, ``python -m metaopt.coco --dim D --out ...``): a setting's ranks do not depend on
+the other settings, so the per-dimension reports' ranks.csv together are the whole sweep's.
 
 It reads ``SWEEP/report/ranks.csv`` (metaopt's rank of each optimiser per setting), the jobs'
 ``result.json`` (status, evaluations, wall time) and ``SWEEP/coco/reference.csv`` (the aRT ratios and
@@ -48,8 +51,8 @@ def _jobs(sweep: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _ranks_by_dim(sweep: Path, keep: list[int] | None) -> pd.DataFrame:
-    ranks = pd.read_csv(sweep / "report" / "ranks.csv", index_col=0)
+def _ranks_by_dim(reports: list[Path], keep: list[int] | None) -> pd.DataFrame:
+    ranks = pd.concat([pd.read_csv(r / "ranks.csv", index_col=0) for r in reports])
     dims = ranks.index.to_series().str.extract(r"-d(\d+)-")[0].astype(int)
     if keep:
         ranks, dims = ranks[dims.isin(keep).to_numpy()], dims[dims.isin(keep)]
@@ -80,9 +83,12 @@ def main() -> int:
     p.add_argument("--note", default="", help="a sentence on what ran (a reduced sweep says how)")
     p.add_argument("--out", type=Path, default=None)
     p.add_argument("--dim", type=int, action="append", help="only this dimension (repeatable; default: all)")
+    p.add_argument("--report", type=Path, action="append", help="a metaopt report dir (default SWEEP/report)")
+    p.add_argument("--reference", type=Path, action="append", help="a reference.csv (default SWEEP/coco/...)")
     a = p.parse_args()
     jobs = _jobs(a.sweep)
-    ref = pd.read_csv(a.sweep / "coco" / "reference.csv")
+    reports = a.report or [a.sweep / "report"]
+    ref = pd.concat([pd.read_csv(r) for r in a.reference or [a.sweep / "coco" / "reference.csv"]])
     if a.dim:
         jobs, ref = jobs[jobs["dim"].isin(a.dim)], ref[ref["dim"].isin(a.dim)]
     load = " ".join(f"{x:.2f}" for x in os.getloadavg())
@@ -105,7 +111,7 @@ def main() -> int:
         "",
         "## metaopt's report: mean rank per dimension (1 = best; median final error per setting, ties below 1e-8)",
         "",
-        markdown_table(_ranks_by_dim(a.sweep, a.dim)),
+        markdown_table(_ranks_by_dim(reports, a.dim)),
         "",
         "## Against best-2009, from cocopp's data (`python -m metaopt.coco`)",
         "",
