@@ -242,7 +242,7 @@ class HODAdaptive(Optimizer):
         noise: NoiseShape = "covariance",
         spread_floor: float = 1e-12,
     ) -> None:
-        self.popsize = popsize
+        self.popsize: int | None = popsize  # None is hod_scaled's (its own rule); checked in _setup
         self.noise = noise
         self.strength = strength
         self.tau = tau
@@ -266,8 +266,10 @@ class HODAdaptive(Optimizer):
             raise MetaoptError(f"hod_adaptive: noise must be 'covariance' or 'diagonal', got {self.noise!r}")
         if not self.spread_floor >= 0:
             raise MetaoptError(f"hod_adaptive: spread_floor must be non-negative, got {self.spread_floor!r}")
-        n = int(n)
-        self._neighbours = ~np.eye(n, dtype=bool)
+        self._start_society(int(n))
+
+    def _start_society(self, n: int) -> None:
+        """The initial society of ``n`` individuals (``hod_scaled`` sizes ``n`` its own way)."""
         self._floor = float(self.spread_floor) * (self.upper - self.lower)
         self._phi_table = consensus_table(n, float(self.tau))
         self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
@@ -282,6 +284,10 @@ class HODAdaptive(Optimizer):
         self.adopted = np.zeros(n, dtype=bool)
         self.success = float("nan")
         self.generation = 0
+
+    def _covariance_factor(self) -> tuple[FloatArray, FloatArray | None]:
+        """``(spread, L)`` of the covariance noise: the society's own (``hod_scaled`` shrinks it)."""
+        return covariance_factor(self.O, self._floor)
 
     @property
     def sigma(self) -> FloatArray:
@@ -302,7 +308,7 @@ class HODAdaptive(Optimizer):
         phi = self._phi_table[len(rank) - 1 - k]  # phi_i by lookup: q_i from the ordinal rank
         z = self.rng.standard_normal(self.O.shape)
         if self.noise == "covariance":
-            self.spread, L = covariance_factor(self.O, self._floor)
+            self.spread, L = self._covariance_factor()
             xi = (self.S * phi)[:, None] * (z @ L.T) if L is not None else spread_sigma(phi, self.spread, self.S) * z
         else:
             self.spread = society_spread(self.O, self._floor)

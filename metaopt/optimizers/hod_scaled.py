@@ -59,17 +59,7 @@ from __future__ import annotations
 import numpy as np
 
 from metaopt.errors import MetaoptError
-from metaopt.optimizer import Optimizer
-from metaopt.optimizers.hod import influence_weights, opinion_distances, opinion_drift
-from metaopt.optimizers.hod_adaptive import (
-    adopt_better,
-    consensus_table,
-    dense_and_ordinal_rank,
-    society_spread,
-    spread_sigma,
-    success_rule,
-    trial_opinions,
-)
+from metaopt.optimizers.hod_adaptive import HODAdaptive
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
@@ -106,7 +96,7 @@ def _is_int(value: object) -> bool:
 
 
 @register_optimizer("hod_scaled")
-class HODScaled(Optimizer):
+class HODScaled(HODAdaptive):
     """``hod_adaptive``'s dynamics with a population from the dimension and, when capped, a shrunk covariance.
 
     Parameters
@@ -159,6 +149,7 @@ class HODScaled(Optimizer):
         self.spread_floor = spread_floor
         self.popsize_per_dim = popsize_per_dim
         self.min_popsize = min_popsize
+        self.noise = "covariance"  # hod_adaptive's tell; _covariance_factor shrinks it
 
     def _check(self) -> None:
         def bad(what: str, value: object) -> MetaoptError:
@@ -169,7 +160,7 @@ class HODScaled(Optimizer):
         if not (_is_int(self.min_popsize) and 2 <= self.min_popsize <= MAX_POPSIZE):
             raise bad(f"min_popsize must be an integer from 2 to {MAX_POPSIZE}", self.min_popsize)
         if not (self.popsize is None or (_is_int(self.popsize) and self.popsize >= 2)):
-            raise bad("popsize must be None (sized from the budget) or an integer >= 2", self.popsize)
+            raise bad("popsize must be None (sized from the dimension) or an integer >= 2", self.popsize)
         if not self.strength > 0:
             raise bad("strength must be positive", self.strength)
         if not self.tau > 0:
@@ -193,42 +184,7 @@ class HODScaled(Optimizer):
         self.n = n
         # too few individuals to hold a d-dimensional shape: shrink (see the module docstring)
         self.shrink_used = float(self.shrink) if n < float(self.popsize_per_dim) * self.dim else 0.0
-        self._neighbours = ~np.eye(n, dtype=bool)
-        self._floor = float(self.spread_floor) * (self.upper - self.lower)
-        self._phi_table = consensus_table(n, float(self.tau))
-        self.O = self.rng.uniform(self.lower, self.upper, size=(n, self.dim))  # opinions O_i(0)
-        if self.x0 is not None:
-            self.O[0] = self.x0
-        self.F = np.full(n, np.inf)
-        self.T = self.O.copy()  # the first generation evaluates the initial opinions
-        self.S = float(self.strength)
-        self.spread = society_spread(self.O, self._floor)
-        self._phi = np.zeros(n)
-        self._S_used = 0.0
-        self.adopted = np.zeros(n, dtype=bool)
-        self.success = float("nan")
-        self.generation = 0
+        self._start_society(n)
 
-    @property
-    def sigma(self) -> FloatArray:
-        """``sigma_ik`` ``(n, d)`` of the last generation: the marginal standard deviations of ``xi``."""
-        return spread_sigma(self._phi, self.spread, self._S_used)
-
-    def _ask(self) -> FloatArray:
-        return self.T.copy()  # a caller that edits the array cannot corrupt the society
-
-    def _tell(self, X: FloatArray, f: FloatArray) -> None:
-        self.O, self.F, self.adopted = adopt_better(self.O, self.F, X, f)
-        if self.generation > 0:  # the first generation is the initial society, not trials
-            self.success = np.count_nonzero(self.adopted & (f < np.inf)) / len(f)
-            self.S = success_rule(self.S, self.success, float(self.target_success), float(self.adaptation))
-        self.generation += 1
-        rank, k = dense_and_ordinal_rank(self.F)  # SR_j (as social_rank) and the ordinal rank
-        W = influence_weights(rank, opinion_distances(self.O), self._neighbours)  # Eq. 21
-        phi = self._phi_table[len(rank) - 1 - k]  # phi_i by lookup: q_i from the ordinal rank
-        z = self.rng.standard_normal(self.O.shape)
-        self.spread, L = shrunk_covariance_factor(self.O, self._floor, self.shrink_used)
-        xi = (self.S * phi)[:, None] * (z @ L.T) if L is not None else spread_sigma(phi, self.spread, self.S) * z
-        self._phi, self._S_used = phi, self.S
-        best = self.F == self.F.min()
-        self.T = trial_opinions(self.O, opinion_drift(self.O, W), xi, best, self.lower, self.upper)
+    def _covariance_factor(self) -> tuple[FloatArray, FloatArray | None]:
+        return shrunk_covariance_factor(self.O, self._floor, self.shrink_used)
