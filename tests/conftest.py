@@ -85,6 +85,66 @@ def xsens():
     return d
 
 
+# -- emulated CPUs (tests/test_cpu_independence*.py) -------------------------------------------
+_AVX = "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR AVX2 FMA3 F16C AVX"
+EMULATED_CPUS: dict[str, dict[str, str]] = {
+    "this CPU": {},
+    "OpenBLAS Prescott kernels (no FMA, SSE3)": {"OPENBLAS_CORETYPE": "Prescott"},
+    "OpenBLAS Sandybridge kernels (AVX, no FMA)": {"OPENBLAS_CORETYPE": "Sandybridge"},
+    "numpy SSE3 loops, libm without FMA": {
+        "NPY_DISABLE_CPU_FEATURES": _AVX,
+        "GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX",
+    },
+}
+"""Environment switches that make this machine take another CPU's code paths (they act when the libraries load)."""
+
+
+def probe_under_cpus(settings: dict[str, dict[str, str]], probe: str, *args: str) -> dict[str, dict[str, str]]:
+    """Run the Python ``probe`` (it prints one JSON line) once per setting, side by side; its output per setting."""
+    import json
+    import platform
+
+    if platform.machine().lower() not in ("x86_64", "amd64"):
+        pytest.skip("the CPU switches emulated here (OpenBLAS core types, AVX, FMA) are x86-64's")
+    procs = {}
+    for label, extra in settings.items():
+        env = {**os.environ, **extra, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+        procs[label] = subprocess.Popen(
+            [sys.executable, "-c", probe, *args],
+            env=env,
+            cwd=REPO,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+    out = {}
+    for label, proc in procs.items():
+        stdout, stderr = proc.communicate(timeout=300)
+        assert proc.returncode == 0, f"{label}: {stderr[-2000:]}"
+        out[label] = json.loads(stdout.strip().splitlines()[-1])
+    return out
+
+
+@pytest.fixture
+def loader():
+    """Hydra's config loader for metaopt's configs, and metaopt's sweeper's reusing loader around it."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    from hydra_plugins.metaopt_sweeper._sweeper import ReusingConfigLoader
+    from metaopt.cli.generated import register_generated_configs
+    from metaopt.cli.hydra_door import create_app
+    from metaopt.configs import config_dir
+
+    register_generated_configs()
+    GlobalHydra.instance().clear()
+    hydra = create_app(str(config_dir()), None, None)
+    try:
+        inner = hydra.config_loader
+        yield inner, ReusingConfigLoader(inner)  # type: ignore[arg-type]
+    finally:
+        GlobalHydra.instance().clear()
+
+
 def pytest_terminal_summary(terminalreporter):
     """One line for the bad-input catalogue of tests/test_bad_inputs.py, when it ran."""
     name = "test_bad_inputs.py::test_catalogue"

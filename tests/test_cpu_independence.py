@@ -11,33 +11,19 @@ test cannot pass because a setting was ignored.
 
 from __future__ import annotations
 
-import json
 import math
-import os
-import platform
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from conftest import EMULATED_CPUS, probe_under_cpus
 from metaopt.optimizers.hod import opinion_drift_fixed_order, portable_exp
-
-ROOT = Path(__file__).resolve().parents[1]
 
 BIT_EXACT = ("pso", "hod", "pyswarms_gbest", "random_search")
 """The optimisers whose results are the same bits on every CPU (the claim of the README)."""
 
-_AVX = "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR AVX2 FMA3 F16C AVX"
-SETTINGS: dict[str, dict[str, str]] = {
-    "this CPU": {},
-    "OpenBLAS Prescott kernels (no FMA, SSE3)": {"OPENBLAS_CORETYPE": "Prescott"},
-    "numpy SSE3 loops, libm without FMA": {
-        "NPY_DISABLE_CPU_FEATURES": _AVX,
-        "GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX",
-    },
-}
+SETTINGS = {k: v for k, v in EMULATED_CPUS.items() if "Sandybridge" not in k}
 
 PROBE = """
 import hashlib, json, math, sys, warnings
@@ -68,25 +54,7 @@ print(json.dumps(out))
 @pytest.fixture(scope="module")
 def runs() -> dict[str, dict[str, str]]:
     """The probe's digests under each setting, the processes run side by side."""
-    if platform.machine().lower() not in ("x86_64", "amd64"):
-        pytest.skip("the CPU switches emulated here (OpenBLAS core types, AVX, FMA) are x86-64's")
-    procs = {}
-    for label, extra in SETTINGS.items():
-        env = {**os.environ, **extra, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
-        procs[label] = subprocess.Popen(
-            [sys.executable, "-c", PROBE, ",".join(BIT_EXACT)],
-            env=env,
-            cwd=ROOT,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-    out = {}
-    for label, proc in procs.items():
-        stdout, stderr = proc.communicate(timeout=300)
-        assert proc.returncode == 0, f"{label}: {stderr[-2000:]}"
-        out[label] = json.loads(stdout.strip().splitlines()[-1])
-    return out
+    return probe_under_cpus(SETTINGS, PROBE, ",".join(BIT_EXACT))
 
 
 @pytest.mark.parametrize("name", [*BIT_EXACT, "probe: portable_exp"])

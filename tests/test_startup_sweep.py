@@ -11,31 +11,13 @@ import time
 from pathlib import Path
 
 import pytest
-from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import OverrideParseException
 from hydra.types import RunMode
 from omegaconf import OmegaConf
 
 from conftest import REPO
-from metaopt.cli.generated import register_generated_configs
-from metaopt.cli.hydra_door import create_app
 from metaopt.cli.task import MAIN_PID
-from metaopt.configs import config_dir
-
-
-@pytest.fixture
-def loader():
-    from hydra_plugins.metaopt_sweeper._sweeper import ReusingConfigLoader
-
-    register_generated_configs()
-    GlobalHydra.instance().clear()
-    hydra = create_app(str(config_dir()), None, None)
-    try:
-        inner = hydra.config_loader
-        yield inner, ReusingConfigLoader(inner)  # type: ignore[arg-type]
-    finally:
-        GlobalHydra.instance().clear()
 
 
 def _flags(cfg):

@@ -18,20 +18,6 @@ from metaopt.configs import config_dir
 SWEEPER_TARGET = "hydra_plugins.metaopt_sweeper._sweeper.MetaoptSweeper"
 
 
-@pytest.fixture
-def loader():
-    from hydra_plugins.metaopt_sweeper._sweeper import ReusingConfigLoader
-
-    register_generated_configs()
-    GlobalHydra.instance().clear()
-    hydra = create_app(str(config_dir()), None, None)
-    try:
-        inner = hydra.config_loader
-        yield inner, ReusingConfigLoader(inner)  # type: ignore[arg-type]
-    finally:
-        GlobalHydra.instance().clear()
-
-
 JOBS = [
     ["problem=sphere", "seed=3"],
     ["problem=sphere", "seed=4"],  # the same group choices: a copy of the first's composition
