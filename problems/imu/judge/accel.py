@@ -56,6 +56,7 @@ from problems.imu.judge.verdict import (
     Uncertainty,
     Verdict,
     correlation,
+    fit_once,
     floor_threshold,
     low_note,
     still_noise,
@@ -114,11 +115,7 @@ class _AccelFit:
 
 def _fit(ev: AccelEvidence, x: ArrayLike) -> _AccelFit:
     """The fit at ``x``, once per evidence and solution (the verdict, the uncertainty and the coverage read it)."""
-    key = np.asarray(x, dtype=float).tobytes()
-    fit = ev.fits.get(key)
-    if fit is None:
-        fit = ev.fits[key] = _new_fit(ev, x)
-    return fit
+    return fit_once(ev.fits, x, lambda: _new_fit(ev, x))
 
 
 def _new_fit(ev: AccelEvidence, x: ArrayLike) -> _AccelFit:

@@ -53,6 +53,7 @@ from problems.imu.judge.verdict import (
     Uncertainty,
     Verdict,
     correlation,
+    fit_once,
     floor_threshold,
     low_note,
     still_noise,
@@ -176,11 +177,7 @@ def _kernel(ev: GyroEvidence) -> tuple[Kernel, FloatArray]:
 
 def _fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:
     """The fit at ``x``, once per evidence and solution (the verdict and the uncertainty both read it)."""
-    key = np.asarray(x, dtype=float).tobytes()
-    fit = ev.fits.get(key)
-    if fit is None:
-        fit = ev.fits[key] = _new_fit(ev, x)
-    return fit
+    return fit_once(ev.fits, x, lambda: _new_fit(ev, x))
 
 
 def _new_fit(ev: GyroEvidence, x: ArrayLike) -> _GyroFit:

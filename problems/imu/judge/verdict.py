@@ -13,9 +13,9 @@ docs/IMU.md section 11).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -24,6 +24,19 @@ from metaopt.errors import MetaoptError
 from metaopt.plain import to_plain
 from metaopt.space import FloatArray
 from problems.imu.data.recording import ImuRecording
+
+_Fit = TypeVar("_Fit")
+
+
+def fit_once(fits: dict[bytes, _Fit], x: ArrayLike, build: Callable[[], _Fit]) -> _Fit:
+    """The fit at ``x`` from ``fits`` (keyed by the solution's bytes), built once by ``build``: a judge's
+    verdict, uncertainty and coverage all read the same fit of the same solution."""
+    key = np.asarray(x, dtype=float).tobytes()
+    fit = fits.get(key)
+    if fit is None:
+        fit = fits[key] = build()
+    return fit
+
 
 AT_FLOOR = "at the noise floor"
 CLOSE = "close"
