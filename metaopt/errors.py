@@ -37,6 +37,30 @@ def check_choice(name: str, value: object, choices: tuple[str, ...]) -> str:
     return str(value)
 
 
+def cut_by_ctrl_c(exc: BaseException | None) -> bool:
+    """Whether ``exc`` is Ctrl-C, or an error raised while a Ctrl-C unwound: a library's cleanup can fail on
+    the state the interrupt left half-done and replace the KeyboardInterrupt (omegaconf restoring a node's
+    flags in a ``finally``: "'NoneType' object has no attribute '_invalidate_flags_cache'")."""
+    seen: set[int] = set()
+    stack = [exc]
+    while stack:
+        e = stack.pop()
+        if e is None or id(e) in seen:
+            continue
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        stack += [e.__cause__, e.__context__]
+    return False
+
+
+def reraise_ctrl_c(exc: BaseException) -> None:
+    """Raise KeyboardInterrupt if ``exc`` was caused by one (:func:`cut_by_ctrl_c`): an ``except Exception``
+    that records a failure and goes on must not swallow the user's Ctrl-C."""
+    if cut_by_ctrl_c(exc) and not isinstance(exc, KeyboardInterrupt):
+        raise KeyboardInterrupt from exc
+
+
 def fail(message: str, code: int = 2) -> NoReturn:
     """A user's mistake on the command line: ``error: <message>`` on stderr and exit code 2 (or ``code``)."""
     print(f"error: {message}", file=sys.stderr)

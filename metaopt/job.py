@@ -29,7 +29,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from metaopt.config_types import RUN_KEYS, job_identity
-from metaopt.errors import MetaoptError, UnwritableError
+from metaopt.errors import MetaoptError, UnwritableError, reraise_ctrl_c
 from metaopt.minimize import minimize
 from metaopt.plain import to_plain
 from metaopt.progress import progress_bar
@@ -287,6 +287,7 @@ def run_job_guarded(
             raise
         return write_failure(config, outdir, str(exc))
     except Exception as exc:  # a bug or a library crash: keep the sweep going, keep the traceback
+        reraise_ctrl_c(exc)
         return write_failure(config, outdir, f"{type(exc).__name__}: {exc}", traceback.format_exc())
 
 

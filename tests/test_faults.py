@@ -237,3 +237,46 @@ def test_two_identical_sweeps_on_one_directory_do_not_both_run(tmp_path):
     hold.unlink()
     _, err = first.communicate(timeout=120)
     assert first.returncode == 0, err
+
+
+# A Ctrl-C that a library's cleanup turns into another error, as omegaconf's does when the interrupt lands
+# inside it ("'NoneType' object has no attribute '_invalidate_flags_cache'", seen once in CI): a resolver
+# that raises KeyboardInterrupt and then fails in its ``finally``, inside the job only (Hydra's config set).
+MANGLED_CTRL_C = """
+import sys
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import OmegaConf
+
+def mangled_ctrl_c(*_):
+    if not HydraConfig.initialized():
+        return 100
+    try:
+        raise KeyboardInterrupt
+    finally:
+        None._invalidate_flags_cache()
+
+OmegaConf.register_new_resolver("mangled_ctrl_c", mangled_ctrl_c)
+from metaopt.cli.run import main
+main(sys.argv[1:])
+"""
+
+
+@pytest.mark.parametrize("tune", [False, True])
+def test_a_ctrl_c_that_a_library_turned_into_another_error_still_ends_the_sweep_in_one_line(tmp_path, tune):
+    work = _work(tmp_path)
+    (work / "mangled.py").write_text(MANGLED_CTRL_C)
+    common = ("budget=${mangled_ctrl_c:}", "hydra/launcher=basic", "hydra.sweep.dir=sweep", "~hydra/callbacks")
+    if tune:
+        args = ("-m", "experiment=tune_hod", "tune.problems=[sphere]", "tune.params={dim:2}", "job_timeout=null",
+                "hydra.sweeper.n_trials=2", "hydra.sweeper.n_jobs=1", *common)  # fmt: skip
+    else:
+        args = ("-m", "problem=sphere", "optimizer=pso", "seed=0,1", "progress=false", *common)
+    p = subprocess.run(
+        [sys.executable, "mangled.py", *args], cwd=work, capture_output=True, text=True, timeout=300, env=_env()
+    )
+    assert p.returncode == 130, p.stderr  # before: each job recorded as failed, the sweep went on, exit 1
+    lines = [ln for ln in p.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("interrupted (Ctrl-C)"), p.stderr
+    if tune:
+        assert "0 of 2 trials of study tune_hod are saved" in lines[0]
+    assert not list((work / "sweep").glob(f"*/{RESULT_FILE}"))  # no job ran, none recorded as failed

@@ -36,7 +36,7 @@ from hydra.plugins.sweeper import Sweeper
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig, OmegaConf
 
-from metaopt.errors import MetaoptError, fail
+from metaopt.errors import MetaoptError, cut_by_ctrl_c, fail
 from metaopt.result import write_atomic
 from metaopt.tuning import require_optuna
 
@@ -261,7 +261,9 @@ class OptunaSweeper(Sweeper):
                         flush=True,
                     )
                     break
-        except KeyboardInterrupt:
+        except BaseException as exc:
+            if not cut_by_ctrl_c(exc):
+                raise
             redo_cut_trials(study)  # the trials running are cut: their parameters are asked first next time
             self._write_results(study)
             kept = sum(counted(t) for t in study.get_trials(deepcopy=False))

@@ -12,7 +12,7 @@ from metaopt.cli.generated import GROUPS, register_generated_configs
 from metaopt.cli.hydra_door import available, parse_arguments
 from metaopt.cli.overrides import SWEEPER_TRIALS, check_batch_size, check_n_jobs, check_trials, hydra_error
 from metaopt.config_types import plugin_types
-from metaopt.errors import MetaoptError
+from metaopt.errors import MetaoptError, reraise_ctrl_c
 from metaopt.tuning import check_job, check_tune, require_optuna
 
 # a sweep's sweeper when its config keeps Hydra's default (basic): the same, composing each set of config-group
@@ -46,7 +46,8 @@ def check_composed(cfg: Any, multirun: bool) -> None:
             config[str(key)] = (
                 OmegaConf.to_container(cfg[key], resolve=True) if OmegaConf.is_config(cfg[key]) else cfg[key]
             )
-        except Exception:  # an interpolation only the job can resolve: the job checks it
+        except Exception as exc:  # an interpolation only the job can resolve: the job checks it
+            reraise_ctrl_c(exc)
             return
     check_job(config)
     if multirun:
@@ -98,7 +99,8 @@ def check_tune_overrides(line: CommandLine) -> None:
         seed = cfg.get("seed")
     except HydraException as exc:
         raise hydra_error(exc) from None
-    except Exception:  # an interpolation only the job can resolve: the job checks it
+    except Exception as exc:  # an interpolation only the job can resolve: the job checks it
+        reraise_ctrl_c(exc)
         return
     check_tune(value, seed if isinstance(seed, int) else 0)
 

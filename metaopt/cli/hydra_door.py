@@ -271,9 +271,11 @@ def create_app(
 def run_and_report(fn: Callable[[], Any]) -> Any:
     """Hydra's way of ending a run that raised: the error without Hydra's frames (HYDRA_FULL_ERROR=1: all);
     an OSError of writing (Hydra's own ``.hydra/``, ``multirun.yaml``) passes through, for the command line's
-    one line (:func:`metaopt.cli.run.main`)."""
+    one line (:func:`metaopt.cli.run.main`), and so does a Ctrl-C that a library's cleanup turned into
+    another error (:func:`metaopt.errors.cut_by_ctrl_c`)."""
     from hydra._internal.utils import run_and_report as hydra_run_and_report
 
+    from metaopt.errors import reraise_ctrl_c
     from metaopt.run_dir import DISK_ERRNOS
 
     caught: list[OSError] = []
@@ -282,10 +284,14 @@ def run_and_report(fn: Callable[[], Any]) -> Any:
         try:
             return fn()
         except OSError as exc:
+            reraise_ctrl_c(exc)
             if exc.errno not in DISK_ERRNOS:
                 raise
             caught.append(exc)
             return None
+        except Exception as exc:
+            reraise_ctrl_c(exc)
+            raise
 
     out = hydra_run_and_report(run)
     if caught:

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 from metaopt.cli.overrides import one_line
 from metaopt.config_types import SWEEP_JOB_TIMEOUT
 from metaopt.configs import safe_dirname
-from metaopt.errors import UNWRITABLE_EXIT_CODE, MetaoptError, UnwritableError, fail
+from metaopt.errors import UNWRITABLE_EXIT_CODE, MetaoptError, UnwritableError, fail, reraise_ctrl_c
 from metaopt.tuning import check_job, run_trial
 
 if TYPE_CHECKING:
@@ -120,7 +120,18 @@ def objective(record: RunRecord | None) -> float:
 
 def task(cfg: Any) -> float:
     """Hydra's task function: run one job and return its objective value (:func:`objective`), or,
-    with ``tune`` set, run a tuning trial and return its score (:func:`metaopt.tuning.run_trial`)."""
+    with ``tune`` set, run a tuning trial and return its score (:func:`metaopt.tuning.run_trial`).
+
+    A Ctrl-C leaves it as KeyboardInterrupt, even where a library's cleanup replaced it with another error:
+    Hydra records any Exception as a failed job and a sweep would go on."""
+    try:
+        return _task(cfg)
+    except Exception as exc:
+        reraise_ctrl_c(exc)
+        raise
+
+
+def _task(cfg: Any) -> float:
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
     from omegaconf import OmegaConf
@@ -147,6 +158,7 @@ def task(cfg: Any) -> float:
         assert isinstance(config, dict)
         check_job(config)
     except Exception as exc:
+        reraise_ctrl_c(exc)
         message = str(exc) if isinstance(exc, MetaoptError) else f"the config cannot be resolved: {one_line(exc)}"
         if multirun:  # the sweep goes on; the failure is recorded
             write_failure(config if isinstance(config, dict) else {}, outdir, message)
