@@ -17,6 +17,9 @@ zero differences dropped).
 Target (issue 20): the candidate's mean rank ahead of ``pso`` and ``pyswarms_gbest`` at every
 dimension and not significantly behind ``cma`` (Wilcoxon p >= 0.05 or the candidate ahead).
 
+The issue's protocol is instances 1-5. ``--instances 6-10`` runs the same test on COCO instances
+no setting was chosen on (a held-out set): a verdict that holds on 1-5 alone was fitted to them.
+
 The reference optimisers' errors are cached in a JSON file per dimension (``--cache-dir``,
 keyed by optimiser, function, instance, budget and seed), so iterating on a candidate reruns the
 candidate only; candidates are rerun unless ``--candidate-cache`` names a file to reuse
@@ -26,6 +29,7 @@ Usage::
 
     python benchmarks/bench_hod_bbob.py --workers 2 --out benchmarks/results/hod_bbob.md
     python benchmarks/bench_hod_bbob.py --dims 10 --instances 1      # a quick look while iterating
+    python benchmarks/bench_hod_bbob.py --instances 6-10 --workers 2 # the held-out instances
     python benchmarks/bench_hod_bbob.py --dims 5 --candidates "hod_scaled;hod_annealed:popsize=10"  # with parameters
 """
 
@@ -197,7 +201,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--references", default=",".join(REFERENCES), help="comma-separated reference optimisers")
     ap.add_argument("--dims", default="5,10,20")
     ap.add_argument("--functions", default="1-24", help="'1-24' or a comma-separated list")
-    ap.add_argument("--instances", type=int, default=5, help="instances 1 ... N")
+    ap.add_argument(
+        "--instances", default="5", help="N for instances 1 ... N, or 'A-B' (6-10: a held-out set for choosing settings)"
+    )
     ap.add_argument("--per-dim", type=int, default=1000, help="budget per dimension")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--cache-dir", default=str(HERE / "results"), help="where hod_bbob_reference_<d>D.json live")
@@ -212,7 +218,8 @@ def main(argv: list[str] | None = None) -> None:
     candidates = [c for c in args.candidates.split(";") if c]
     references = [r for r in args.references.split(",") if r]
     optimizers = [*candidates, *references]
-    instances = tuple(range(1, args.instances + 1))
+    first, _, last = args.instances.partition("-")
+    instances = tuple(range(int(first), int(last) + 1)) if last else tuple(range(1, int(first) + 1))
     parts = [
         header("HOD on COCO's bbob: the candidate against pso, pyswarms_gbest and cma (issue 20)"),
         f"Functions f{functions[0]}-f{functions[-1]}, instances {list(instances)}, budget {args.per_dim} x dim, "
