@@ -6,7 +6,7 @@ Usage::
 
 Each command runs as the user runs it (``python -m metaopt ...`` in a fresh process, its own
 run directory), interleaved with the others so that load on this shared machine hits them all
-alike. The table gives the median wall time and the verdict line of the last run; the
+alike. The table gives the median wall time and the verdict lines of the last run; the
 commands on the shared Xsens recording run only when it is found (``$METAOPT_XSENS_DIR``).
 """
 
@@ -57,8 +57,9 @@ def run_once(args: list[str], workdir: Path) -> tuple[float, str, int]:
         capture_output=True, text=True, env=env, cwd=workdir.parent, timeout=900,
     )  # fmt: skip
     wall = time.perf_counter() - t0
-    head = next((ln for ln in p.stdout.splitlines() if ln.startswith("verdict")), f"exit {p.returncode}")
-    return wall, head.removeprefix("verdict").strip(), p.returncode
+    # every verdict line, in order: a polished run says the optimiser's alone, then the polished one
+    lines = [ln.removeprefix("verdict").strip() for ln in p.stdout.splitlines() if ln.startswith("verdict")]
+    return wall, "<br>".join(lines) or f"exit {p.returncode}", p.returncode
 
 
 def main() -> None:
@@ -84,9 +85,9 @@ def main() -> None:
     parts = [
         header("The README's IMU commands, whole processes"),
         f"Median wall time of {args.repeats} interleaved runs (start-up, data, fit, files written); the "
-        "verdict line is what the last run printed first. Exit code 0 in every row: a verdict that is not "
+        "verdict lines are what the last run printed, in order. Exit code 0 in every row: a verdict that is not "
         "at the noise floor fails the run only with `strict=true`.\n",
-        table(["what", "command", "median wall s", "exit", "verdict printed first"], rows, "llrrl"),
+        table(["what", "command", "median wall s", "exit", "verdict lines"], rows, "llrrl"),
     ]
     text = "\n".join(parts)
     print(text)
