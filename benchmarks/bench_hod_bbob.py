@@ -17,7 +17,7 @@ zero differences dropped).
 Target (issue 20): the candidate's mean rank ahead of ``pso`` and ``pyswarms_gbest`` at every
 dimension and not significantly behind ``cma`` (Wilcoxon p >= 0.05 or the candidate ahead).
 
-The issue's protocol is instances 1-5. ``--instances 6-10`` runs the same test on COCO instances
+The issue's protocol is instances 1-5. ``--instances 6-15`` runs the same test on COCO instances
 no setting was chosen on (a held-out set): a verdict that holds on 1-5 alone was fitted to them.
 
 The reference optimisers' errors are cached in a JSON file per dimension (``--cache-dir``,
@@ -29,7 +29,7 @@ Usage::
 
     python benchmarks/bench_hod_bbob.py --workers 2 --out benchmarks/results/hod_bbob.md
     python benchmarks/bench_hod_bbob.py --dims 10 --instances 1      # a quick look while iterating
-    python benchmarks/bench_hod_bbob.py --instances 6-10 --workers 2 # the held-out instances
+    python benchmarks/bench_hod_bbob.py --instances 6-15 --workers 2 # the held-out instances
     python benchmarks/bench_hod_bbob.py --dims 5 --candidates "hod_scaled;hod_annealed:popsize=10"  # with parameters
 """
 
@@ -201,9 +201,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--references", default=",".join(REFERENCES), help="comma-separated reference optimisers")
     ap.add_argument("--dims", default="5,10,20")
     ap.add_argument("--functions", default="1-24", help="'1-24' or a comma-separated list")
-    ap.add_argument(
-        "--instances", default="5", help="N for instances 1 ... N, or 'A-B' (6-10: a held-out set for choosing settings)"
-    )
+    ap.add_argument("--instances", default="5", help="N for instances 1 ... N, or 'A-B' (6-15: held out)")
     ap.add_argument("--per-dim", type=int, default=1000, help="budget per dimension")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--cache-dir", default=str(HERE / "results"), help="where hod_bbob_reference_<d>D.json live")

@@ -8,7 +8,14 @@ import pytest
 from metaopt import MetaoptError, get_optimizer, get_problem, minimize
 from metaopt.minimize import make_rng
 from metaopt.optimizers.hod_adaptive import HODAdaptive
-from metaopt.optimizers.hod_scaled import MAX_POPSIZE, HODScaled, scaled_popsize, shrunk_covariance_factor
+from metaopt.optimizers.hod_scaled import (
+    FLAT_TOLERANCE,
+    MAX_POPSIZE,
+    HODScaled,
+    scaled_popsize,
+    shrunk_covariance_factor,
+    stagnated,
+)
 from metaopt.testing import OPTIMIZER_CHECKS
 
 
@@ -52,9 +59,9 @@ def test_shrunk_covariance_by_hand_and_full_rank_for_a_flat_society() -> None:
     assert L0 is None or np.linalg.matrix_rank(L0 @ L0.T, tol=1e-8) < 6
 
 
-def test_without_shrinkage_it_is_hod_adaptive_run_for_run() -> None:
+def test_without_shrinkage_and_restarts_it_is_hod_adaptive_run_for_run() -> None:
     prob = get_problem("rastrigin", dim=4)
-    a = minimize(prob, HODScaled(popsize=12, shrink=0.0), budget=1200, seed=3)
+    a = minimize(prob, HODScaled(popsize=12, shrink=0.0, restart=False), budget=1200, seed=3)
     b = minimize(prob, HODAdaptive(popsize=12), budget=1200, seed=3)
     assert a.f == b.f and np.array_equal(a.history, b.history)
 
@@ -72,6 +79,7 @@ def test_without_shrinkage_it_is_hod_adaptive_run_for_run() -> None:
         {"adaptation": -1.0},
         {"shrink": -0.1},
         {"spread_floor": -1.0},
+        {"restart": "yes"},
     ],
 )
 def test_bad_hyperparameters_are_refused(params) -> None:
@@ -97,4 +105,52 @@ def test_the_shrinkage_is_what_converges_at_20d() -> None:
     """Shifted 20-D Sphere in 20,000 evaluations: below 1e-8 with the shrunk covariance, stalled without."""
     prob = get_problem("sphere", dim=20)
     assert minimize(prob, "hod_scaled", budget=20_000, seed=0).f - prob.f_opt < 1e-8
-    assert minimize(prob, HODScaled(shrink=0.0), budget=20_000, seed=0).f - prob.f_opt > 1e-3
+    assert minimize(prob, HODScaled(shrink=0.0, restart=False), budget=20_000, seed=0).f - prob.f_opt > 1e-3
+
+
+def test_stagnation_by_hand() -> None:
+    window = 10 + 3  # 10 + ceil(30 d / n), d = 4, n = 40
+    moving = [1.0 - 0.01 * g for g in range(window + 1)]
+    flat = [1.0] * (window + 1)
+    gathered = {"spread_share": 1e-3, "start_share": 0.3}
+    assert not stagnated(moving, 4, 40, dead_for=0, **gathered)
+    assert not stagnated(flat[:-1], 4, 40, dead_for=0, **gathered)  # not a whole window yet
+    assert stagnated(flat, 4, 40, dead_for=0, **gathered)  # flat over the window, the society gathered
+    assert not stagnated(flat, 4, 40, dead_for=0, spread_share=0.1, start_share=0.3)  # still spread out
+    assert not stagnated([1.0 + 2 * FLAT_TOLERANCE, *flat[1:]], 4, 40, dead_for=0, **gathered)
+    tiny = [1.5e-6 + 1e-12 * (window - g) for g in range(window + 1)]  # refining by 1e-12 per generation
+    assert not stagnated(tiny, 4, 40, dead_for=0, **gathered)  # relative: the units of f do not decide
+    assert stagnated(moving, 4, 40, dead_for=5, **gathered)  # the noise has died
+    assert stagnated(moving, 4, 40, dead_for=0, spread_share=1e-10, start_share=0.3)  # the spread is gone
+
+
+def _trace(opt: HODScaled, prob, generations: int) -> tuple[list[np.ndarray], list[int]]:
+    opt.setup(prob.lower, prob.upper, make_rng(0), budget=generations * 40)
+    asked, restarts = [], []
+    for _ in range(generations):
+        X = opt.ask()
+        opt.tell(X, prob.evaluate(X))
+        asked.append(X)
+        restarts.append(opt.restarts)
+    return asked, restarts
+
+
+def test_a_stalled_society_restarts_and_until_then_the_run_is_the_one_without_restarts() -> None:
+    """COCO's f16 (Weierstrass) at 10-D: the success rule drives S to its floor and the society stops; a new
+    random one is started, and the run is bit for bit ``restart=False``'s until that generation."""
+    prob = get_problem("bbob", function=16, instance=1, dim=10)
+    on, restarts = _trace(HODScaled(), prob, 150)
+    off, never = _trace(HODScaled(restart=False), prob, 150)
+    first = restarts.index(1)  # the generation whose tell restarted
+    assert 0 < first < 149 and max(never) == 0
+    assert all(np.array_equal(a, b) for a, b in zip(on[: first + 1], off[: first + 1], strict=True))
+    assert not np.array_equal(on[first + 1], off[first + 1])
+    fresh = on[first + 1]  # the new society's first generation: random opinions over the whole box
+    assert np.all(fresh.std(axis=0) > 0.1 * (prob.upper - prob.lower))
+
+
+def test_restarts_reach_better_basins_on_weierstrass() -> None:
+    prob = get_problem("bbob", function=16, instance=1, dim=10)
+    with_restarts = minimize(prob, "hod_scaled", budget=10_000, seed=0).f - prob.f_opt
+    without = minimize(prob, HODScaled(restart=False), budget=10_000, seed=0).f - prob.f_opt
+    assert with_restarts < 0.5 * without

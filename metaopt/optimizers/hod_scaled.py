@@ -1,14 +1,20 @@
-"""Scaled HOD: the adaptive HOD with a population sized from the dimension and a full-rank noise.
+"""Scaled HOD: the adaptive HOD with a population sized from the dimension, a full-rank noise and restarts.
 
 This is **not** the seed paper's HOD (that is :mod:`metaopt.optimizers.hod`, kept as
 published). The dynamics are :mod:`metaopt.optimizers.hod_adaptive`'s (the paper's social
 influence, Eq. 21-22; rank-gap consensus ``phi_i``; selection; covariance-shaped noise;
-Rechenberg's success rule for ``S``), with two changes::
+Rechenberg's success rule for ``S``), with three changes::
 
     n       = clip(round(popsize_per_dim * d), min_popsize, 50)            (population)
     C       = Cov(O) + s diag(Cov(O)) + diag(eps^2)                         (noise covariance)
     s       = shrink if n < popsize_per_dim * d else 0                      (only when capped)
     xi_i    = S_t phi_i L z_i,   L L^T = C,   z_i ~ N(0, I)
+    restart = a new random society of n when this one is done (:func:`stagnated`)
+
+A society is done when ``S`` has sat at its lower limit for 5 generations (no trial is
+adopted any more), when its best has moved by at most 1e-11 of its value over the last
+``10 + ceil(30 d / n)`` generations (CMA-ES's ``tolfun`` and history window) once its widest
+spread is below 0.1 of its first, or when that spread is below 1e-9 of the box.
 
 With the defaults (``popsize_per_dim = 4``, ``min_popsize = 10``, ``shrink = 0.1``) that is
 20 individuals at 5-D and 40 at 10-D with ``hod_adaptive``'s own noise, and 50 with the
@@ -44,6 +50,21 @@ evaluations, seed 0 unless said):
   also converged on Sphere but left shifted 20-D Ellipsoid at 1.2e3-1.8e3 (5e-12 with
   the diagonal share): it erases even the axis-aligned shape.
 
+* **Restarts.** Without them ``hod_scaled`` is significantly behind CMA-ES on bbob at
+  10-D (instances 1-5: mean rank 2.17 against 1.65, Wilcoxon p 0.042; held-out instances
+  6-15: 2.17 against 1.48, p 0.0066): a society settles in one basin (f3, f15, f24) or its
+  noise dies (f16, Weierstrass: ``S`` at its floor from generation 75 while the spread stays
+  at 0.16 of the box) and spends the rest of the budget there. With them: instances 1-5
+  1.96 against 1.77 (p 0.38), held-out 6-15 1.90 against 1.62 (p 0.27); 5-D and 20-D improve
+  too. The test's two guards were each a measured failure: without "once its spread is
+  below 0.1 of its first", 4 of the 360 ``hod_scaled`` jobs of a 100 x dim bbob sweep
+  restarted a society still converging (its best individual unchanged while the others
+  improved; f11 at 10-D, instance 5, ended 35 higher); with an absolute instead of a
+  relative tolerance, the gyroscope calibration (cost about 1.5e-6) restarted on every
+  seed while still refining and ended 1e-12 to 4e-12 higher. A society that grows at each restart
+  (IPOP-style, from 2 d individuals) solved the separable functions but lost the rotated
+  ill-conditioned ones, whose covariance its small first society cannot hold.
+
 An explicit ``popsize`` overrides the rule; the shrinkage still follows ``n < popsize_per_dim * d``.
 The whole rule's figures on COCO's bbob suite, beside pso, pyswarms_gbest and CMA-ES, are in
 ``benchmarks/results/hod_bbob.md`` (``benchmarks/bench_hod_bbob.py``) and docs/ALGORITHMS.md,
@@ -51,20 +72,46 @@ section 9.
 
 Defaults as ``hod_adaptive``: ``strength = 2.5``, ``tau = 0.1``, ``target_success = 0.2``,
 ``adaptation = 1``, ``spread_floor = 1e-12``; and ``shrink = 0.1``, ``popsize_per_dim = 4``,
-``min_popsize = 10``.
+``min_popsize = 10``, ``restart = True`` (``False``: one society for the whole budget).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from metaopt.errors import MetaoptError
-from metaopt.optimizers.hod_adaptive import HODAdaptive
+from metaopt.optimizers.hod_adaptive import S_MIN, HODAdaptive
 from metaopt.registry import register_optimizer
 from metaopt.space import FloatArray
 
 MAX_POPSIZE = 50
 """The population the rule never exceeds (``hod``'s and ``hod_adaptive``'s default)."""
+
+DEAD_GENERATIONS = 5
+"""A restart when ``S`` has sat at its lower limit this many generations: no trial is adopted any more."""
+FLAT_TOLERANCE = 1e-11
+"""A restart when the society's best moved by at most this share of its value over the last ``10 + ceil(30 d / n)``
+generations (CMA-ES's ``tolfun`` and history window; relative, so that the units of f do not decide: an IMU
+cost of 1.5e-6 still refining by 1e-12 per generation is not flat)."""
+SPREAD_GONE = 1e-9
+"""A restart when the society's widest spread is below this share of the box: it has converged."""
+
+
+GATHERED = 0.1
+"""The best's flatness counts once the society's widest spread is below this share of its first one: a
+society still spread over the box can hold one best for many generations while the others improve."""
+
+
+def stagnated(bests: list[float], dim: int, n: int, dead_for: int, spread_share: float, start_share: float) -> bool:
+    """Whether a society is done: its noise dead, its best flat over CMA-ES's history window once it has
+    gathered, or its spread gone (``spread_share``: its widest spread as a share of the box; ``start_share``:
+    the same for its first generation)."""
+    window = 10 + math.ceil(30 * dim / n)
+    flat = len(bests) > window and bests[-window - 1] - bests[-1] <= FLAT_TOLERANCE * abs(bests[-1])
+    gathered = spread_share < GATHERED * start_share
+    return dead_for >= DEAD_GENERATIONS or (flat and gathered) or spread_share < SPREAD_GONE
 
 
 def scaled_popsize(dim: int, per_dim: float, min_popsize: int) -> int:
@@ -122,10 +169,13 @@ class HODScaled(HODAdaptive):
         than ``popsize_per_dim * d`` individuals the covariance is shrunk.
     min_popsize
         The smallest population the automatic rule chooses.
+    restart
+        Start a new random society of the same size when this one is done (:func:`stagnated`);
+        the run loop keeps the best-so-far. ``False``: one society for the whole budget.
 
     Run state after :meth:`setup`: as ``hod_adaptive`` (``O``, ``F``, ``T``, ``S``; after
     each tell ``sigma``, ``spread``, ``adopted``, ``success``), plus ``n`` (the population used) and ``shrink_used``
-    (``shrink`` or 0).
+    (``shrink`` or 0) and ``restarts`` (the societies started after the first).
     """
 
     def __init__(
@@ -139,6 +189,7 @@ class HODScaled(HODAdaptive):
         spread_floor: float = 1e-12,
         popsize_per_dim: float = 4.0,
         min_popsize: int = 10,
+        restart: bool = True,
     ) -> None:
         self.popsize = popsize
         self.strength = strength
@@ -149,6 +200,7 @@ class HODScaled(HODAdaptive):
         self.spread_floor = spread_floor
         self.popsize_per_dim = popsize_per_dim
         self.min_popsize = min_popsize
+        self.restart = restart
         self.noise = "covariance"  # hod_adaptive's tell; _covariance_factor shrinks it
 
     def _check(self) -> None:
@@ -173,6 +225,8 @@ class HODScaled(HODAdaptive):
             raise bad("shrink must be non-negative", self.shrink)
         if not self.spread_floor >= 0:
             raise bad("spread_floor must be non-negative", self.spread_floor)
+        if not isinstance(self.restart, bool | np.bool_):
+            raise bad("restart must be true or false", self.restart)
 
     def _setup(self) -> None:
         self._check()
@@ -184,7 +238,29 @@ class HODScaled(HODAdaptive):
         self.n = n
         # too few individuals to hold a d-dimensional shape: shrink (see the module docstring)
         self.shrink_used = float(self.shrink) if n < float(self.popsize_per_dim) * self.dim else 0.0
-        self._start_society(n)
+        self.restarts = 0
+        self._new_society()
+
+    def _new_society(self) -> None:
+        self._start_society(self.n)
+        self._bests: list[float] = []
+        self._dead_for = 0
+        self._start_share: float | None = None
+
+    def _tell(self, X: FloatArray, f: FloatArray) -> None:
+        super()._tell(X, f)
+        if not self.restart:
+            return
+        self._bests.append(float(self.F.min()))
+        self._dead_for = self._dead_for + 1 if self.S <= S_MIN else 0
+        spread_share = float((self.spread / (self.upper - self.lower)).max())
+        if self._start_share is None:
+            self._start_share = spread_share
+        if stagnated(self._bests, self.dim, self.n, self._dead_for, spread_share, self._start_share):
+            self.restarts += 1
+            x0, self.x0 = self.x0, None  # a new society is random: x0 was the first one's
+            self._new_society()
+            self.x0 = x0
 
     def _covariance_factor(self) -> tuple[FloatArray, FloatArray | None]:
         return shrunk_covariance_factor(self.O, self._floor, self.shrink_used)
