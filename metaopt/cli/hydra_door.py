@@ -283,15 +283,12 @@ def run_and_report(fn: Callable[[], Any]) -> Any:
     def run() -> Any:
         try:
             return fn()
-        except OSError as exc:
+        except Exception as exc:
             reraise_ctrl_c(exc)
-            if exc.errno not in DISK_ERRNOS:
+            if not (isinstance(exc, OSError) and exc.errno in DISK_ERRNOS):
                 raise
             caught.append(exc)
             return None
-        except Exception as exc:
-            reraise_ctrl_c(exc)
-            raise
 
     out = hydra_run_and_report(run)
     if caught:
