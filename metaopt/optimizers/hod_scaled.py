@@ -97,8 +97,6 @@ generations (CMA-ES's ``tolfun`` and history window; relative, so that the units
 cost of 1.5e-6 still refining by 1e-12 per generation is not flat)."""
 SPREAD_GONE = 1e-9
 """A restart when the society's widest spread is below this share of the box: it has converged."""
-
-
 GATHERED = 0.1
 """The best's flatness counts once the society's widest spread is below this share of its first one: a
 society still spread over the box can hold one best for many generations while the others improve."""
