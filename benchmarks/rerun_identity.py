@@ -19,6 +19,7 @@ import io
 import json
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from metaopt.job import run_job
@@ -35,6 +36,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"no finished {args.optimizer} job in {args.sweep}", file=sys.stderr)
         return 2
     differ = []
+    said = time.monotonic()
     for k, r in enumerate(jobs, 1):
         with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):  # its "done:" line
             now = run_job(r["config"], Path(tmp), brief=True).result
@@ -42,8 +44,9 @@ def main(argv: list[str] | None = None) -> int:
             differ.append(r)
             print(f"differs: {r['problem']} seed={r['seed']} {r['config']['problem']}: "
                   f"{r['f']!r} then, {None if now is None else now.f!r} now", flush=True)  # fmt: skip
-        if k % 50 == 0:
+        if time.monotonic() - said >= 5:  # never silent for long
             print(f"{k}/{len(jobs)} re-run", file=sys.stderr, flush=True)
+            said = time.monotonic()
     same = len(jobs) - len(differ)
     print(f"{args.optimizer} in {args.sweep}: {same} of {len(jobs)} jobs identical, {len(differ)} differ")
     return 1 if differ else 0
